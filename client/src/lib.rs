@@ -1,0 +1,2 @@
+//! Client library of pfc: the commands of the `pfc` CLI.
+#![warn(missing_docs)]

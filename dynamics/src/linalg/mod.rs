@@ -1,0 +1,1 @@
+//! Dense linear-algebra kernels that allocate nothing after set-up.

@@ -1,0 +1,4 @@
+//! Wire messages, task configuration and key expressions of pfc.
+//!
+//! Everything that crosses a process boundary is a serde type defined here, encoded as JSON.
+#![warn(missing_docs)]

@@ -1,0 +1,1 @@
+//! Cross-crate integration tests of pfc live in `tests/tests/`.
