@@ -1,0 +1,82 @@
+//! Errors of model construction and URDF loading.
+
+/// Why a model could not be built.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ModelError {
+    /// The URDF text could not be parsed.
+    #[error("URDF parse error: {0}")]
+    Parse(String),
+    /// The URDF file could not be read.
+    #[error("cannot read URDF file {path}: {why}")]
+    Io {
+        /// File path.
+        path: String,
+        /// The I/O error.
+        why: String,
+    },
+    /// The robot has no links.
+    #[error("the robot has no links")]
+    NoLinks,
+    /// The robot has no joint that moves (not even a floating base).
+    #[error("the robot has no joints")]
+    NoJoints,
+    /// A joint names a link that does not exist.
+    #[error("joint '{joint}' names link '{link}', which does not exist")]
+    MissingLink {
+        /// Joint name.
+        joint: String,
+        /// The missing link.
+        link: String,
+    },
+    /// A link is the child of two joints.
+    #[error("link '{0}' is the child of more than one joint")]
+    TwoParents(String),
+    /// The links do not form a tree with one root.
+    #[error("the links do not form a tree: {0}")]
+    NotATree(String),
+    /// A joint type that this library does not model.
+    #[error("joint '{joint}' has type '{kind}', which is not supported (revolute, continuous, prismatic and fixed are)")]
+    UnsupportedJoint {
+        /// Joint name.
+        joint: String,
+        /// Its URDF type.
+        kind: String,
+    },
+    /// A zero or non-finite joint axis.
+    #[error("joint '{0}' has a zero or non-finite axis")]
+    BadAxis(String),
+    /// A physically invalid inertia.
+    #[error("link or body '{body}' has an invalid inertia: {why}")]
+    BadInertia {
+        /// Link or body name.
+        body: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// The whole robot has no mass.
+    #[error("the robot has no mass")]
+    Massless,
+    /// A joint moves a subtree without inertia along its axis: the mass matrix would be singular.
+    #[error(
+        "joint '{0}' moves nothing with inertia about its axis (the mass matrix would be singular)"
+    )]
+    SingularJoint(String),
+    /// Two joints or two frames of one kind share a name.
+    #[error("the name '{0}' is used twice")]
+    DuplicateName(String),
+    /// A joint or frame names a parent joint that does not exist.
+    #[error("'{joint}' names parent joint {parent}, which does not exist")]
+    UnknownParent {
+        /// The joint or frame being added.
+        joint: String,
+        /// The parent index.
+        parent: usize,
+    },
+    /// A free-flyer joint anywhere but at the root.
+    #[error("free-flyer joint '{0}' must be the first joint, under the universe")]
+    FreeFlyerNotRoot(String),
+    /// A non-finite number in the model description.
+    #[error("non-finite number in {0}")]
+    NonFinite(String),
+}

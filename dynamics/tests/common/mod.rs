@@ -1,0 +1,87 @@
+//! Shared helpers of the dynamics tests: a deterministic PRNG and random states.
+#![allow(dead_code)]
+
+use nalgebra::DVector;
+use pfc_dynamics::{JointModel, Model};
+
+/// SplitMix64: a tiny deterministic generator, enough for test states.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [-1, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+    pub fn vector(&mut self, n: usize, scale: f64) -> DVector<f64> {
+        DVector::from_fn(n, |_, _| self.uniform() * scale)
+    }
+}
+
+/// A random configuration: base anywhere within a metre, random unit quaternion, joints in
+/// ±1.5 (rad or m × 0.2 for prismatic joints).
+pub fn random_q(model: &Model, rng: &mut Rng) -> DVector<f64> {
+    let mut q = DVector::zeros(model.nq);
+    for joint in &model.joints[1..] {
+        let i = joint.idx_q;
+        match joint.model {
+            JointModel::FreeFlyer => {
+                for k in 0..3 {
+                    q[i + k] = rng.uniform();
+                }
+                let mut quat = [0.0; 4];
+                for x in &mut quat {
+                    *x = rng.uniform();
+                }
+                let n = quat.iter().map(|x| x * x).sum::<f64>().sqrt();
+                for k in 0..4 {
+                    q[i + 3 + k] = quat[k] / n;
+                }
+            }
+            JointModel::Revolute { .. } => q[i] = 1.5 * rng.uniform(),
+            JointModel::Prismatic { .. } => q[i] = 0.3 * rng.uniform(),
+        }
+    }
+    q
+}
+
+/// The all-joints test robot of `dynamics/tests/models/all_joints.urdf`.
+pub fn all_joints() -> Model {
+    pfc_dynamics::urdf::load_urdf_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/models/all_joints.urdf"
+    ))
+    .expect("all_joints.urdf loads")
+}
+
+/// IIT's CoMan from `../shared/robots/coman/`, when that file is present.
+pub fn coman_iit() -> Option<Model> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/robots/coman/coman_no_forearms.urdf"
+    );
+    std::path::Path::new(path)
+        .exists()
+        .then(|| pfc_dynamics::urdf::load_urdf_file(path).expect("CoMan's URDF loads"))
+}
+
+/// Max-norm distance relative to the size of `expected` (absolute below 1).
+pub fn rel_err(actual: &[f64], expected: &[f64]) -> f64 {
+    assert_eq!(actual.len(), expected.len(), "length mismatch");
+    let scale = expected.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    actual
+        .iter()
+        .zip(expected)
+        .map(|(a, e)| (a - e).abs())
+        .fold(0.0, f64::max)
+        / scale
+}
