@@ -1,2 +1,5 @@
 //! Client library of pfc: the commands of the `pfc` CLI.
 #![warn(missing_docs)]
+
+pub mod commands;
+pub mod input;

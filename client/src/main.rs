@@ -1,1 +1,67 @@
-fn main() {}
+//! The `pfc` command line. `main` only parses arguments and dispatches; each subcommand lives
+//! in `pfc_client::commands`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use pfc_client::commands;
+
+#[derive(Parser)]
+#[command(
+    name = "pfc",
+    version,
+    about = "Partial force control of floating-base robots"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Rigid-body dynamics of a batch of states, as JSON (RNEA, h, g, M, ABA, COM, frames).
+    Dynamics {
+        /// `coman23` (built in) or a URDF file (a free-flyer is added at its root).
+        #[arg(long, default_value = "coman23")]
+        robot: String,
+        /// `{"states": [{"q", "v", "a", "tau"?}]}`.
+        #[arg(long)]
+        input: PathBuf,
+        /// Comma-separated frame names (URDF links or joints) to report.
+        #[arg(long, value_delimiter = ',')]
+        frames: Vec<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("pfc: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Dynamics {
+            robot,
+            input,
+            frames,
+        } => {
+            let model = pfc_dynamics::models::load(&robot)
+                .with_context(|| format!("loading robot '{robot}'"))?;
+            let text = std::fs::read_to_string(&input)
+                .with_context(|| format!("reading {}", input.display()))?;
+            let doc: commands::dynamics::DynamicsInput = serde_json::from_str(&text)
+                .with_context(|| format!("parsing {}", input.display()))?;
+            let out = commands::dynamics::run(&model, &doc, &frames)?;
+            println!("{}", serde_json::to_string(&out)?);
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,3 @@
+//! One module per `pfc` subcommand; each takes typed arguments and returns typed output.
+
+pub mod dynamics;

@@ -1,0 +1,82 @@
+//! Validation of untrusted numeric input (files, the wire) into the library's types.
+
+use nalgebra::{DMatrix, DVector};
+use pfc_dynamics::Model;
+
+/// What is wrong with an input document.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum InputError {
+    /// A vector of the wrong length.
+    #[error("state {state}: '{field}' has {got} values, the robot needs {expected}")]
+    WrongLength {
+        /// Index of the state.
+        state: usize,
+        /// Field name.
+        field: String,
+        /// Length given.
+        got: usize,
+        /// Length expected.
+        expected: usize,
+    },
+    /// A NaN or infinite number.
+    #[error("state {state}: '{field}'[{index}] is not a finite number")]
+    NonFinite {
+        /// Index of the state.
+        state: usize,
+        /// Field name.
+        field: String,
+        /// Index in the vector.
+        index: usize,
+    },
+    /// A base quaternion that is not of unit norm.
+    #[error("state {state}: the base quaternion q[3..7] has norm {norm}, not 1 (within 1e-6)")]
+    NonUnitQuaternion {
+        /// Index of the state.
+        state: usize,
+        /// Its norm.
+        norm: f64,
+    },
+    /// A frame name the robot does not have.
+    #[error("the robot has no frame (link or joint) named '{0}'")]
+    UnknownFrame(String),
+}
+
+/// Checks one state vector (length, finiteness, unit base quaternion for `q`) into a DVector.
+pub fn check_state_vector(
+    model: &Model,
+    state: usize,
+    field: &str,
+    x: &[f64],
+    expected: usize,
+) -> Result<DVector<f64>, InputError> {
+    if x.len() != expected {
+        return Err(InputError::WrongLength {
+            state,
+            field: field.into(),
+            got: x.len(),
+            expected,
+        });
+    }
+    if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+        return Err(InputError::NonFinite {
+            state,
+            field: field.into(),
+            index,
+        });
+    }
+    if field == "q" && model.has_free_flyer() {
+        let norm = x[3..7].iter().map(|v| v * v).sum::<f64>().sqrt();
+        if (norm - 1.0).abs() > 1e-6 {
+            return Err(InputError::NonUnitQuaternion { state, norm });
+        }
+    }
+    Ok(DVector::from_column_slice(x))
+}
+
+/// A matrix as a list of rows.
+pub fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|r| m.row(r).iter().copied().collect())
+        .collect()
+}

@@ -1,0 +1,95 @@
+//! No algorithm allocates after `Data::new`: a counting global allocator proves it.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use common::{random_q, Rng};
+use nalgebra::{DMatrix, DVector};
+use pfc_dynamics::*;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(|c| c.get());
+    f();
+    ALLOCATIONS.with(|c| c.get()) - before
+}
+
+#[test]
+fn algorithms_do_not_allocate() {
+    for model in [models::coman23(), common::all_joints()] {
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(7);
+        let q = random_q(&model, &mut rng);
+        let v = rng.vector(model.nv, 1.0);
+        let a = rng.vector(model.nv, 1.0);
+        let mut jac = DMatrix::zeros(6, model.nv);
+        let mut q_out = DVector::zeros(model.nq);
+        let mut v_out = DVector::zeros(model.nv);
+        let frame = model.frames.len() - 1;
+        let n = allocations_during(|| {
+            for _ in 0..3 {
+                rnea(&model, &mut data, &q, &v, &a);
+                nonlinear_effects(&model, &mut data, &q, &v);
+                generalized_gravity(&model, &mut data, &q);
+                crba(&model, &mut data, &q);
+                aba(&model, &mut data, &q, &v, &a);
+                forward_kinematics(&model, &mut data, &q);
+                forward_kinematics_vel(&model, &mut data, &q, &v);
+                forward_kinematics_acc(&model, &mut data, &q, &v, &a);
+                update_frame_placements(&model, &mut data);
+                compute_joint_jacobians(&model, &mut data, &q);
+                for rf in [
+                    ReferenceFrame::World,
+                    ReferenceFrame::Local,
+                    ReferenceFrame::LocalWorldAligned,
+                ] {
+                    frame_jacobian(&model, &data, frame, rf, &mut jac);
+                    frame_velocity(&model, &data, frame, rf);
+                    frame_classical_acceleration(&model, &data, frame, rf);
+                }
+                center_of_mass(&model, &mut data, &q, &v, &a);
+                jacobian_center_of_mass(&model, &mut data, &q);
+                kinematics_for_control(&model, &mut data, &q, &v);
+                com_from_kinematics(&model, &mut data);
+                update_com_jacobian(&model, &mut data);
+                integrate(&model, &q, &v, &mut q_out);
+                difference(&model, &q, &q_out, &mut v_out);
+            }
+        });
+        assert_eq!(n, 0, "{}: the algorithms allocated {n} times", model.name);
+    }
+}
+
+#[test]
+fn the_counter_counts() {
+    // Guard against a counter that cannot fail.
+    let n = allocations_during(|| {
+        let v: Vec<u8> = Vec::with_capacity(16);
+        std::hint::black_box(v);
+    });
+    assert_eq!(n, 1);
+}
