@@ -2,3 +2,8 @@
 //!
 //! Everything that crosses a process boundary is a serde type defined here, encoded as JSON.
 #![warn(missing_docs)]
+
+pub mod config;
+pub mod wrench;
+
+pub use wrench::ContactWrench;

@@ -1,0 +1,352 @@
+//! The controller's task and contact configuration, and every change a client can make to it.
+//!
+//! A [`StackConfig`] is the whole stack: contacts (each row supporting or force-controlled),
+//! motion tasks in priority order (first = highest, below the contact constraints), and
+//! settings. It is also the configuration-file format (JSON). A [`ConfigChange`] is one
+//! run-time change (set a force target with a ramp, move the COM, add or remove a contact, ...).
+//!
+//! ```json
+//! {
+//!   "contacts": [
+//!     {"name": "l_foot", "frame": "l_sole", "kind": "surface"},
+//!     {"name": "r_hand", "frame": "r_hand", "kind": "point", "normal": [0, 1, 0],
+//!      "force_control": [{"row": 0, "target": 20.0}, {"row": 1, "target": 0}, {"row": 2, "target": 0}]}
+//!   ],
+//!   "tasks": [
+//!     {"name": "com", "type": "com", "axes": "xy", "kp": 100},
+//!     {"name": "posture", "type": "posture", "kp": 10}
+//!   ],
+//!   "settings": {"constraint_damping": 50}
+//! }
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+/// The whole controller stack.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StackConfig {
+    /// Contacts: their rows make `J_c`; supporting rows make `J_s`, force-controlled rows `J_f`.
+    #[serde(default)]
+    pub contacts: Vec<ContactConfig>,
+    /// Motion tasks in strict priority order, highest first.
+    #[serde(default)]
+    pub tasks: Vec<TaskConfig>,
+    /// Numerical settings and safety limits.
+    #[serde(default)]
+    pub settings: ControllerSettings,
+}
+
+/// Where a contact or a frame task acts: a frame of the model by name, or a point given as a
+/// link (or joint) frame plus an offset in that frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum FrameRef {
+    /// A frame of the model (a URDF link or joint name).
+    Named(String),
+    /// A point rigidly attached to a frame of the model.
+    Offset {
+        /// The frame it is attached to.
+        link: String,
+        /// Its position in that frame, m.
+        offset: [f64; 3],
+    },
+}
+
+impl FrameRef {
+    /// The name of the model frame this refers to.
+    pub fn base_name(&self) -> &str {
+        match self {
+            FrameRef::Named(n) => n,
+            FrameRef::Offset { link, .. } => link,
+        }
+    }
+}
+
+/// A contact: 3 rows (a point: force only) or 6 rows (a surface: force and moment).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactKind {
+    /// 3 rows: the force at a point.
+    Point,
+    /// 6 rows: the force and the moment about the frame origin.
+    Surface,
+}
+
+impl ContactKind {
+    /// Number of constraint rows.
+    pub fn rows(self) -> usize {
+        match self {
+            ContactKind::Point => 3,
+            ContactKind::Surface => 6,
+        }
+    }
+}
+
+/// One contact of the stack.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactConfig {
+    /// Unique name (clients address the contact by it).
+    pub name: String,
+    /// The contact frame (its origin is the contact point; moments are taken about it).
+    pub frame: FrameRef,
+    /// Point (3 rows) or surface (6 rows).
+    pub kind: ContactKind,
+    /// The row directions in world axes, one unit vector per row of the force (the same
+    /// directions for the moment rows of a surface), orthonormal. Default: the world axes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub directions: Option<[[f64; 3]; 3]>,
+    /// Shortcut for `directions`: the first row along this normal (towards the robot), the
+    /// other two tangent to it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal: Option<[f64; 3]>,
+    /// The force-controlled rows and their targets (N, or N·m for moment rows); the other
+    /// rows support.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub force_control: Vec<ForceRow>,
+}
+
+/// A force-controlled row and its target.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceRow {
+    /// Row index within the contact (0..3 force, 3..6 moment).
+    pub row: usize,
+    /// Target force on the robot along the row direction (N or N·m).
+    pub target: f64,
+}
+
+/// One motion task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TaskConfig {
+    /// Unique name.
+    pub name: String,
+    /// What the task controls.
+    #[serde(flatten)]
+    pub kind: TaskKind,
+    /// Proportional gain `Kp` (1/s²).
+    pub kp: f64,
+    /// Derivative gain `Kd` (1/s); default `2·√Kp` (critical damping).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kd: Option<f64>,
+}
+
+/// The quantity a task controls: `ẍ* = ẍ_ref + Kd·(ẋ_ref − ẋ) + Kp·(x_ref − x)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TaskKind {
+    /// The centre of mass along a subset of the world axes.
+    Com {
+        /// The controlled axes, e.g. `"xy"` or `"xyz"`.
+        axes: String,
+        /// Target position (m); default: where the COM is when the stack is applied.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        target: Option<[f64; 3]>,
+    },
+    /// The position and orientation of a frame, any subset of the 6 rows
+    /// (`x y z` position, `rx ry rz` orientation, world axes).
+    Frame {
+        /// The frame.
+        frame: FrameRef,
+        /// The controlled rows, e.g. `"xyz"` or `"xyz rx ry rz"`.
+        rows: String,
+        /// Target position (m); default: the frame's position when the stack is applied.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        position: Option<[f64; 3]>,
+        /// Target orientation as roll-pitch-yaw (rad); default: its orientation when applied.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        rpy: Option<[f64; 3]>,
+    },
+    /// The joint posture: the joints only, or all `nv` (with the base pose).
+    Posture {
+        /// Control the joints only (`n` rows) instead of all `nv`.
+        #[serde(default)]
+        joints_only: bool,
+        /// Target joint positions (n values, rad); default: the posture when applied.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        target: Option<Vec<f64>>,
+    },
+}
+
+/// How the torques are computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlMode {
+    /// The paper's partial force control: supporting rows projected out, force-controlled rows
+    /// regulated.
+    #[default]
+    PartialForce,
+    /// The baseline of Righetti et al.: every row supporting, no force control.
+    Righetti,
+}
+
+/// How contacts change at run time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TransitionMode {
+    /// Ramp the controlled force (the paper's smooth transitions).
+    #[default]
+    Smooth,
+    /// The hard switch: contacts added or removed in one step, whatever the duration asked.
+    Hard,
+}
+
+/// Numerical settings and safety limits of the controller.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSettings {
+    /// Partial force control, or the Righetti baseline.
+    pub mode: ControlMode,
+    /// Smooth transitions, or the hard-switch baseline.
+    pub transitions: TransitionMode,
+    /// Relative singular-value tolerance of the pseudo-inverses: `σ ≤ rtol·σ_max` is zero.
+    pub pinv_rtol: f64,
+    /// `K_d` (1/s) of the constraint level `J_c q̈ = −J̇_c q̇ − K_d J_c q̇` (0: the paper's law).
+    pub constraint_damping: f64,
+    /// Measured normal force (N) above which a contact being made counts as touching.
+    pub contact_threshold: f64,
+    /// Largest force-target magnitude a client may ask (N; N·m for moment rows).
+    pub max_force: f64,
+    /// Largest gain a client may set (`Kp`, 1/s²; `Kd` is bounded by `2·√max_kp`).
+    pub max_kp: f64,
+    /// Largest torque magnitude per joint (N·m); torques are clipped to it and the clipping is
+    /// reported. Default: no limit beyond the URDF's effort limits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_torque: Option<f64>,
+    /// Also clip torques to the URDF's effort limits.
+    pub clip_to_effort_limits: bool,
+    /// Largest distance (m) a COM target may be from the current COM.
+    pub max_com_step: f64,
+    /// Gains of the pose-holding task added when a contact is removed.
+    pub hold_kp: f64,
+}
+
+impl Default for ControllerSettings {
+    fn default() -> Self {
+        Self {
+            mode: ControlMode::PartialForce,
+            transitions: TransitionMode::Smooth,
+            pinv_rtol: 1e-10,
+            constraint_damping: 0.0,
+            contact_threshold: 2.0,
+            max_force: 500.0,
+            max_kp: 1e4,
+            max_torque: None,
+            clip_to_effort_limits: true,
+            max_com_step: 0.3,
+            hold_kp: 400.0,
+        }
+    }
+}
+
+/// One run-time change of the stack. Every ramp is minimum-jerk over `duration` seconds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "op", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ConfigChange {
+    /// Ramp a force-controlled row's target to `target` (a supporting row becomes
+    /// force-controlled, starting from its measured force).
+    SetForce {
+        /// Contact name.
+        contact: String,
+        /// Row within the contact.
+        row: usize,
+        /// New target, N (N·m for moment rows).
+        target: f64,
+        /// Ramp time, s.
+        duration: f64,
+    },
+    /// Turn a force-controlled row back into a supporting row.
+    SupportRow {
+        /// Contact name.
+        contact: String,
+        /// Row within the contact.
+        row: usize,
+    },
+    /// Ramp the COM task's target to `target` over `duration`.
+    SetCom {
+        /// The COM task (default: the first COM task).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        task: Option<String>,
+        /// New target, m (only the task's axes are used).
+        target: [f64; 3],
+        /// Ramp time, s.
+        duration: f64,
+    },
+    /// Ramp a frame task's target position (and orientation).
+    SetFrame {
+        /// Task name.
+        task: String,
+        /// New position, m.
+        position: [f64; 3],
+        /// New orientation (roll-pitch-yaw, rad); default: unchanged.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        rpy: Option<[f64; 3]>,
+        /// Ramp time, s.
+        duration: f64,
+    },
+    /// Ramp a posture task's target.
+    SetPosture {
+        /// Task name.
+        task: String,
+        /// New joint targets (n), rad.
+        target: Vec<f64>,
+        /// Ramp time, s.
+        duration: f64,
+    },
+    /// Ramp a task's gains.
+    SetGains {
+        /// Task name.
+        task: String,
+        /// New `Kp`.
+        kp: f64,
+        /// New `Kd` (default `2·√Kp`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        kd: Option<f64>,
+        /// Ramp time, s.
+        duration: f64,
+    },
+    /// Make a contact: once its measured normal force (row 0) exceeds the threshold, add it
+    /// with every row force-controlled from the measured force, ramp to the targets of
+    /// `contact.force_control` (0 for the other rows) over `duration`, then turn the rows
+    /// without a target into supporting rows. `release_task` (an approach task) is removed
+    /// when contact is made.
+    AddContact {
+        /// The contact to make.
+        contact: ContactConfig,
+        /// Ramp time after touching, s.
+        duration: f64,
+        /// A task to remove once touching (the approach).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        release_task: Option<String>,
+        /// Add it at once, without waiting for a measured force.
+        #[serde(default)]
+        immediate: bool,
+    },
+    /// Break a contact: every row becomes force-controlled from its measured force, ramps to
+    /// zero over `duration`, then the contact is removed and a task holds the frame's pose.
+    RemoveContact {
+        /// Contact name.
+        contact: String,
+        /// Ramp time, s.
+        duration: f64,
+    },
+    /// Remove a motion task.
+    RemoveTask {
+        /// Task name.
+        task: String,
+    },
+    /// Append a motion task (lowest priority unless `priority` is given: 0 is the highest).
+    AddTask {
+        /// The task.
+        task: TaskConfig,
+        /// Its place in the priority order.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        priority: Option<usize>,
+    },
+    /// Replace the whole stack.
+    SetStack {
+        /// The new stack.
+        stack: StackConfig,
+    },
+}

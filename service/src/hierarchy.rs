@@ -1,0 +1,109 @@
+//! The strict priority hierarchy of eq. (2), in null-space-basis form.
+//!
+//! Eq. (2) computes, from the lowest priority `i = N` (the constraints `J_c`) up to `i = 1`,
+//! `q̈ᵢ = q̈ᵢ₊₁ + (Jᵢ N_p(i))⁺ (ẍᵢ* − J̇ᵢq̇ − Jᵢ q̈ᵢ₊₁)` with the projectors
+//! `N_p(i) = N_p(i+1) − (Jᵢ₊₁N_p(i+1))⁺ Jᵢ₊₁N_p(i+1)`, `N_p(N) = I`. Each `N_p` is the orthogonal
+//! projector onto what the levels above leave free, so `N_p = Z Zᵀ` for an orthonormal basis `Z`
+//! (nv × r), and `(J N_p)⁺ = Z (J Z)⁺` exactly. Working with `Z` is cheaper (`J Z` is
+//! m × r with r shrinking level by level) and keeps every projector exactly orthogonal:
+//!
+//! ```text
+//! Z ← I;  q̈ ← 0
+//! for each level (J, ẍ* − J̇q̇), constraints first:
+//!     A = J Z;  q̈ ← q̈ + Z A⁺ (ẍ* − J̇q̇ − J q̈);  Z ← Z · null(A)
+//! ```
+//!
+//! (The paper numbers the levels from the bottom; here they are pushed from the top.)
+
+use nalgebra::{DMatrix, DMatrixView, DVector};
+use pfc_dynamics::linalg::{JacobiSvd, LinalgError, Tolerance};
+
+/// Workspace of the hierarchy for one robot (allocated once).
+#[derive(Debug, Clone)]
+pub struct Hierarchy {
+    nv: usize,
+    svd: JacobiSvd,
+    z: DMatrix<f64>,
+    zw: DMatrix<f64>,
+    a: DMatrix<f64>,
+    e: DVector<f64>,
+    x: DVector<f64>,
+    free: usize,
+}
+
+/// What one level achieved.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LevelReport {
+    /// Rank of `J Z`: the DoFs this level used.
+    pub rank: usize,
+    /// DoFs left to the levels below.
+    pub free: usize,
+}
+
+impl Hierarchy {
+    /// A workspace for `nv` velocities and levels of up to `max_rows` rows.
+    pub fn new(nv: usize, max_rows: usize, tolerance: Tolerance) -> Self {
+        Self {
+            nv,
+            svd: JacobiSvd::new(max_rows.max(nv), nv).with_tolerance(tolerance),
+            z: DMatrix::identity(nv, nv),
+            zw: DMatrix::zeros(nv, nv),
+            a: DMatrix::zeros(max_rows.max(nv), nv),
+            e: DVector::zeros(max_rows.max(nv)),
+            x: DVector::zeros(nv),
+            free: nv,
+        }
+    }
+
+    /// Changes the pseudo-inverse tolerance.
+    pub fn set_tolerance(&mut self, tolerance: Tolerance) {
+        self.svd.set_tolerance(tolerance);
+    }
+
+    /// Starts a new hierarchy: `Z = I`, `q̈ = 0`.
+    pub fn reset(&mut self, qdd: &mut DVector<f64>) {
+        self.z.fill_with_identity();
+        self.free = self.nv;
+        qdd.fill(0.0);
+    }
+
+    /// DoFs not yet used by the levels pushed so far.
+    pub fn free(&self) -> usize {
+        self.free
+    }
+
+    /// Pushes the next level (below every level pushed before): `J q̈ = rhs` with `J` m × nv
+    /// and `rhs` the first m entries of `rhs`, solved in the least-squares sense within what
+    /// the higher levels leave free. Updates `q̈` and the free basis.
+    pub fn push(
+        &mut self,
+        j: &DMatrixView<f64>,
+        rhs: &[f64],
+        qdd: &mut DVector<f64>,
+    ) -> Result<LevelReport, LinalgError> {
+        let (m, r) = (j.nrows(), self.free);
+        if m == 0 || r == 0 {
+            return Ok(LevelReport { rank: 0, free: r });
+        }
+        let z = self.z.columns(0, r);
+        let mut a = self.a.view_mut((0, 0), (m, r));
+        a.gemm(1.0, j, &z, 0.0);
+        let mut e = self.e.rows_mut(0, m);
+        e.copy_from_slice(&rhs[..m]);
+        e.gemv(-1.0, j, qdd, 1.0);
+        self.svd.compute(&self.a.view((0, 0), (m, r)))?;
+        let mut x = self.x.rows_mut(0, r);
+        self.svd.solve_min_norm(&self.e.rows(0, m), &mut x)?;
+        qdd.gemv(1.0, &self.z.columns(0, r), &self.x.rows(0, r), 1.0);
+        let rank = self.svd.rank();
+        let left = r - rank;
+        if left > 0 {
+            let w = self.svd.null_space();
+            let mut zw = self.zw.columns_mut(0, left);
+            zw.gemm(1.0, &self.z.columns(0, r), &w, 0.0);
+            std::mem::swap(&mut self.z, &mut self.zw);
+        }
+        self.free = left;
+        Ok(LevelReport { rank, free: left })
+    }
+}

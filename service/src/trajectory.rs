@@ -1,0 +1,172 @@
+//! Minimum-jerk ramps: the smooth reference of every target a client changes.
+//!
+//! A ramp from `x₀` to `x₁` over `T` seconds starting at `t₀` follows
+//! `x(t) = x₀ + (x₁ − x₀)·s(τ)`, `τ = (t − t₀)/T ∈ [0, 1]`, `s = 10τ³ − 15τ⁴ + 6τ⁵`, whose
+//! velocity and acceleration are zero at both ends, so a new target never makes the reference
+//! (or its derivatives fed forward) jump. `T = 0` is a step.
+
+/// Position, velocity and acceleration of a reference at one instant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sample {
+    /// Value.
+    pub x: f64,
+    /// First time derivative.
+    pub dx: f64,
+    /// Second time derivative.
+    pub ddx: f64,
+}
+
+/// A scalar minimum-jerk ramp.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MinJerk {
+    /// Start value.
+    pub from: f64,
+    /// End value.
+    pub to: f64,
+    /// Start time, s.
+    pub t0: f64,
+    /// Duration, s (0: a step).
+    pub duration: f64,
+}
+
+impl MinJerk {
+    /// A reference that holds `x` forever.
+    pub fn hold(x: f64) -> Self {
+        Self {
+            from: x,
+            to: x,
+            t0: 0.0,
+            duration: 0.0,
+        }
+    }
+
+    /// A ramp from `from` at `t0` to `to` at `t0 + duration`.
+    pub fn new(from: f64, to: f64, t0: f64, duration: f64) -> Self {
+        Self {
+            from,
+            to,
+            t0,
+            duration: duration.max(0.0),
+        }
+    }
+
+    /// A new ramp starting from this one's value at `t` (continuous in value; the velocity
+    /// restarts from zero, as a minimum-jerk ramp does).
+    pub fn retarget(&self, t: f64, to: f64, duration: f64) -> Self {
+        Self::new(self.sample(t).x, to, t, duration)
+    }
+
+    /// The reference at time `t`.
+    pub fn sample(&self, t: f64) -> Sample {
+        if self.duration <= 0.0 || t >= self.t0 + self.duration {
+            return Sample {
+                x: if t >= self.t0 { self.to } else { self.from },
+                dx: 0.0,
+                ddx: 0.0,
+            };
+        }
+        if t <= self.t0 {
+            return Sample {
+                x: self.from,
+                dx: 0.0,
+                ddx: 0.0,
+            };
+        }
+        let d = self.to - self.from;
+        let tt = self.duration;
+        let s = (t - self.t0) / tt;
+        let (s2, s3) = (s * s, s * s * s);
+        let pos = 10.0 * s3 - 15.0 * s3 * s + 6.0 * s3 * s2;
+        let vel = (30.0 * s2 - 60.0 * s3 + 30.0 * s2 * s2) / tt;
+        let acc = (60.0 * s - 180.0 * s2 + 120.0 * s3) / (tt * tt);
+        Sample {
+            x: self.from + d * pos,
+            dx: d * vel,
+            ddx: d * acc,
+        }
+    }
+
+    /// Whether the ramp has reached its end at `t`.
+    pub fn done(&self, t: f64) -> bool {
+        t >= self.t0 + self.duration
+    }
+}
+
+/// A 3-vector minimum-jerk ramp (a COM or a frame position target).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MinJerk3 {
+    /// One ramp per axis, sharing start time and duration.
+    pub axes: [MinJerk; 3],
+}
+
+impl MinJerk3 {
+    /// A reference that holds `x` forever.
+    pub fn hold(x: [f64; 3]) -> Self {
+        Self {
+            axes: x.map(MinJerk::hold),
+        }
+    }
+
+    /// A new ramp from this one's value at `t` to `to` over `duration`.
+    pub fn retarget(&self, t: f64, to: [f64; 3], duration: f64) -> Self {
+        Self {
+            axes: [0, 1, 2].map(|k| self.axes[k].retarget(t, to[k], duration)),
+        }
+    }
+
+    /// The reference at `t`, per axis.
+    pub fn sample(&self, t: f64) -> [Sample; 3] {
+        self.axes.map(|a| a.sample(t))
+    }
+
+    /// The final value.
+    pub fn target(&self) -> [f64; 3] {
+        self.axes.map(|a| a.to)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn min_jerk_starts_and_ends_at_rest_and_derivatives_are_consistent() {
+        let r = MinJerk::new(2.0, 5.0, 1.0, 2.0);
+        assert_eq!(
+            r.sample(0.5),
+            Sample {
+                x: 2.0,
+                dx: 0.0,
+                ddx: 0.0
+            }
+        );
+        assert_eq!(
+            r.sample(3.5),
+            Sample {
+                x: 5.0,
+                dx: 0.0,
+                ddx: 0.0
+            }
+        );
+        let mid = r.sample(2.0);
+        assert!((mid.x - 3.5).abs() < 1e-12);
+        // Peak velocity of a minimum-jerk ramp: 1.875·Δx/T.
+        assert!((mid.dx - 1.875 * 3.0 / 2.0).abs() < 1e-12);
+        let h = 1e-6;
+        for t in [1.3, 1.9, 2.6] {
+            let (a, b) = (r.sample(t - h), r.sample(t + h));
+            assert!(((b.x - a.x) / (2.0 * h) - r.sample(t).dx).abs() < 1e-6);
+            assert!(((b.dx - a.dx) / (2.0 * h) - r.sample(t).ddx).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn retargeting_keeps_the_value_continuous() {
+        let r = MinJerk::new(0.0, 10.0, 0.0, 1.0);
+        let x = r.sample(0.4).x;
+        let r2 = r.retarget(0.4, -3.0, 0.5);
+        assert_eq!(r2.sample(0.4).x, x);
+        assert_eq!(r2.sample(0.9).x, -3.0);
+        assert_eq!(MinJerk::new(1.0, 4.0, 2.0, 0.0).sample(2.0).x, 4.0);
+    }
+}
