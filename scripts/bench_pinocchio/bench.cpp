@@ -133,6 +133,9 @@ int main(int argc, char** argv) {
 
   std::printf("{\"robot\": \"%s\", \"nq\": %d, \"nv\": %d, \"frame\": \"%s\", \"states\": %d, \"batches\": %d,\n",
               urdf.c_str(), model.nq, model.nv, frame.c_str(), n, batches);
+  // integrity check against Python: |g(neutral)| (pinocchio.computeGeneralizedGravity)
+  const double g_neutral = pinocchio::computeGeneralizedGravity(model, data, pinocchio::neutral(model)).norm();
+  std::printf(" \"check_g_neutral_norm\": %.12g,\n", g_neutral);
   std::printf(" \"statistic\": \"median over batches of the mean time per call\", \"unit\": \"us\",\n");
   std::printf(" \"us_per_call\": {");
   for (size_t k = 0; k < rows.size(); ++k)

@@ -1,0 +1,185 @@
+#!/usr/bin/env python3
+"""Checks `pfc dynamics` against Pinocchio on any URDF (free-flyer root), to 1e-9.
+
+    python3 scripts/check_pfc_dynamics.py URDF [--states N] [--frames a,b] [--seed S] [--dry-run]
+
+Draws N random states (as scripts/pinocchio_reference.py does: joints uniform in +/-1.5 rad,
+prismatic +/-0.3 m, random base pose, v and a standard normal, tau 10 x standard normal), writes
+them as `{"states": [{"q", "v", "a", "tau"}]}` in pfc's convention (q = [p, quaternion x y z w,
+joints], one angle per continuous joint; v with the base twist in the base's local frame; joints
+in Pinocchio's order), runs
+
+    $PFC_BIN dynamics --robot URDF --input STATES.json --frames a,b
+
+(PFC_BIN defaults to target/release/pfc), reads its JSON from stdout:
+
+    {"nq", "nv", "joint_names", "frames",
+     "results": [{"rnea", "h", "g", "mass_matrix", "aba", "com", "com_jacobian", "com_drift",
+                  "frames": {name: {"translation", "rotation", "jacobian", "classical_acceleration"}}}]}
+
+(same meanings as in dynamics/tests/fixtures/README.md: "jacobian" LOCAL_WORLD_ALIGNED 6 x nv with
+the linear rows first, "classical_acceleration" the linear classical acceleration at a = 0, i.e.
+J_dot q_dot), and compares every number with Pinocchio's: |pfc - pin| <= tol * max(1, |pin|)
+(relative, absolute below 1). Prints a report; exits 1 on any mismatch, 2 if pfc fails to run.
+
+--dry-run only draws the states and computes Pinocchio's reference (no pfc needed), writing both
+into --out-dir (default: a fresh temporary directory) and printing the command it would run.
+
+Frames: --frames, or by default the root link and up to 6 link frames whose names contain "sole",
+"hand" or "wrist" (shortest names first).
+
+A public humanoid to try besides the repository's models (`pip install example-robot-data`, 6.0.0
+checked; Pinocchio 4.1 loads them with a free-flyer):
+  SITE=$(python3 -c 'import site; print(site.getsitepackages()[0])')/cmeel.prefix/share/example-robot-data/robots
+  $SITE/talos_data/robots/talos_reduced.urdf     32 joints, 90.3 kg, frames left_sole_link, right_sole_link
+  $SITE/icub_description/robots/icub_reduced.urdf  29 joints (11 unaligned axes), frames l_sole, r_sole
+  $SITE/romeo_description/urdf/romeo_small.urdf  31 joints, frames l_sole, r_sole
+e.g. python3 scripts/check_pfc_dynamics.py $SITE/talos_data/robots/talos_reduced.urdf \\
+         --frames left_sole_link,right_sole_link
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import pinocchio_reference as ref  # noqa: E402
+
+FIELDS = ["rnea", "h", "g", "mass_matrix", "aba", "com", "com_jacobian", "com_drift"]
+FRAME_FIELDS = ["translation", "rotation", "jacobian", "classical_acceleration"]
+
+
+def default_frames(robot):
+    names = robot.frame_names()
+    picked = [n for n in names if any(k in n for k in ("sole", "hand", "wrist"))]
+    # prefer frames of links (BODY) over the fixed joints leading to them
+    bodies = {f.name for f in robot.model.frames if f.type == ref.pin.FrameType.BODY}
+    picked = sorted((n for n in picked if n in bodies), key=len)[:6] or [n for n in names if n in bodies][-3:]
+    root = robot.model.frames[robot.model.getFrameId("root_joint") + 1].name  # root link's BODY frame
+    return [root] + [n for n in picked if n != root]
+
+
+class Report:
+    def __init__(self, tol):
+        self.tol = tol
+        self.worst = {}  # field -> (scaled error, state index)
+        self.problems = []
+
+    def compare(self, field, state, got, want):
+        want = np.asarray(want, float)
+        try:
+            got = np.asarray(got, float)
+        except (TypeError, ValueError):
+            self.problems.append(f"state {state}: {field} is not numeric")
+            return
+        if got.shape != want.shape:
+            self.problems.append(f"state {state}: {field} has shape {got.shape}, expected {want.shape}")
+            return
+        err = float(np.max(np.abs(got - want) / np.maximum(1.0, np.abs(want)), initial=0.0))
+        if not np.all(np.isfinite(got)):
+            err = float("inf")
+        if field not in self.worst or err > self.worst[field][0]:
+            self.worst[field] = (err, state)
+
+    def failed(self):
+        return bool(self.problems) or any(e > self.tol for e, _ in self.worst.values())
+
+    def print(self):
+        for p in self.problems[:20]:
+            print("FAIL", p)
+        if len(self.problems) > 20:
+            print(f"... and {len(self.problems) - 20} more problems")
+        for field, (err, st) in self.worst.items():
+            print(f"{'ok  ' if err <= self.tol else 'FAIL'} {field:<45} max scaled error {err:.2e} (state {st})")
+
+
+def main():
+    ap = argparse.ArgumentParser(description="Check `pfc dynamics` against Pinocchio.")
+    ap.add_argument("urdf")
+    ap.add_argument("--states", type=int, default=20, help="number of random states (default 20)")
+    ap.add_argument("--frames", help="comma-separated frame names (default: soles, hands, root link)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--tol", type=float, default=1e-9)
+    ap.add_argument("--dry-run", action="store_true", help="only generate the states and Pinocchio's reference")
+    ap.add_argument("--out-dir", help="where to write states.json and reference.json (default: a temp dir)")
+    args = ap.parse_args()
+
+    robot = ref.Robot(args.urdf)
+    frames = args.frames.split(",") if args.frames else default_frames(robot)
+    for name in frames:
+        robot.frame_id(name)
+    states = ref.random_states(robot, args.states, args.seed)
+    inputs = {"states": [{k: ref._vec(st[k]) for k in ("q", "v", "a", "tau")} for st in states]}
+    want = [ref.reference(robot, st, frames, full=False) for st in states]
+
+    out_dir = args.out_dir or tempfile.mkdtemp(prefix="pfc_check_")
+    os.makedirs(out_dir, exist_ok=True)
+    states_path = os.path.join(out_dir, "states.json")
+    with open(states_path, "w") as fh:
+        json.dump(inputs, fh)
+    with open(os.path.join(out_dir, "reference.json"), "w") as fh:
+        json.dump({"nq": robot.nq, "nv": robot.nv, "joint_names": robot.joint_names, "frames": frames,
+                   "results": want}, fh)
+
+    pfc = os.environ.get("PFC_BIN", "target/release/pfc")
+    cmd = [pfc, "dynamics", "--robot", args.urdf, "--input", states_path, "--frames", ",".join(frames)]
+    print(f"{args.urdf}: nq {robot.nq} nv {robot.nv}, {len(robot.joint_names)} joints, "
+          f"{args.states} states, frames {','.join(frames)}")
+    print(f"states and Pinocchio reference in {out_dir}")
+    if args.dry_run:
+        print("dry run; would run: " + " ".join(cmd))
+        return 0
+
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    except OSError as e:
+        print(f"FAIL cannot run {pfc}: {e}")
+        return 2
+    if proc.returncode != 0:
+        print(f"FAIL {' '.join(cmd)} exited with {proc.returncode}:\n{proc.stderr}")
+        return 2
+    try:
+        got = json.loads(proc.stdout)
+    except json.JSONDecodeError as e:
+        print(f"FAIL pfc's output is not JSON: {e}")
+        return 2
+
+    rep = Report(args.tol)
+    for key, value in (("nq", robot.nq), ("nv", robot.nv), ("joint_names", robot.joint_names), ("frames", frames)):
+        if got.get(key) != value:
+            rep.problems.append(f"{key}: pfc {got.get(key)!r}, Pinocchio {value!r}")
+    results = got.get("results", [])
+    if len(results) != len(want):
+        rep.problems.append(f"{len(results)} results for {len(want)} states")
+    for i, (g, w) in enumerate(zip(results, want)):
+        for field in FIELDS:
+            if field not in g:
+                rep.problems.append(f"state {i}: {field} missing")
+                continue
+            rep.compare(field, i, g[field], w[field])
+        for name in frames:
+            gf = g.get("frames", {}).get(name)
+            if gf is None:
+                rep.problems.append(f"state {i}: frame {name} missing")
+                continue
+            for field in FRAME_FIELDS:
+                if field not in gf:
+                    rep.problems.append(f"state {i}: frame {name}: {field} missing")
+                    continue
+                rep.compare(f"frames.{name}.{field}", i, gf[field], w["frames"][name][field])
+    rep.print()
+    if rep.failed():
+        print(f"FAIL: pfc dynamics differs from Pinocchio {ref.pin.__version__} (tolerance {args.tol:g})")
+        return 1
+    print(f"PASS: pfc dynamics matches Pinocchio {ref.pin.__version__} within {args.tol:g} "
+          f"on {len(want)} states")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
