@@ -30,6 +30,7 @@ mod configuration;
 mod crba;
 mod data;
 mod error;
+mod frame_point;
 mod frames;
 mod joint;
 mod kinematics;
@@ -46,6 +47,7 @@ pub use configuration::{difference, integrate, normalize};
 pub use crba::crba;
 pub use data::Data;
 pub use error::ModelError;
+pub use frame_point::FramePoint;
 pub use frames::{
     compute_joint_jacobians, frame_acceleration, frame_classical_acceleration, frame_jacobian,
     frame_velocity, kinematics_for_control, update_frame_placement, update_frame_placements,

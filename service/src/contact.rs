@@ -67,7 +67,7 @@ impl Contact {
                 why: "empty name".into(),
             });
         }
-        let point = FramePoint::resolve(model, &c.frame)?;
+        let point = crate::frame_point::resolve(model, &c.frame)?;
         let directions = directions(c)?;
         let mut rows = [RowMode::Supporting; 6];
         for fr in &c.force_control {

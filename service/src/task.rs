@@ -201,7 +201,7 @@ impl Task {
                 position,
                 rpy,
             } => {
-                let point = FramePoint::resolve(model, frame)?;
+                let point = crate::frame_point::resolve(model, frame)?;
                 let rows = parse_rows(&c.name, rows)?;
                 let pose = point.placement(model, data);
                 let p = match position {

@@ -1,3 +1,17 @@
-//! A compliant-contact simulator for floating-base robots: ABA forward dynamics, spring-damper
-//! contacts with Coulomb friction against planes, simulated sensors.
+//! A compliant-contact simulator for floating-base robots, and the paper's scenarios.
+//!
+//! - [`Simulator`]: forward dynamics with spring-damper contacts (the paper's 2e5 N/m and
+//!   1e3 N·s/m) and Coulomb friction against planes, implicit in the contact terms, torques
+//!   held between control updates, force/torque sensors per contact group.
+//! - [`scenario`]: the scenario file format (robot, environment, initial state, controller
+//!   stack, timed events, pass thresholds) and the shipped `wall` and `switch` scenarios.
+//! - [`runner`]: the closed loop with the controller in one process, and its summary.
 #![warn(missing_docs)]
+
+pub mod contact;
+mod error;
+mod simulator;
+
+pub use contact::{ContactParams, ContactPoint, PairState, Plane, SensorGroup};
+pub use error::SimError;
+pub use simulator::{Simulator, DEFAULT_DT};
