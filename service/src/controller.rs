@@ -38,6 +38,9 @@ pub struct RowInfo {
     pub force: f64,
     /// The measured force along the row, when the contact's wrench was given.
     pub measured: Option<f64>,
+    /// A force-controlled row whose target is held: its ramp has ended and its contact is
+    /// not being made or broken (what the force RMSE is measured over).
+    pub held: bool,
 }
 
 /// The result of one control step. Buffers are reused from step to step.
@@ -347,10 +350,15 @@ impl Controller {
                         .ok_or_else(|| ControlError::UnknownTask("(a COM task)".into()))?,
                 };
                 let com = self.data.com;
-                let step = ((target[0] - com.x).powi(2)
-                    + (target[1] - com.y).powi(2)
-                    + (target[2] - com.z).powi(2))
-                .sqrt();
+                let axes = match &self.tasks[ti].spec {
+                    TaskSpec::Com { axes, .. } => *axes,
+                    _ => [true; 3],
+                };
+                let step = (0..3)
+                    .filter(|&k| axes[k])
+                    .map(|k| (target[k] - com[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
                 if step > self.settings.max_com_step {
                     return Err(ControlError::AboveLimit {
                         what: "COM target distance (m)".into(),
@@ -593,6 +601,14 @@ impl Controller {
         let result = f(self).and_then(|()| self.check_support());
         if result.is_err() {
             (self.settings, self.contacts, self.pending, self.tasks) = saved;
+            // The clones are only as large as their contents: give back the room a step may
+            // use (a contact made, a pose-holding task added), so that it never allocates.
+            self.contacts
+                .reserve(MAX_CONTACTS.saturating_sub(self.contacts.len()));
+            self.pending
+                .reserve(MAX_CONTACTS.saturating_sub(self.pending.len()));
+            self.tasks
+                .reserve(MAX_TASKS.saturating_sub(self.tasks.len()));
         }
         result
     }
@@ -754,11 +770,12 @@ impl Controller {
                 support,
             }
         };
-        let hold = contact.hold_task_name.clone();
+        // The approach and pose-holding tasks go (compared in place: a step does not allocate).
+        self.tasks.retain(|task| {
+            task.name != contact.hold_task_name && Some(&task.name) != p.release_task.as_ref()
+        });
         self.measured[ci] = measured;
         self.contacts.push(contact);
-        self.tasks
-            .retain(|task| task.name != hold && Some(&task.name) != p.release_task.as_ref());
     }
 
     // ----------------------------------------------------------------------------------------
@@ -857,6 +874,7 @@ impl Controller {
                             self.b[c] -= f * self.j_c[(row, c)];
                         }
                         self.out.f_f_star.push(f);
+                        let held = target.done(t) && contact.phase == Phase::Active;
                         self.out.rows.push(RowInfo {
                             contact: ci,
                             row: k,
@@ -864,6 +882,7 @@ impl Controller {
                             direction: d.into(),
                             force: f,
                             measured,
+                            held,
                         });
                     }
                     _ => {
@@ -878,6 +897,7 @@ impl Controller {
                             direction: d.into(),
                             force: 0.0,
                             measured,
+                            held: false,
                         });
                     }
                 }
@@ -964,7 +984,7 @@ impl Controller {
             contact.fill_jacobian(&self.jac, &mut self.j_c, r0);
             contact.fill_drift(&self.model, &self.data, &mut self.c_rhs, r0);
             for k in 0..contact.nrows() {
-                let jv = self.j_c.row(r0 + k).dot(&self.v.transpose());
+                let jv = self.j_c.row(r0 + k).tr_dot(&self.v);
                 self.c_rhs[r0 + k] = -self.c_rhs[r0 + k] - kd * jv;
             }
             r0 += contact.nrows();

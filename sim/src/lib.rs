@@ -10,6 +10,8 @@
 
 pub mod contact;
 mod error;
+pub mod runner;
+pub mod scenario;
 mod simulator;
 
 pub use contact::{ContactParams, ContactPoint, PairState, Plane, SensorGroup};

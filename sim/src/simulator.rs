@@ -220,6 +220,7 @@ impl Simulator {
         pfc_dynamics::normalize(&self.model, &mut self.q);
         self.v.copy_from(v);
         self.t = t;
+        pfc_dynamics::forward_kinematics(&self.model, &mut self.data, &self.q);
         for p in &mut self.pairs {
             *p = PairState::default();
         }
@@ -520,6 +521,11 @@ impl Simulator {
             }
         }
         [f.x, f.y, f.z, m.x, m.y, m.z]
+    }
+
+    /// World position of a point of the robot, from the kinematics of the last step.
+    pub fn point_position(&self, p: &pfc_dynamics::FramePoint) -> Vector3<f64> {
+        p.placement(&self.model, &self.data).translation
     }
 
     /// Total mechanical energy (kinetic + gravitational potential), J. Needs a step or

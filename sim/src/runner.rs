@@ -1,0 +1,410 @@
+//! The closed loop in one process: the simulator and the controller, and the run's summary.
+
+use std::io::Write;
+use std::time::Instant;
+
+use nalgebra::Vector3;
+use pfc_proto::ContactWrench;
+use pfc_service::Controller;
+use serde::Serialize;
+
+use crate::error::SimError;
+use crate::scenario::Scenario;
+use crate::simulator::Simulator;
+
+/// Percentiles of the controller's step time, µs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StepTimes {
+    /// Median.
+    pub p50: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+/// The summary of a run (the JSON `--json` writes).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Control rate, Hz.
+    pub control_hz: f64,
+    /// Integration step, s.
+    pub sim_dt_s: f64,
+    /// Control steps run.
+    pub steps: usize,
+    /// RMS error of the force-controlled rows' measured force against `f_f*`, while a target
+    /// is held after its ramp, N.
+    pub force_rmse_n: f64,
+    /// Samples in the force RMSE.
+    pub force_samples: usize,
+    /// RMS error of the COM task (its axes), mm.
+    pub com_rmse_mm: f64,
+    /// Largest change of a sensor's measured normal force between two control steps, N.
+    pub max_force_jump_n: f64,
+    /// Largest change of a joint torque between two control steps, N·m.
+    pub max_torque_jump_nm: f64,
+    /// Smallest force on a sole corner while its foot supports, N.
+    pub min_corner_force_n: f64,
+    /// Largest horizontal drift of a supporting foot's sensor frame, mm.
+    pub max_foot_slip_mm: f64,
+    /// Control steps that failed to give a finite torque (the previous torque was held).
+    pub non_finite_torques: usize,
+    /// Controller step time, µs.
+    pub controller_step_us: StepTimes,
+    /// Simulator time per control period, µs (median).
+    pub sim_period_us: f64,
+    /// Simulated time over wall-clock time of the whole loop.
+    pub realtime_factor: f64,
+    /// Largest normal force of each sensor, N (for the record).
+    pub peak_normal_force_n: Vec<(String, f64)>,
+    /// Events the controller refused, with its reasons.
+    pub refused_events: Vec<String>,
+    /// Whether every threshold of the scenario holds.
+    pub passed: bool,
+    /// The thresholds that failed.
+    pub failures: Vec<String>,
+}
+
+/// Where to write the per-step time series (JSON lines), if anywhere.
+pub struct Series<'a>(pub Option<&'a mut dyn Write>);
+
+/// One record of the time series.
+#[derive(Serialize)]
+struct Record<'a> {
+    t: f64,
+    com: [f64; 3],
+    com_error: f64,
+    tau: &'a [f64],
+    rows: Vec<RowRecord<'a>>,
+    normal_forces: Vec<(&'a str, f64)>,
+    step_us: f64,
+}
+
+#[derive(Serialize)]
+struct RowRecord<'a> {
+    contact: &'a str,
+    row: usize,
+    supporting: bool,
+    target: f64,
+    measured: Option<f64>,
+}
+
+/// Runs `scenario` closed-loop and returns its summary; the per-step series goes to `series`.
+pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimError> {
+    let (mut sim, q0, v0) = scenario.build()?;
+    let model = sim.model().clone();
+    let mut ctrl = Controller::new(model.clone(), &scenario.stack, &q0, &v0, 0.0)
+        .map_err(|e| SimError::Control(e.to_string()))?;
+    let mut events: Vec<_> = scenario.events.iter().collect();
+    events.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let mut next_event = 0;
+    let period = 1.0 / scenario.control_hz;
+    let n_steps = (scenario.duration * scenario.control_hz).round() as usize;
+    let sub = scenario.steps_per_control();
+    let metrics = &scenario.metrics;
+    let com_task = match &metrics.com_task {
+        Some(name) => ctrl.tasks().iter().position(|t| &t.name == name),
+        None => ctrl
+            .tasks()
+            .iter()
+            .position(|t| matches!(t.spec, pfc_service::task::TaskSpec::Com { .. })),
+    };
+    let com_task_name = com_task.map(|i| ctrl.tasks()[i].name.clone());
+    let mut wrenches: Vec<ContactWrench> = sim
+        .groups()
+        .iter()
+        .map(|g| ContactWrench {
+            name: g.name.clone(),
+            force: [0.0; 3],
+            moment: [0.0; 3],
+        })
+        .collect();
+    let normals: Vec<Vector3<f64>> = sim
+        .groups()
+        .iter()
+        .map(|g| {
+            let n = scenario
+                .sensors
+                .iter()
+                .find(|s| s.name == g.name)
+                .map(|s| s.normal)
+                .unwrap_or([0.0, 0.0, 1.0]);
+            Vector3::from(n).normalize()
+        })
+        .collect();
+    let sole: Vec<bool> = sim
+        .groups()
+        .iter()
+        .map(|g| scenario.sensors.iter().any(|s| s.name == g.name && s.sole))
+        .collect();
+    let jump_group: Vec<bool> = sim
+        .groups()
+        .iter()
+        .map(|g| metrics.jump_sensors.is_empty() || metrics.jump_sensors.contains(&g.name))
+        .collect();
+    let foot_start: Vec<Vector3<f64>> = (0..sim.groups().len())
+        .map(|g| group_position(&sim, g))
+        .collect();
+
+    let mut s = Summary {
+        scenario: scenario.name.clone(),
+        duration_s: scenario.duration,
+        control_hz: scenario.control_hz,
+        sim_dt_s: scenario.sim_dt,
+        min_corner_force_n: f64::INFINITY,
+        peak_normal_force_n: sim.groups().iter().map(|g| (g.name.clone(), 0.0)).collect(),
+        ..Summary::default()
+    };
+    let (mut force_se, mut com_se, mut com_n) = (0.0, 0.0, 0usize);
+    let mut prev_normal: Vec<Option<f64>> = vec![None; sim.groups().len()];
+    let mut prev_tau: Option<Vec<f64>> = None;
+    let mut tau = vec![0.0; model.nv - 6];
+    let mut step_us = Vec::with_capacity(n_steps);
+    let mut sim_us = Vec::with_capacity(n_steps);
+    let mut held_since: Vec<(String, usize, f64)> = Vec::new();
+    let wall = Instant::now();
+    for k in 0..n_steps {
+        let t = k as f64 * period;
+        while next_event < events.len() && events[next_event].t <= t + 1e-9 {
+            if let Err(e) = ctrl.apply(&events[next_event].change, t) {
+                s.refused_events
+                    .push(format!("t = {:.3} s: {e}", events[next_event].t));
+            }
+            next_event += 1;
+        }
+        for (g, w) in wrenches.iter_mut().enumerate() {
+            let x = sim.wrench(g);
+            w.force = [x[0], x[1], x[2]];
+            w.moment = [x[3], x[4], x[5]];
+        }
+        let started = Instant::now();
+        let result = ctrl.step(t, sim.q(), sim.v(), &wrenches).map(|_| ());
+        let elapsed = started.elapsed().as_secs_f64() * 1e6;
+        step_us.push(elapsed);
+        let measuring = t >= metrics.settle_time;
+        match result {
+            Ok(()) => {
+                let out = ctrl.output();
+                tau.copy_from_slice(out.tau.as_slice());
+                if measuring {
+                    // Force rows held after their ramp.
+                    for info in out.rows.iter().filter(|r| !r.supporting) {
+                        let name = &ctrl.contacts()[info.contact].name;
+                        if !info.held {
+                            held_since.retain(|(n, r, _)| !(n == name && *r == info.row));
+                            continue;
+                        }
+                        let since = match held_since
+                            .iter()
+                            .find(|(n, r, _)| n == name && *r == info.row)
+                        {
+                            Some(&(_, _, since)) => since,
+                            None => {
+                                held_since.push((name.clone(), info.row, t));
+                                t
+                            }
+                        };
+                        if let (Some(m), true) = (info.measured, t >= since + metrics.force_settle)
+                        {
+                            force_se += (m - info.force).powi(2);
+                            s.force_samples += 1;
+                        }
+                    }
+                    if let Some(ti) = com_task_name
+                        .as_ref()
+                        .and_then(|n| ctrl.tasks().iter().position(|t| &t.name == n))
+                    {
+                        let e = out.task_errors[ti];
+                        com_se += e * e;
+                        com_n += 1;
+                    }
+                }
+            }
+            Err(_) => s.non_finite_torques += 1,
+        }
+        if measuring {
+            if let Some(prev) = &prev_tau {
+                let jump = prev
+                    .iter()
+                    .zip(&tau)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                s.max_torque_jump_nm = s.max_torque_jump_nm.max(jump);
+            }
+            prev_tau = Some(tau.clone());
+        }
+        sim.set_torque(&tau)?;
+        let started = Instant::now();
+        sim.advance(sub)?;
+        sim_us.push(started.elapsed().as_secs_f64() * 1e6);
+
+        // Sensor metrics after the step.
+        for g in 0..sim.groups().len() {
+            let w = sim.wrench(g);
+            let normal = normals[g].dot(&Vector3::new(w[0], w[1], w[2]));
+            s.peak_normal_force_n[g].1 = s.peak_normal_force_n[g].1.max(normal);
+            if measuring && jump_group[g] {
+                if let Some(p) = prev_normal[g] {
+                    s.max_force_jump_n = s.max_force_jump_n.max((normal - p).abs());
+                }
+            }
+            prev_normal[g] = Some(normal);
+            let supporting = ctrl.contacts().iter().any(|c| {
+                c.name == sim.groups()[g].name
+                    && c.rows
+                        .iter()
+                        .take(c.nrows())
+                        .any(|r| *r == pfc_service::contact::RowMode::Supporting)
+            });
+            if measuring && sole[g] && supporting {
+                for (i, p) in sim.points().iter().enumerate() {
+                    if p.group == g {
+                        let f: f64 = (0..sim.planes().len())
+                            .map(|j| sim.pairs()[i * sim.planes().len() + j].force.z)
+                            .sum();
+                        s.min_corner_force_n = s.min_corner_force_n.min(f);
+                    }
+                }
+                let drift = group_position(&sim, g) - foot_start[g];
+                s.max_foot_slip_mm = s
+                    .max_foot_slip_mm
+                    .max(1e3 * (drift.x.powi(2) + drift.y.powi(2)).sqrt());
+            }
+        }
+        if let Some(w) = series.0.as_deref_mut() {
+            let out = ctrl.output();
+            let data = ctrl.data();
+            let rec = Record {
+                t,
+                com: [data.com.x, data.com.y, data.com.z],
+                com_error: com_task
+                    .map(|i| out.task_errors.get(i).copied().unwrap_or(0.0))
+                    .unwrap_or(0.0),
+                tau: &tau,
+                rows: out
+                    .rows
+                    .iter()
+                    .map(|r| RowRecord {
+                        contact: &ctrl.contacts()[r.contact].name,
+                        row: r.row,
+                        supporting: r.supporting,
+                        target: r.force,
+                        measured: r.measured,
+                    })
+                    .collect(),
+                normal_forces: (0..sim.groups().len())
+                    .map(|g| {
+                        let w = sim.wrench(g);
+                        (
+                            sim.groups()[g].name.as_str(),
+                            normals[g].dot(&Vector3::new(w[0], w[1], w[2])),
+                        )
+                    })
+                    .collect(),
+                step_us: elapsed,
+            };
+            serde_json::to_writer(&mut *w, &rec).map_err(|e| SimError::Scenario(e.to_string()))?;
+            w.write_all(b"\n")
+                .map_err(|e| SimError::Scenario(e.to_string()))?;
+        }
+    }
+    let wall_s = wall.elapsed().as_secs_f64();
+    s.steps = n_steps;
+    s.force_rmse_n = if s.force_samples > 0 {
+        (force_se / s.force_samples as f64).sqrt()
+    } else {
+        0.0
+    };
+    s.com_rmse_mm = if com_n > 0 {
+        1e3 * (com_se / com_n as f64).sqrt()
+    } else {
+        0.0
+    };
+    if s.min_corner_force_n == f64::INFINITY {
+        s.min_corner_force_n = 0.0;
+    }
+    s.controller_step_us = percentiles(&mut step_us);
+    s.sim_period_us = percentiles(&mut sim_us).p50;
+    s.realtime_factor = scenario.duration / wall_s;
+    judge(scenario, &mut s);
+    Ok(s)
+}
+
+fn group_position(sim: &Simulator, g: usize) -> Vector3<f64> {
+    sim.point_position(&sim.groups()[g].reference)
+}
+
+fn percentiles(x: &mut [f64]) -> StepTimes {
+    if x.is_empty() {
+        return StepTimes::default();
+    }
+    x.sort_by(f64::total_cmp);
+    let at = |p: f64| x[((x.len() - 1) as f64 * p).round() as usize];
+    StepTimes {
+        p50: at(0.5),
+        p99: at(0.99),
+        max: x[x.len() - 1],
+    }
+}
+
+fn judge(scenario: &Scenario, s: &mut Summary) {
+    let th = &scenario.metrics.thresholds;
+    let mut fail = |ok: bool, what: String| {
+        if !ok {
+            s.failures.push(what);
+        }
+    };
+    if let Some(x) = th.force_rmse_n {
+        fail(
+            s.force_samples > 0 && s.force_rmse_n <= x,
+            format!("force RMSE {:.4} N > {x} N (or no samples)", s.force_rmse_n),
+        );
+    }
+    if let Some(x) = th.com_rmse_mm {
+        fail(
+            s.com_rmse_mm <= x,
+            format!("COM RMSE {:.4} mm > {x} mm", s.com_rmse_mm),
+        );
+    }
+    if let Some(x) = th.max_force_jump_n {
+        fail(
+            s.max_force_jump_n <= x,
+            format!("force jump {:.3} N > {x} N", s.max_force_jump_n),
+        );
+    }
+    if let Some(x) = th.min_force_jump_n {
+        fail(
+            s.max_force_jump_n >= x,
+            format!(
+                "force jump {:.3} N < {x} N (the hard switch should jump)",
+                s.max_force_jump_n
+            ),
+        );
+    }
+    if let Some(x) = th.min_corner_force_n {
+        fail(
+            s.min_corner_force_n >= x,
+            format!(
+                "a supporting sole corner carried {:.2} N < {x} N",
+                s.min_corner_force_n
+            ),
+        );
+    }
+    if let Some(x) = th.max_foot_slip_mm {
+        fail(
+            s.max_foot_slip_mm <= x,
+            format!(
+                "a supporting foot slipped {:.3} mm > {x} mm",
+                s.max_foot_slip_mm
+            ),
+        );
+    }
+    let (nf, refused) = (s.non_finite_torques, s.refused_events.len());
+    fail(nf == 0, format!("{nf} control steps failed"));
+    fail(refused == 0, format!("{refused} events refused"));
+    s.passed = s.failures.is_empty();
+}

@@ -1,0 +1,375 @@
+//! Scenario files: the robot, the environment, the initial state, the controller stack, timed
+//! events and the thresholds a run must meet (JSON).
+//!
+//! The shipped scenarios (`wall`, `switch`, `switch_hard`) are in `sim/scenarios/` and built
+//! in; [`Scenario::load`] takes one of those names or a file path.
+
+use std::collections::BTreeMap;
+
+use nalgebra::{DVector, Vector3};
+use pfc_dynamics::{forward_kinematics, Model};
+use pfc_proto::config::{ConfigChange, FrameRef, StackConfig};
+use serde::{Deserialize, Serialize};
+
+use crate::contact::{ContactParams, ContactPoint, Plane, SensorGroup};
+use crate::error::SimError;
+use crate::simulator::{Simulator, DEFAULT_DT};
+
+/// The shipped scenarios, by name.
+pub const BUILT_IN: [(&str, &str); 3] = [
+    ("wall", include_str!("../scenarios/wall.json")),
+    ("switch", include_str!("../scenarios/switch.json")),
+    ("switch_hard", include_str!("../scenarios/switch_hard.json")),
+];
+
+/// A scenario: everything a closed-loop run needs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name (reported in the summary).
+    pub name: String,
+    /// What it shows.
+    #[serde(default)]
+    pub description: String,
+    /// `coman23` or a URDF path (relative paths are taken from the current directory).
+    pub robot: String,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Control rate, Hz (default 1000).
+    #[serde(default = "default_control_hz")]
+    pub control_hz: f64,
+    /// Integration step, s (default [`DEFAULT_DT`]).
+    #[serde(default = "default_dt")]
+    pub sim_dt: f64,
+    /// Contact spring-damper parameters (default: the paper's).
+    #[serde(default)]
+    pub contact: ContactConfig,
+    /// Planes of the environment.
+    pub planes: Vec<PlaneConfig>,
+    /// Force/torque sensors: one per controller contact, named like it.
+    pub sensors: Vec<SensorConfig>,
+    /// Contact points of the robot, each in a sensor group.
+    pub contact_points: Vec<PointConfig>,
+    /// The initial state.
+    #[serde(default)]
+    pub initial: InitialState,
+    /// The controller's initial stack.
+    pub stack: StackConfig,
+    /// Timed changes, applied at the first control step at or after their time.
+    #[serde(default)]
+    pub events: Vec<Event>,
+    /// What the run is measured on and must meet.
+    #[serde(default)]
+    pub metrics: MetricsConfig,
+}
+
+fn default_control_hz() -> f64 {
+    1000.0
+}
+
+fn default_dt() -> f64 {
+    DEFAULT_DT
+}
+
+/// Contact parameters in a scenario file.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactConfig {
+    /// Normal stiffness, N/m.
+    pub stiffness: f64,
+    /// Normal damping, N·s/m.
+    pub damping: f64,
+    /// Tangential stiffness, N/m.
+    pub tangential_stiffness: f64,
+    /// Tangential damping, N·s/m.
+    pub tangential_damping: f64,
+}
+
+impl Default for ContactConfig {
+    fn default() -> Self {
+        let p = ContactParams::default();
+        Self {
+            stiffness: p.stiffness,
+            damping: p.damping,
+            tangential_stiffness: p.tangential_stiffness,
+            tangential_damping: p.tangential_damping,
+        }
+    }
+}
+
+/// A plane of the environment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneConfig {
+    /// Name.
+    pub name: String,
+    /// A point of the plane, m.
+    pub point: [f64; 3],
+    /// Normal towards the free side.
+    pub normal: [f64; 3],
+    /// Coulomb friction coefficient.
+    pub friction: f64,
+}
+
+/// A force/torque sensor (a contact group).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorConfig {
+    /// Name: the controller contact it measures.
+    pub name: String,
+    /// The point moments are taken about (the contact frame).
+    pub frame: FrameRef,
+    /// The direction of its normal force, for the force-jump metric (default `[0, 0, 1]`).
+    #[serde(default = "up")]
+    pub normal: [f64; 3],
+    /// Whether its points are sole corners (for the corner-force metric).
+    #[serde(default)]
+    pub sole: bool,
+}
+
+fn up() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+/// A contact point of the robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointConfig {
+    /// The sensor group it belongs to.
+    pub sensor: String,
+    /// Where it is.
+    pub frame: FrameRef,
+}
+
+/// The initial state: joint angles by name (others 0), the base placed so that the points of
+/// the `stand` sensors rest on the ground at their static penetration.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialState {
+    /// Joint angles, rad.
+    #[serde(default)]
+    pub joints: BTreeMap<String, f64>,
+    /// Sensors whose points stand on the ground (`z = 0`).
+    #[serde(default)]
+    pub stand: Vec<String>,
+    /// Base position x, y, m.
+    #[serde(default)]
+    pub base_xy: [f64; 2],
+}
+
+/// A timed change of the controller.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Event {
+    /// When, s.
+    pub t: f64,
+    /// What.
+    pub change: ConfigChange,
+}
+
+/// How a run is measured, and the verdict's thresholds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricsConfig {
+    /// Metrics start after this time (the robot settles onto its contact springs), s.
+    pub settle_time: f64,
+    /// A force-controlled row enters the force RMSE this long after its ramp ended, s.
+    pub force_settle: f64,
+    /// The COM task the COM RMSE is computed on (default: the first COM task).
+    pub com_task: Option<String>,
+    /// Sensors whose normal force jumps are measured (default: all).
+    pub jump_sensors: Vec<String>,
+    /// Pass thresholds.
+    pub thresholds: Thresholds,
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        Self {
+            settle_time: 0.5,
+            force_settle: 0.0,
+            com_task: None,
+            jump_sensors: Vec::new(),
+            thresholds: Thresholds::default(),
+        }
+    }
+}
+
+/// Pass thresholds (absent: not checked).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Thresholds {
+    /// Largest force RMSE, N.
+    pub force_rmse_n: Option<f64>,
+    /// Largest COM RMSE, mm.
+    pub com_rmse_mm: Option<f64>,
+    /// Largest normal-force change between two control steps, N.
+    pub max_force_jump_n: Option<f64>,
+    /// Smallest force a supporting sole corner may carry, N.
+    pub min_corner_force_n: Option<f64>,
+    /// Smallest force jump that must be seen (for the hard-switch baseline), N.
+    pub min_force_jump_n: Option<f64>,
+    /// Largest horizontal drift of a supporting foot, mm.
+    pub max_foot_slip_mm: Option<f64>,
+}
+
+impl Scenario {
+    /// A built-in scenario by name, or a scenario file.
+    pub fn load(name_or_path: &str) -> Result<Self, SimError> {
+        let text = match BUILT_IN.iter().find(|(n, _)| *n == name_or_path) {
+            Some((_, text)) => text.to_string(),
+            None => std::fs::read_to_string(name_or_path).map_err(|e| {
+                let names: Vec<&str> = BUILT_IN.iter().map(|(n, _)| *n).collect();
+                SimError::Scenario(format!(
+                    "'{name_or_path}' is neither a built-in scenario ({}) nor a readable file: {e}",
+                    names.join(", ")
+                ))
+            })?,
+        };
+        Self::from_json(&text)
+    }
+
+    /// Parses and checks a scenario document.
+    pub fn from_json(text: &str) -> Result<Self, SimError> {
+        let s: Scenario = serde_json::from_str(text)
+            .map_err(|e| SimError::Scenario(format!("invalid scenario: {e}")))?;
+        s.check()?;
+        Ok(s)
+    }
+
+    fn check(&self) -> Result<(), SimError> {
+        let bad = |why: String| Err(SimError::Scenario(why));
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return bad(format!("duration {} must be positive", self.duration));
+        }
+        if !(self.control_hz.is_finite() && self.control_hz > 0.0) {
+            return bad(format!("control_hz {} must be positive", self.control_hz));
+        }
+        let ratio = 1.0 / (self.control_hz * self.sim_dt);
+        if !(ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-6) {
+            return bad(format!(
+                "the control period must be a whole number of sim steps (sim_dt {}, control_hz {})",
+                self.sim_dt, self.control_hz
+            ));
+        }
+        for p in &self.contact_points {
+            if !self.sensors.iter().any(|s| s.name == p.sensor) {
+                return bad(format!(
+                    "contact point on '{}' names no sensor",
+                    p.frame.base_name()
+                ));
+            }
+        }
+        for e in &self.events {
+            if !e.t.is_finite() || e.t < 0.0 {
+                return bad(format!("event time {}", e.t));
+            }
+        }
+        Ok(())
+    }
+
+    /// Sim steps per control period.
+    pub fn steps_per_control(&self) -> usize {
+        (1.0 / (self.control_hz * self.sim_dt)).round() as usize
+    }
+
+    /// Builds the simulator, its model and the initial state `(q, v)`.
+    pub fn build(&self) -> Result<(Simulator, DVector<f64>, DVector<f64>), SimError> {
+        let model = pfc_dynamics::models::load(&self.robot)
+            .map_err(|e| SimError::Scenario(format!("robot '{}': {e}", self.robot)))?;
+        let resolve = |r: &FrameRef| -> Result<pfc_dynamics::FramePoint, SimError> {
+            let name = r.base_name();
+            let frame = model
+                .frame_id(name)
+                .ok_or_else(|| SimError::Scenario(format!("the robot has no frame '{name}'")))?;
+            let offset = match r {
+                FrameRef::Named(_) => Vector3::zeros(),
+                FrameRef::Offset { offset, .. } => Vector3::from(*offset),
+            };
+            Ok(pfc_dynamics::FramePoint { frame, offset })
+        };
+        let groups = self
+            .sensors
+            .iter()
+            .map(|s| {
+                Ok(SensorGroup {
+                    name: s.name.clone(),
+                    reference: resolve(&s.frame)?,
+                })
+            })
+            .collect::<Result<Vec<_>, SimError>>()?;
+        let points = self
+            .contact_points
+            .iter()
+            .map(|p| {
+                let group = self
+                    .sensors
+                    .iter()
+                    .position(|s| s.name == p.sensor)
+                    .expect("checked");
+                Ok(ContactPoint {
+                    name: p.frame.base_name().to_string(),
+                    point: resolve(&p.frame)?,
+                    group,
+                })
+            })
+            .collect::<Result<Vec<_>, SimError>>()?;
+        let planes = self
+            .planes
+            .iter()
+            .map(|p| Plane::new(p.name.clone(), p.point, p.normal, p.friction))
+            .collect();
+        let c = &self.contact;
+        let params = ContactParams {
+            stiffness: c.stiffness,
+            damping: c.damping,
+            tangential_stiffness: c.tangential_stiffness,
+            tangential_damping: c.tangential_damping,
+        };
+        let q = self.initial_configuration(&model, &points, &groups, params.stiffness)?;
+        let v = DVector::zeros(model.nv);
+        let mut sim = Simulator::new(model, planes, points, groups, params, self.sim_dt)?;
+        sim.set_state(&q, &v, 0.0)?;
+        Ok((sim, q, v))
+    }
+
+    fn initial_configuration(
+        &self,
+        model: &Model,
+        points: &[ContactPoint],
+        groups: &[SensorGroup],
+        k: f64,
+    ) -> Result<DVector<f64>, SimError> {
+        let mut q = model.neutral();
+        for (name, value) in &self.initial.joints {
+            let j = model
+                .joint_id(name)
+                .ok_or_else(|| SimError::Scenario(format!("the robot has no joint '{name}'")))?;
+            q[model.joints[j].idx_q] = *value;
+        }
+        q[0] = self.initial.base_xy[0];
+        q[1] = self.initial.base_xy[1];
+        if !self.initial.stand.is_empty() {
+            let mut data = pfc_dynamics::Data::new(model);
+            forward_kinematics(model, &mut data, &q);
+            let standing: Vec<&ContactPoint> = points
+                .iter()
+                .filter(|p| self.initial.stand.contains(&groups[p.group].name))
+                .collect();
+            if standing.is_empty() {
+                return Err(SimError::Scenario(
+                    "initial.stand names no sensor with contact points".into(),
+                ));
+            }
+            let lowest = standing
+                .iter()
+                .map(|p| p.point.placement(model, &data).translation.z)
+                .fold(f64::INFINITY, f64::min);
+            // Static penetration of the standing points sharing the weight.
+            let depth =
+                model.total_mass() * pfc_dynamics::STANDARD_GRAVITY / (standing.len() as f64 * k);
+            q[2] = -lowest - depth;
+        }
+        Ok(q)
+    }
+}
