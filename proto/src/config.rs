@@ -204,7 +204,7 @@ pub struct ControllerSettings {
     pub pinv_rtol: f64,
     /// `K_d` (1/s) of the constraint level `J_c q̈ = −J̇_c q̇ − K_d J_c q̇` (0: the paper's law).
     pub constraint_damping: f64,
-    /// Measured normal force (N) above which a contact being made counts as touching.
+    /// Measured force magnitude (N) above which a contact being made counts as touching.
     pub contact_threshold: f64,
     /// Largest force-target magnitude a client may ask (N; N·m for moment rows).
     pub max_force: f64,
@@ -220,6 +220,9 @@ pub struct ControllerSettings {
     pub max_com_step: f64,
     /// Gains of the pose-holding task added when a contact is removed.
     pub hold_kp: f64,
+    /// Time (s) over which a force-controlled row that starts to support hands its force over
+    /// (the torques of the two row layouts are blended), so that the switch makes no jump.
+    pub handover_time: f64,
 }
 
 impl Default for ControllerSettings {
@@ -236,6 +239,7 @@ impl Default for ControllerSettings {
             clip_to_effort_limits: true,
             max_com_step: 0.3,
             hold_kp: 400.0,
+            handover_time: 0.3,
         }
     }
 }
@@ -306,7 +310,7 @@ pub enum ConfigChange {
         /// Ramp time, s.
         duration: f64,
     },
-    /// Make a contact: once its measured normal force (row 0) exceeds the threshold, add it
+    /// Make a contact: once its measured force exceeds the threshold, add it
     /// with every row force-controlled from the measured force, ramp to the targets of
     /// `contact.force_control` (0 for the other rows) over `duration`, then turn the rows
     /// without a target into supporting rows. `release_task` (an approach task) is removed

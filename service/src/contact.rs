@@ -15,6 +15,26 @@ pub enum RowMode {
     Supporting,
     /// In `J_f`: its force regulated to the target trajectory `f_f*(t)`.
     Force(MinJerk),
+    /// Becoming supporting: the torque is blended from the one holding `force` on this row to
+    /// the supporting one, with a minimum-jerk weight over `duration` from `t0`.
+    Handover {
+        /// The force held on the row when the handover began.
+        force: f64,
+        /// Start, s.
+        t0: f64,
+        /// Duration, s.
+        duration: f64,
+    },
+}
+
+impl RowMode {
+    /// The force a handed-over row held (0 for other modes).
+    pub fn held_force(&self) -> f64 {
+        match self {
+            RowMode::Handover { force, .. } => *force,
+            _ => 0.0,
+        }
+    }
 }
 
 /// What a contact is doing.

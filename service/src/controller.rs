@@ -103,6 +103,9 @@ pub struct Controller {
     hierarchy: Hierarchy,
     torque: TorqueSolver,
     b: DVector<f64>,
+    b_rnea: DVector<f64>,
+    tau_old: DVector<f64>,
+    f_s_old: Vec<f64>,
     tau_limit: Vec<f64>,
     out: ControlOutput,
 }
@@ -146,6 +149,9 @@ impl Controller {
             hierarchy: Hierarchy::new(nv, MAX_ROWS, tol),
             torque: TorqueSolver::new(nv, MAX_ROWS, tol),
             b: DVector::zeros(nv),
+            b_rnea: DVector::zeros(nv),
+            tau_old: DVector::zeros(n),
+            f_s_old: Vec::with_capacity(MAX_ROWS),
             tau_limit: Vec::new(),
             out: ControlOutput {
                 tau: DVector::zeros(n),
@@ -330,7 +336,7 @@ impl Controller {
             ConfigChange::SupportRow { contact, row } => {
                 let (ci, k) = self.find_row(contact, *row)?;
                 self.transaction(|c| {
-                    c.contacts[ci].rows[k] = RowMode::Supporting;
+                    c.contacts[ci].rows[k] = c.handover(ci, k, t);
                     Ok(())
                 })
             }
@@ -709,12 +715,31 @@ impl Controller {
         }
         match c.rows[k] {
             RowMode::Force(r) => r.sample(t).x,
-            RowMode::Supporting => self
+            RowMode::Supporting | RowMode::Handover { .. } => self
                 .out
                 .rows
                 .iter()
                 .find(|x| x.contact == ci && x.row == k)
                 .map_or(0.0, |x| x.force),
+        }
+    }
+
+    /// The mode of row `k` of contact `ci` when it starts to support at `t`: a force-controlled
+    /// row is handed over (its torque blended into the supporting one over `handover_time`),
+    /// unless transitions are hard.
+    fn handover(&self, ci: usize, k: usize, t: f64) -> RowMode {
+        let duration = self.settings.handover_time;
+        match self.contacts[ci].rows[k] {
+            RowMode::Force(r)
+                if self.settings.transitions == TransitionMode::Smooth && duration > 0.0 =>
+            {
+                RowMode::Handover {
+                    force: r.sample(t).x,
+                    t0: t,
+                    duration,
+                }
+            }
+            _ => RowMode::Supporting,
         }
     }
 
@@ -854,68 +879,48 @@ impl Controller {
             self.out.task_ranks.push(report.rank);
         }
 
-        // b = M q̈₁ + h − J_fᵀ f_f* by one RNEA call; J_s gathered meanwhile.
+        // b = M q̈₁ + h − J_fᵀ f_f* by one RNEA call.
         let tau_full = rnea(&self.model, &mut self.data, &self.q, &self.v, &self.out.qdd);
-        self.b.copy_from(tau_full);
-        let righetti = self.settings.mode == ControlMode::Righetti;
-        self.out.rows.clear();
-        self.out.f_f_star.clear();
-        let mut ks = 0;
-        let mut row = 0;
-        for ci in 0..self.contacts.len() {
-            let contact = &self.contacts[ci];
-            for k in 0..contact.nrows() {
-                let d = contact.direction(k);
-                let measured = self.measured[ci].map(|w| contact.row_of_wrench(k, &w));
-                match (contact.rows[k], righetti) {
-                    (RowMode::Force(target), false) => {
-                        let f = target.sample(t).x;
-                        for c in 0..self.model.nv {
-                            self.b[c] -= f * self.j_c[(row, c)];
-                        }
-                        self.out.f_f_star.push(f);
-                        let held = target.done(t) && contact.phase == Phase::Active;
-                        self.out.rows.push(RowInfo {
-                            contact: ci,
-                            row: k,
-                            supporting: false,
-                            direction: d.into(),
-                            force: f,
-                            measured,
-                            held,
-                        });
-                    }
-                    _ => {
-                        for c in 0..self.model.nv {
-                            self.j_s[(ks, c)] = self.j_c[(row, c)];
-                        }
-                        ks += 1;
-                        self.out.rows.push(RowInfo {
-                            contact: ci,
-                            row: k,
-                            supporting: true,
-                            direction: d.into(),
-                            force: 0.0,
-                            measured,
-                            held: false,
-                        });
+        self.b_rnea.copy_from(tau_full);
+        // Rows handed over from force control to support blend the two torques: both give
+        // q̈₁ under rigid contacts, so the blend only moves the force smoothly between them.
+        let mut blend = 1.0f64;
+        for c in &mut self.contacts {
+            for k in 0..c.kind.rows() {
+                if let RowMode::Handover { t0, duration, .. } = c.rows[k] {
+                    let s = MinJerk::new(0.0, 1.0, t0, duration).sample(t).x;
+                    if s >= 1.0 {
+                        c.rows[k] = RowMode::Supporting;
+                    } else {
+                        blend = blend.min(s);
                     }
                 }
-                row += 1;
             }
         }
-        self.out.f_s.clear();
-        self.out.f_s.resize(ks, 0.0);
-        self.torque.solve(
-            &self.j_s.rows(0, ks),
-            &self.b,
-            &mut self.out.tau,
-            &mut self.out.f_s,
-        )?;
-        let mut s = 0;
-        for info in self.out.rows.iter_mut().filter(|r| r.supporting) {
-            info.force = self.out.f_s[s];
-            s += 1;
+        let ks = self.solve_layout(t, false)?;
+        if blend < 1.0 {
+            let ks_old = self.solve_layout(t, true)?;
+            self.out.tau.scale_mut(blend);
+            self.out.tau.axpy(1.0 - blend, &self.tau_old, 1.0);
+            // Predicted forces of the handed-over rows: the same blend.
+            let (mut a, mut b) = (0, 0);
+            for info in self.out.rows.iter_mut() {
+                let c = &self.contacts[info.contact];
+                let handover = matches!(c.rows[info.row], RowMode::Handover { .. });
+                if info.supporting {
+                    let old = if handover {
+                        c.rows[info.row].held_force()
+                    } else {
+                        self.f_s_old[b]
+                    };
+                    info.force = blend * self.out.f_s[a] + (1.0 - blend) * old;
+                    a += 1;
+                    if !handover {
+                        b += 1;
+                    }
+                }
+            }
+            debug_assert_eq!((a, b), (ks, ks_old));
         }
         // Safety: clip to the limits, never return a non-finite torque.
         self.out.clipped = 0;
@@ -934,6 +939,89 @@ impl Controller {
         Ok(&self.out)
     }
 
+    /// Gathers `J_s`, `J_f` and `f_f*` for one row layout and solves the torques: the current
+    /// layout into `out` (rows reported), or with the rows being handed over still
+    /// force-controlled (`old`) into the `_old` buffers. Returns the number of supporting rows.
+    fn solve_layout(&mut self, t: f64, old: bool) -> Result<usize, ControlError> {
+        let righetti = self.settings.mode == ControlMode::Righetti;
+        self.b.copy_from(&self.b_rnea);
+        if !old {
+            self.out.rows.clear();
+            self.out.f_f_star.clear();
+        }
+        let mut ks = 0;
+        let mut row = 0;
+        for ci in 0..self.contacts.len() {
+            let contact = &self.contacts[ci];
+            for k in 0..contact.nrows() {
+                let mode = contact.rows[k];
+                let force = match (mode, righetti, old) {
+                    (_, true, _) => None,
+                    (RowMode::Force(target), _, _) => Some(target.sample(t).x),
+                    (RowMode::Handover { .. }, _, true) => Some(mode.held_force()),
+                    _ => None,
+                };
+                match force {
+                    Some(f) => {
+                        for c in 0..self.model.nv {
+                            self.b[c] -= f * self.j_c[(row, c)];
+                        }
+                    }
+                    None => {
+                        for c in 0..self.model.nv {
+                            self.j_s[(ks, c)] = self.j_c[(row, c)];
+                        }
+                        ks += 1;
+                    }
+                }
+                if !old {
+                    let held = match mode {
+                        RowMode::Force(target) => target.done(t) && contact.phase == Phase::Active,
+                        _ => false,
+                    };
+                    if let Some(f) = force {
+                        self.out.f_f_star.push(f);
+                    }
+                    self.out.rows.push(RowInfo {
+                        contact: ci,
+                        row: k,
+                        supporting: force.is_none(),
+                        direction: contact.direction(k).into(),
+                        force: force.unwrap_or(0.0),
+                        measured: self.measured[ci].map(|w| contact.row_of_wrench(k, &w)),
+                        held: held && !righetti,
+                    });
+                }
+                row += 1;
+            }
+        }
+        if old {
+            self.f_s_old.clear();
+            self.f_s_old.resize(ks, 0.0);
+            self.torque.solve(
+                &self.j_s.rows(0, ks),
+                &self.b,
+                &mut self.tau_old,
+                &mut self.f_s_old,
+            )?;
+        } else {
+            self.out.f_s.clear();
+            self.out.f_s.resize(ks, 0.0);
+            self.torque.solve(
+                &self.j_s.rows(0, ks),
+                &self.b,
+                &mut self.out.tau,
+                &mut self.out.f_s,
+            )?;
+            let mut s = 0;
+            for info in self.out.rows.iter_mut().filter(|r| r.supporting) {
+                info.force = self.out.f_s[s];
+                s += 1;
+            }
+        }
+        Ok(ks)
+    }
+
     /// Makes the pending contacts that touch, ends finished ramps, removes broken contacts.
     fn advance_transitions(&mut self, t: f64) {
         let mut i = 0;
@@ -941,7 +1029,8 @@ impl Controller {
             let p = &self.pending[i];
             let touching = p.immediate
                 || p.measured.is_some_and(|w| {
-                    p.contact.row_of_wrench(0, &w) >= self.settings.contact_threshold
+                    let force = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+                    force >= self.settings.contact_threshold
                 });
             if touching {
                 self.make_contact(i, t);
@@ -957,10 +1046,22 @@ impl Controller {
                     continue;
                 }
                 Phase::Making { end, support } if t >= end => {
+                    let handover = if self.settings.transitions == TransitionMode::Hard {
+                        0.0
+                    } else {
+                        self.settings.handover_time
+                    };
                     let c = &mut self.contacts[ci];
                     for k in 0..c.nrows() {
                         if support[k] {
-                            c.rows[k] = RowMode::Supporting;
+                            c.rows[k] = match c.rows[k] {
+                                RowMode::Force(r) if handover > 0.0 => RowMode::Handover {
+                                    force: r.sample(t).x,
+                                    t0: t,
+                                    duration: handover,
+                                },
+                                _ => RowMode::Supporting,
+                            };
                         }
                     }
                     c.phase = Phase::Active;

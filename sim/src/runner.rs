@@ -81,6 +81,8 @@ struct Record<'a> {
     tau: &'a [f64],
     rows: Vec<RowRecord<'a>>,
     normal_forces: Vec<(&'a str, f64)>,
+    /// Smallest corner force of each sole sensor, N.
+    min_corner_forces: Vec<(&'a str, f64)>,
     step_us: f64,
 }
 
@@ -305,6 +307,10 @@ pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimEr
                         )
                     })
                     .collect(),
+                min_corner_forces: (0..sim.groups().len())
+                    .filter(|&g| sole[g])
+                    .map(|g| (sim.groups()[g].name.as_str(), min_corner_force(&sim, g)))
+                    .collect(),
                 step_us: elapsed,
             };
             serde_json::to_writer(&mut *w, &rec).map_err(|e| SimError::Scenario(e.to_string()))?;
@@ -332,6 +338,21 @@ pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimEr
     s.realtime_factor = scenario.duration / wall_s;
     judge(scenario, &mut s);
     Ok(s)
+}
+
+/// The smallest force (magnitude) on the points of sensor group `g`, N.
+fn min_corner_force(sim: &Simulator, g: usize) -> f64 {
+    let npl = sim.planes().len();
+    sim.points()
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.group == g)
+        .map(|(i, _)| {
+            (0..npl)
+                .map(|j| sim.pairs()[i * npl + j].force.norm())
+                .sum::<f64>()
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn group_position(sim: &Simulator, g: usize) -> Vector3<f64> {
