@@ -1,0 +1,121 @@
+//! The paper's two tests, closed-loop in one process, against their figures (and the hard
+//! switch against the jump the paper warns of); the step-size convergence test that
+//! justifies the default step; the scenarios on IIT's CoMan when its URDF is present.
+
+use pfc_sim::runner::{run, Series, Summary};
+use pfc_sim::scenario::Scenario;
+
+fn run_named(name: &str) -> Summary {
+    let s = run(&Scenario::load(name).unwrap(), Series(None)).unwrap();
+    eprintln!("{name}: {}", serde_json::to_string(&s).unwrap());
+    s
+}
+
+#[test]
+fn wall_meets_the_papers_figures() {
+    let s = run_named("wall");
+    assert!(s.passed, "{:?}", s.failures);
+    // The paper: force RMSE ≈ 0.01 N at 20 N, COM RMSE ≈ 0.6 mm.
+    assert!(
+        s.force_samples > 4000,
+        "the 20 N target was held for {} steps only",
+        s.force_samples
+    );
+    assert!(s.force_rmse_n <= 0.01, "force RMSE {}", s.force_rmse_n);
+    assert!(s.com_rmse_mm <= 0.6, "COM RMSE {}", s.com_rmse_mm);
+    // The robot leans on the wall: the hand carried its 20 N.
+    let hand = s
+        .peak_normal_force_n
+        .iter()
+        .find(|(n, _)| n == "r_hand")
+        .unwrap()
+        .1;
+    assert!((hand - 20.0).abs() < 0.5, "peak hand force {hand}");
+    assert!(s.min_corner_force_n > 1.0 && s.max_foot_slip_mm < 1.0);
+}
+
+#[test]
+fn switch_makes_and_breaks_contact_without_a_force_jump() {
+    let s = run_named("switch");
+    assert!(s.passed, "{:?}", s.failures);
+    assert!(
+        s.max_force_jump_n <= 1.0,
+        "right foot normal force jumped {} N in one step",
+        s.max_force_jump_n
+    );
+    let right = s
+        .peak_normal_force_n
+        .iter()
+        .find(|(n, _)| n == "r_foot")
+        .unwrap()
+        .1;
+    assert!(right > 100.0, "the right foot carried {right} N at most");
+    assert!(
+        s.min_corner_force_n > 1.0,
+        "a supporting corner lifted ({} N)",
+        s.min_corner_force_n
+    );
+    let hard = run_named("switch_hard");
+    assert!(hard.passed, "{:?}", hard.failures);
+    assert!(
+        hard.max_force_jump_n > 20.0 * s.max_force_jump_n.max(1.0),
+        "the hard switch jumped only {} N",
+        hard.max_force_jump_n
+    );
+}
+
+#[test]
+fn halving_the_step_changes_a_two_second_run_by_less_than_the_tolerance() {
+    // The wall scenario's first 2 s (standing, then the hand moving out), closed loop, at the
+    // default step and at half of it: the COM within 0.05 mm, the contact normal forces
+    // within 1 N (of 150 N per foot), the joint torques within 0.1 N·m.
+    let mut a = Scenario::load("wall").unwrap();
+    a.duration = 2.0;
+    let mut b = a.clone();
+    b.sim_dt = a.sim_dt / 2.0;
+    let series = |s: &Scenario| {
+        let mut buf = Vec::new();
+        run(s, Series(Some(&mut buf))).unwrap();
+        String::from_utf8(buf)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .collect::<Vec<_>>()
+    };
+    let (ra, rb) = (series(&a), series(&b));
+    assert_eq!(ra.len(), rb.len());
+    let num = |v: &serde_json::Value| v.as_f64().unwrap();
+    let (mut com, mut force, mut tau) = (0.0f64, 0.0f64, 0.0f64);
+    for (x, y) in ra.iter().zip(&rb) {
+        for k in 0..3 {
+            com = com.max((num(&x["com"][k]) - num(&y["com"][k])).abs());
+        }
+        for (p, q) in x["normal_forces"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(y["normal_forces"].as_array().unwrap())
+        {
+            force = force.max((num(&p[1]) - num(&q[1])).abs());
+        }
+        for (p, q) in x["tau"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(y["tau"].as_array().unwrap())
+        {
+            tau = tau.max((num(p) - num(q)).abs());
+        }
+    }
+    eprintln!(
+        "dt {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m",
+        a.sim_dt,
+        b.sim_dt,
+        com * 1e3,
+        force,
+        tau
+    );
+    assert!(com < 5e-5, "COM differs by {com} m");
+    assert!(force < 1.0, "normal forces differ by {force} N");
+    assert!(tau < 0.1, "torques differ by {tau} N·m");
+}
