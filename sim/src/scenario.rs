@@ -215,18 +215,26 @@ pub struct Thresholds {
 
 impl Scenario {
     /// A built-in scenario by name, or a scenario file.
+    /// A relative robot path in a file is taken from the file's folder.
     pub fn load(name_or_path: &str) -> Result<Self, SimError> {
-        let text = match BUILT_IN.iter().find(|(n, _)| *n == name_or_path) {
-            Some((_, text)) => text.to_string(),
-            None => std::fs::read_to_string(name_or_path).map_err(|e| {
-                let names: Vec<&str> = BUILT_IN.iter().map(|(n, _)| *n).collect();
-                SimError::Scenario(format!(
-                    "'{name_or_path}' is neither a built-in scenario ({}) nor a readable file: {e}",
-                    names.join(", ")
-                ))
-            })?,
-        };
-        Self::from_json(&text)
+        if let Some((_, text)) = BUILT_IN.iter().find(|(n, _)| *n == name_or_path) {
+            return Self::from_json(text);
+        }
+        let text = std::fs::read_to_string(name_or_path).map_err(|e| {
+            let names: Vec<&str> = BUILT_IN.iter().map(|(n, _)| *n).collect();
+            SimError::Scenario(format!(
+                "'{name_or_path}' is neither a built-in scenario ({}) nor a readable file: {e}",
+                names.join(", ")
+            ))
+        })?;
+        let mut s = Self::from_json(&text)?;
+        let robot = std::path::Path::new(&s.robot);
+        if s.robot != "coman23" && robot.is_relative() {
+            if let Some(dir) = std::path::Path::new(name_or_path).parent() {
+                s.robot = dir.join(robot).to_string_lossy().into_owned();
+            }
+        }
+        Ok(s)
     }
 
     /// Parses and checks a scenario document.

@@ -119,3 +119,31 @@ fn halving_the_step_changes_a_two_second_run_by_less_than_the_tolerance() {
     assert!(force < 1.0, "normal forces differ by {force} N");
     assert!(tau < 0.1, "torques differ by {tau} N·m");
 }
+
+/// IIT's CoMan URDF, when `../shared/robots/coman/` is beside the repository.
+fn coman_present() -> bool {
+    std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/robots/coman/coman_no_forearms.urdf"
+    ))
+    .exists()
+}
+
+#[test]
+fn both_scenarios_meet_the_figures_on_iit_coman_when_present() {
+    if !coman_present() {
+        eprintln!("../shared/robots/coman/coman_no_forearms.urdf is absent: skipped");
+        return;
+    }
+    for name in ["wall", "switch"] {
+        let path = format!("{}/scenarios/coman/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        let s = run(&Scenario::load(&path).unwrap(), Series(None)).unwrap();
+        eprintln!("coman {name}: {}", serde_json::to_string(&s).unwrap());
+        assert!(s.passed, "coman {name}: {:?}", s.failures);
+        if name == "wall" {
+            assert!(s.force_rmse_n <= 0.01 && s.com_rmse_mm <= 0.6 && s.force_samples > 4000);
+        } else {
+            assert!(s.max_force_jump_n <= 1.0);
+        }
+    }
+}
