@@ -3,7 +3,7 @@
 use nalgebra::{DMatrixView, Dim, Matrix, RawStorage, RawStorageMut};
 
 use super::error::{check_capacity, check_dims, LinalgError};
-use super::kernels::{axpy, scal};
+use super::kernels::{axpy, dot, scal};
 
 /// Cholesky factorisation `A = L Lᵀ` of a symmetric positive-definite `n×n` matrix, `L` lower
 /// triangular with a positive diagonal, on a buffer allocated once by [`Cholesky::new`].
@@ -29,6 +29,8 @@ pub struct Cholesky {
     valid: bool,
     /// `n×n`, column stride `n`: `L` in the lower triangle, zeros above.
     l: Vec<f64>,
+    /// `n` entries: the right-hand side being solved, contiguous.
+    scratch: Vec<f64>,
 }
 
 impl Cholesky {
@@ -39,6 +41,7 @@ impl Cholesky {
             n: 0,
             valid: false,
             l: vec![0.0; max_n * max_n],
+            scratch: vec![0.0; max_n],
         }
     }
 
@@ -88,11 +91,23 @@ impl Cholesky {
         for j in 0..n {
             let (done, rest) = l.split_at_mut(j * n);
             let c = &mut rest[j..n];
-            for k in 0..j {
-                let lk = &done[k * n + j..k * n + n];
-                if lk[0] != 0.0 {
-                    axpy(-lk[0], lk, c);
+            // c −= Σ_{k<j} L[j, k]·L[j.., k], four columns per pass over c.
+            let mut k = 0;
+            while k + 4 <= j {
+                let l0 = &done[k * n + j..k * n + n];
+                let l1 = &done[(k + 1) * n + j..(k + 1) * n + n];
+                let l2 = &done[(k + 2) * n + j..(k + 2) * n + n];
+                let l3 = &done[(k + 3) * n + j..(k + 3) * n + n];
+                let (a0, a1, a2, a3) = (l0[0], l1[0], l2[0], l3[0]);
+                let cols = l0.iter().zip(l1).zip(l2.iter().zip(l3));
+                for (ci, ((x0, x1), (x2, x3))) in c.iter_mut().zip(cols) {
+                    *ci -= (a0 * x0 + a1 * x1) + (a2 * x2 + a3 * x3);
                 }
+                k += 4;
+            }
+            for k in k..j {
+                let lk = &done[k * n + j..k * n + n];
+                axpy(-lk[0], lk, c);
             }
             let d = c[0];
             if !(d > 0.0 && d.is_finite()) {
@@ -113,13 +128,14 @@ impl Cholesky {
     }
 
     /// Solves `A x = b` in place: `b` (`n×k`, any storage, e.g. a vector) is overwritten by
-    /// `x = L⁻ᵀ L⁻¹ b`, column by column.
+    /// `x = L⁻ᵀ L⁻¹ b`, column by column (each copied to a contiguous scratch buffer, hence
+    /// `&mut self`).
     ///
     /// # Errors
     /// [`LinalgError::NotFactored`] without a factorisation, [`LinalgError::DimensionMismatch`]
     /// if `b` does not have `n` rows.
     pub fn solve_in_place<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(
-        &self,
+        &mut self,
         b: &mut Matrix<f64, R, C, S>,
     ) -> Result<(), LinalgError> {
         const WHAT: &str = "Cholesky::solve_in_place (b)";
@@ -129,26 +145,27 @@ impl Cholesky {
         let n = self.n;
         check_dims(WHAT, b.shape(), (n, b.ncols()))?;
         let l = &self.l[..n * n];
+        let y = &mut self.scratch[..n];
         for mut bc in b.column_iter_mut() {
-            // L y = b.
+            for (yi, bi) in y.iter_mut().zip(bc.iter()) {
+                *yi = *bi;
+            }
+            // L z = b, column-oriented: z_j = y_j / l_jj, then y[j+1..] −= z_j·L[j+1.., j].
             for j in 0..n {
                 let lj = &l[j * n + j..j * n + n];
-                let yj = bc[j] / lj[0];
-                bc[j] = yj;
-                for (bi, lij) in bc.rows_range_mut(j + 1..).iter_mut().zip(&lj[1..]) {
-                    *bi -= yj * lij;
-                }
+                let (head, tail) = y.split_at_mut(j + 1);
+                let zj = head[j] / lj[0];
+                head[j] = zj;
+                axpy(-zj, &lj[1..], tail);
             }
-            // Lᵀ x = y.
+            // Lᵀ x = z, row-oriented: x_j = (z_j − L[j+1.., j]ᵀ x[j+1..]) / l_jj.
             for j in (0..n).rev() {
                 let lj = &l[j * n + j..j * n + n];
-                let s: f64 = bc
-                    .rows_range(j + 1..)
-                    .iter()
-                    .zip(&lj[1..])
-                    .map(|(xi, lij)| xi * lij)
-                    .sum();
-                bc[j] = (bc[j] - s) / lj[0];
+                let (head, tail) = y.split_at_mut(j + 1);
+                head[j] = (head[j] - dot(&lj[1..], tail)) / lj[0];
+            }
+            for (bi, yi) in bc.iter_mut().zip(y.iter()) {
+                *bi = *yi;
             }
         }
         Ok(())

@@ -11,9 +11,11 @@ use super::tolerance::Tolerance;
 /// Sweeps after which [`JacobiSvd::compute`] gives up. Finite input converges in well under 20.
 const MAX_SWEEPS: usize = 60;
 
-/// Columns whose norm is at most this (after the input is scaled so that `max |aᵢⱼ| ∈ [1, 2)`)
-/// are taken as exactly zero: they are not rotated, their singular value is reported as 0, and
-/// their singular vector is replaced by an orthonormal completion.
+/// Columns of `X` whose norm is at most this (the input being scaled so that
+/// `max |aᵢⱼ| ∈ [1, 2)`) are taken as exactly zero: they are not rotated, their singular value is
+/// reported as 0, and their singular vector is replaced by an orthonormal completion. (Step 2 of
+/// the method already zeroes anything below `√p·ε`; this guards the arithmetic: `α·β` stays a
+/// normal number.)
 const TINY: f64 = 1e-75;
 
 /// Thin singular value decomposition `A = U Σ Vᵀ` of an `m×n` matrix by one-sided Jacobi
@@ -26,27 +28,43 @@ const TINY: f64 = 1e-75;
 /// vectors). The numerical rank `r` follows the [`Tolerance`] held by the workspace.
 ///
 /// # Method
-/// Let `G` be `A` if `m ≥ n` and `Aᵀ` otherwise, so `G` is `p×q` with `p = max(m, n)`,
-/// `q = min(m, n)`: the rotations act on the `q` columns of the smaller dimension. Cyclic sweeps
-/// over the pairs `(i, j)`, `i < j`, rotate columns `gᵢ, gⱼ` by the angle that makes them
-/// orthogonal:
+/// Drmač–Veselić's preconditioned one-sided Jacobi:
 ///
-/// ```text
-/// α = ‖gᵢ‖², β = ‖gⱼ‖², γ = gᵢᵀgⱼ,  ζ = (β − α) / 2γ,  t = sign(ζ) / (|ζ| + √(1 + ζ²)),
-/// c = 1/√(1 + t²),  s = c·t,  [gᵢ gⱼ] ← [gᵢ gⱼ]·[c s; −s c],  α ← α − tγ,  β ← β + tγ
-/// ```
+/// 1. `G = A` if `m ≥ n`, else `G = Aᵀ`, so `G` is `p×q`, `p = max(m, n)`, `q = min(m, n)`;
+///    it is scaled by a power of two (exactly) so that squared norms cannot overflow or
+///    underflow.
+/// 2. Householder QR with column pivoting `G P = Q R`. The trailing block is dropped once
+///    `√(q−k)·max_j ‖G⁽ᵏ⁾[k.., j]‖ ≤ √p·ε·max_j ‖gⱼ‖` (a perturbation at the level of the
+///    rounding errors of the QR itself): the corresponding singular values come out as exactly
+///    0 and their vectors as the matching columns of `Q` and `P`.
+/// 3. One-sided Jacobi (Hestenes) on `X = Rᵀ` (`q×q`): for pairs of columns `xᵢ, xⱼ`
 ///
-/// and accumulate the same rotations in `W` (`q×q`, from `I`). A pair is skipped when
-/// `|γ| ≤ √p·ε·√(αβ)` (LAPACK `dgesvj`'s criterion); the iteration stops after a sweep without
-/// any rotation, so every pair of final columns is orthogonal to `√p·ε` in cosine. Then
-/// `G W = Ũ Σ` with `σᵢ = ‖gᵢ‖`: for `m ≥ n`, `U = Ũ`, `V = W`; for `m < n`, `Aᵀ = Ũ Σ Wᵀ`, so
-/// `U = W`, `V = Ũ`. Before each row `i` of a sweep, the column of largest norm among `i..q` is
-/// swapped into place (de Rijk's pivoting), which speeds convergence; a final selection sort
-/// orders the spectrum. The input is scaled by a power of two (exactly) so that squared norms
-/// neither overflow nor underflow.
+///    ```text
+///    α = ‖xᵢ‖², β = ‖xⱼ‖², γ = xᵢᵀxⱼ,  ζ = (β − α) / 2γ,  t = sign(ζ) / (|ζ| + √(1 + ζ²)),
+///    c = 1/√(1 + t²),  s = c·t,  [xᵢ xⱼ] ← [xᵢ xⱼ]·[c s; −s c],  α ← α − tγ,  β ← β + tγ
+///    ```
 ///
-/// One-sided Jacobi is backward stable and computes small singular values to high relative
-/// accuracy when `A = B D` with `B` well conditioned and `D` diagonal.
+///    makes them orthogonal; the same rotations accumulate in `J` (from `I`). A pair is skipped
+///    when `|γ| ≤ √q·ε·√(αβ)` (LAPACK `dgesvj`'s criterion) and the iteration stops after a
+///    sweep without any rotation, so every pair of final columns is orthogonal to `√q·ε` in
+///    cosine: `X J = Ũ Σ`, `σᵢ = ‖xᵢ‖`. The pairs follow a round-robin ordering (each round a
+///    set of disjoint pairs, processed in batches).
+/// 4. `Rᵀ = Ũ Σ Jᵀ` gives `G = Q R Pᵀ = (Q J) Σ (P Ũ)ᵀ`: the left singular vectors of `G` are
+///    `Q J` (the reflectors applied to `J`), the right ones `P Ũ` (a row permutation). For
+///    `m ≥ n`, `U = QJ`, `V = PŨ`; for `m < n`, `U = PŨ`, `V = QJ`.
+///
+/// The QR step shrinks the rotated columns from length `p` to `q` and, on rank-deficient input,
+/// removes the null columns from the iteration; on `Rᵀ` the iteration usually needs fewer sweeps
+/// than on `G` (markedly so on rank-deficient or graded input; 6–8 sweeps on dense random
+/// matrices of these sizes, the last one only checking convergence).
+///
+/// The method is backward stable (`‖A − UΣVᵀ‖ ≈ ε‖A‖`) and, down to the cut of step 2, computes
+/// the small singular values of `A = B D` (`B` well conditioned, `D` diagonal) to high relative
+/// accuracy.
+///
+/// # Cost
+/// About `2pq²` flops for the QR, `7q³` per sweep of Jacobi (`q²/2` pairs, each an inner
+/// product and a rotation of two stacked columns of `X` and `J`) and `4pq²` for `QJ`.
 ///
 /// # Allocation
 /// None after [`JacobiSvd::new`]: every method works in the buffers sized for
@@ -72,10 +90,11 @@ pub struct JacobiSvd {
     /// `q` partial column norms of the QR, and their values at the last recomputation.
     vn1: Vec<f64>,
     vn2: Vec<f64>,
-    /// `q×q`: `X = Rᵀ`, rotated; normalised at the end (`Ũ`).
-    x: Vec<f64>,
-    /// `q×q`: the accumulated rotations `J`.
-    w: Vec<f64>,
+    /// `2q₄×q` with `q₄ = q` rounded up to a multiple of 4, column stride `2q₄`: `X = Rᵀ`
+    /// (rows `0..q`, normalised to `Ũ` at the end) stacked over the accumulated rotations `J`
+    /// (rows `q₄..q₄+q`), zero-padded, so that one rotation is one loop over a contiguous,
+    /// remainder-free column.
+    xw: Vec<f64>,
     /// `p×q`, column stride `p`: the left singular vectors `Q·J` of `G` (`U`, or `V` if wide).
     left: Vec<f64>,
     /// `q×q`: the right singular vectors `P·Ũ` of `G` (`V`, or `U` if wide).
@@ -86,8 +105,12 @@ pub struct JacobiSvd {
     norms: Vec<f64>,
     /// `p` scratch entries.
     scratch: Vec<f64>,
-    /// `⌈q/2⌉` rotations of one round.
-    rots: Vec<PlaneRotation>,
+    /// `max_rows` entries: a right-hand side, contiguous.
+    rhs: Vec<f64>,
+    /// `max_cols` entries: a solution, contiguous.
+    sol: Vec<f64>,
+    /// The rotations of one round.
+    round: Round,
     /// `n×r` Householder vectors of the row-space basis (null space of a wide matrix).
     hh: Vec<f64>,
     /// `r` Householder coefficients.
@@ -103,8 +126,9 @@ pub struct JacobiSvd {
 impl JacobiSvd {
     /// A workspace for matrices of up to `max_rows × max_cols`, with the default [`Tolerance`].
     ///
-    /// This is the only allocation: about `(p·q + q² + n·q + n²)` doubles with
-    /// `p = max(max_rows, max_cols)`, `q = min(max_rows, max_cols)`, `n = max_cols`.
+    /// This is the only allocation: about `2pq + 3q² + nq + n²` doubles with
+    /// `p = max(max_rows, max_cols)`, `q = min(max_rows, max_cols)`, `n = max_cols`
+    /// (≈ 90 KB for 40×40).
     pub fn new(max_rows: usize, max_cols: usize) -> Self {
         let p = max_rows.max(max_cols);
         let q = max_rows.min(max_cols);
@@ -120,14 +144,15 @@ impl JacobiSvd {
             perm: vec![0; q],
             vn1: vec![0.0; q],
             vn2: vec![0.0; q],
-            x: vec![0.0; q * q],
-            w: vec![0.0; q * q],
+            xw: vec![0.0; 2 * q.next_multiple_of(4) * q],
             left: vec![0.0; p * q],
             right: vec![0.0; q * q],
             sigma: vec![0.0; q],
             norms: vec![0.0; q],
             scratch: vec![0.0; p],
-            rots: vec![PlaneRotation::default(); q.div_ceil(2)],
+            rhs: vec![0.0; max_rows],
+            sol: vec![0.0; max_cols],
+            round: Round::new(q.div_ceil(2)),
             hh: vec![0.0; max_cols * q],
             tau: vec![0.0; q],
             null: vec![0.0; max_cols * max_cols],
@@ -217,45 +242,42 @@ impl JacobiSvd {
         let perm = &mut self.perm[..q];
         let tau = &mut self.qr_tau[..q];
         householder_qrcp(g, p, q, tau, perm, &mut self.vn1[..q], &mut self.vn2[..q]);
-        let x = &mut self.x[..q * q];
+        let q4 = q.next_multiple_of(4);
+        let ld = 2 * q4;
+        let xw = &mut self.xw[..ld * q];
+        xw.fill(0.0);
         for k in 0..q {
-            let xk = &mut x[k * q..k * q + q];
-            xk[..k].fill(0.0);
-            for (i, xi) in xk.iter_mut().enumerate().skip(k) {
+            let col = &mut xw[k * ld..k * ld + ld];
+            for (i, xi) in col[..q].iter_mut().enumerate().skip(k) {
                 *xi = g[i * p + k];
             }
+            col[q4 + k] = 1.0;
         }
 
         // Jacobi on X: X J = Ũ Σ.
-        let w = &mut self.w[..q * q];
-        w.fill(0.0);
-        for i in 0..q {
-            w[i * q + i] = 1.0;
-        }
         let norms = &mut self.norms[..q];
-        let sweeps = jacobi_sweeps(x, q, q, w, norms, &mut self.rots)
+        let sweeps = jacobi_sweeps(xw, ld, q4, q, norms, &mut self.round)
             .ok_or(LinalgError::NoConvergence { sweeps: MAX_SWEEPS })?;
 
         // σᵢ = ‖xᵢ‖, sorted descending; then normalise (or complete) the columns of X.
         let sigma = &mut self.sigma[..q];
         for (i, s) in sigma.iter_mut().enumerate() {
-            let c = &x[i * q..i * q + q];
+            let c = &xw[i * ld..i * ld + q];
             *s = dot(c, c).sqrt();
         }
         for i in 0..q {
             let best = argmax(&sigma[i..]) + i;
             if best != i {
                 sigma.swap(i, best);
-                swap_columns(x, q, q, i, best);
-                swap_columns(w, q, q, i, best);
+                swap_columns(xw, ld, ld, i, best);
             }
         }
         let nonzero = sigma.iter().take_while(|&&s| s > TINY).count();
         for (i, &s) in sigma[..nonzero].iter().enumerate() {
-            scal(1.0 / s, &mut x[i * q..i * q + q]);
+            scal(1.0 / s, &mut xw[i * ld..i * ld + q]);
         }
         sigma[nonzero..].fill(0.0);
-        complete_orthonormal(x, q, nonzero, q, &mut self.scratch[..q]);
+        complete_orthonormal(xw, ld, q, nonzero, q, &mut self.scratch[..q]);
         let unscale = pow2(e);
         for s in sigma.iter_mut() {
             *s *= unscale;
@@ -265,7 +287,7 @@ impl JacobiSvd {
         let left = &mut self.left[..p * q];
         for c in 0..q {
             let lc = &mut left[c * p..c * p + p];
-            lc[..q].copy_from_slice(&w[c * q..c * q + q]);
+            lc[..q].copy_from_slice(&xw[c * ld + q4..c * ld + q4 + q]);
             lc[q..].fill(0.0);
         }
         for k in (0..q).rev() {
@@ -277,7 +299,7 @@ impl JacobiSvd {
         let right = &mut self.right[..q * q];
         for c in 0..q {
             for (k, &pk) in perm.iter().enumerate() {
-                right[c * q + pk] = x[c * q + k];
+                right[c * q + pk] = xw[c * ld + k];
             }
         }
 
@@ -400,14 +422,15 @@ impl JacobiSvd {
     /// Minimum-norm least-squares solution `x = A⁺ b = Σ_{i<r} vᵢ (uᵢᵀ b) / σᵢ`, without forming
     /// `A⁺`: among the minimisers of `‖A x − b‖`, the one of least `‖x‖`.
     ///
-    /// `b` is `m×k` and `x` is `n×k` (any `k`, e.g. a vector): each column is solved on its own.
-    /// About `2(m + n)·r` flops per column.
+    /// `b` is `m×k` and `x` is `n×k` (any `k`, e.g. a vector): each column is solved on its own,
+    /// through contiguous scratch buffers (hence `&mut self`). About `2(m + n)·r` flops per
+    /// column.
     ///
     /// # Errors
     /// [`LinalgError::NotFactored`] without a decomposition, [`LinalgError::DimensionMismatch`]
     /// if `b` is not `m×k` or `x` is not `n×k`.
     pub fn solve_min_norm<R1, C1, S1, R2, C2, S2>(
-        &self,
+        &mut self,
         b: &Matrix<f64, R1, C1, S1>,
         x: &mut Matrix<f64, R2, C2, S2>,
     ) -> Result<(), LinalgError>
@@ -423,14 +446,24 @@ impl JacobiSvd {
         let (m, n, k) = (self.rows, self.cols, b.ncols());
         check_dims("JacobiSvd::solve_min_norm (b)", b.shape(), (m, k))?;
         check_dims("JacobiSvd::solve_min_norm (x)", x.shape(), (n, k))?;
+        let (u, v) = if self.transposed {
+            (&self.right, &self.left)
+        } else {
+            (&self.left, &self.right)
+        };
+        let rhs = &mut self.rhs[..m];
+        let sol = &mut self.sol[..n];
         for (bc, mut xc) in b.column_iter().zip(x.column_iter_mut()) {
-            xc.fill(0.0);
-            for i in 0..self.rank {
-                let ui = self.u_col(i);
-                let coef = bc.iter().zip(ui).map(|(bj, uj)| bj * uj).sum::<f64>() / self.sigma[i];
-                for (xj, vj) in xc.iter_mut().zip(self.v_col(i)) {
-                    *xj += coef * vj;
-                }
+            for (r, bi) in rhs.iter_mut().zip(bc.iter()) {
+                *r = *bi;
+            }
+            sol.fill(0.0);
+            for (i, &s) in self.sigma[..self.rank].iter().enumerate() {
+                let coef = dot(&u[i * m..i * m + m], rhs) / s;
+                axpy(coef, &v[i * n..i * n + n], sol);
+            }
+            for (xi, si) in xc.iter_mut().zip(sol.iter()) {
+                *xi = *si;
             }
         }
         Ok(())
@@ -534,15 +567,33 @@ impl JacobiSvd {
     }
 }
 
-/// One rotation of a round of [`jacobi_sweeps`].
-#[derive(Debug, Clone, Copy, Default)]
-struct PlaneRotation {
-    i: usize,
-    j: usize,
-    gamma: f64,
-    c: f64,
-    s: f64,
-    t: f64,
+/// The rotations of one round of [`jacobi_sweeps`], as separate arrays so that the angle
+/// computation vectorises.
+#[derive(Debug, Clone)]
+struct Round {
+    i: Vec<usize>,
+    j: Vec<usize>,
+    alpha: Vec<f64>,
+    beta: Vec<f64>,
+    gamma: Vec<f64>,
+    c: Vec<f64>,
+    s: Vec<f64>,
+    t: Vec<f64>,
+}
+
+impl Round {
+    fn new(len: usize) -> Self {
+        Self {
+            i: vec![0; len],
+            j: vec![0; len],
+            alpha: vec![0.0; len],
+            beta: vec![0.0; len],
+            gamma: vec![0.0; len],
+            c: vec![0.0; len],
+            s: vec![0.0; len],
+            t: vec![0.0; len],
+        }
+    }
 }
 
 /// The pair `k` of round `round` of the round-robin ("circle method") ordering of `q2` (even)
@@ -550,45 +601,49 @@ struct PlaneRotation {
 /// once, and the pairs of one round are disjoint.
 fn round_robin_pair(q2: usize, round: usize, k: usize) -> (usize, usize) {
     let turning = q2 - 1;
+    // `round < turning`, `1 ≤ k < q2/2`: a conditional subtraction is the modulo (an integer
+    // division costs tens of cycles, and this runs for every pair of every sweep).
+    let wrap = |v: usize| if v >= turning { v - turning } else { v };
     let (a, b) = if k == 0 {
         (turning, round)
     } else {
-        ((round + k) % turning, (round + turning - k) % turning)
+        (wrap(round + k), wrap(round + turning - k))
     };
     (a.min(b), a.max(b))
 }
 
-/// One-sided Jacobi sweeps on `X` (`p×q`, stride `p`), accumulating the rotations in `W`
-/// (`q×q`, stride `q`). Returns the number of sweeps, or `None` without convergence.
+/// One-sided Jacobi sweeps on the `q` columns of `X` stacked over `W` in `xw` (column stride
+/// `ld`; `X` in rows `0..xlen`, `W` below, zero padding allowed): the inner products use the
+/// `X` part, the rotations act on whole columns, so the rotations accumulate in `W`. Returns the
+/// number of sweeps, or `None` without convergence.
 ///
 /// The pairs follow the round-robin ordering, so the pairs of a round touch disjoint columns:
 /// their inner products, then their rotation angles, then the rotations themselves are computed
 /// in three independent batches, which lets the processor overlap the long-latency divisions and
 /// square roots instead of waiting for each pair in turn.
 fn jacobi_sweeps(
-    x: &mut [f64],
-    p: usize,
+    xw: &mut [f64],
+    ld: usize,
+    xlen: usize,
     q: usize,
-    w: &mut [f64],
     norms: &mut [f64],
-    rots: &mut [PlaneRotation],
+    round: &mut Round,
 ) -> Option<usize> {
-    // Skip test |γ| ≤ √p·ε·√(αβ), squared (α, β > TINY² keeps αβ a normal number).
-    let ctol_sq = p as f64 * f64::EPSILON * f64::EPSILON;
+    // Skip test |γ| ≤ √q·ε·√(αβ), squared (α, β > TINY² keeps αβ a normal number).
+    let ctol_sq = q as f64 * f64::EPSILON * f64::EPSILON;
     let tiny_sq = TINY * TINY;
     let q2 = q + (q & 1);
-    let mut dbg_count = 0;
     for sweep in 1..=MAX_SWEEPS {
         // Exact squared norms at the start of each sweep (the updates below drift).
         for (i, nrm) in norms.iter_mut().enumerate() {
-            let c = &x[i * p..i * p + p];
+            let c = &xw[i * ld..i * ld + xlen];
             *nrm = dot(c, c);
         }
         let mut rotated = false;
-        for round in 0..q2.saturating_sub(1) {
+        for r in 0..q2.saturating_sub(1) {
             let mut count = 0;
             for k in 0..q2 / 2 {
-                let (i, j) = round_robin_pair(q2, round, k);
+                let (i, j) = round_robin_pair(q2, r, k);
                 if j >= q {
                     continue;
                 }
@@ -596,51 +651,55 @@ fn jacobi_sweeps(
                 if a <= tiny_sq || b <= tiny_sq {
                     continue;
                 }
-                let gamma = dot(&x[i * p..i * p + p], &x[j * p..j * p + p]);
+                let gamma = dot(&xw[i * ld..i * ld + xlen], &xw[j * ld..j * ld + xlen]);
                 if gamma * gamma <= ctol_sq * a * b {
                     continue;
                 }
-                rots[count] = PlaneRotation {
-                    i,
-                    j,
-                    gamma,
-                    ..PlaneRotation::default()
-                };
+                round.i[count] = i;
+                round.j[count] = j;
+                round.alpha[count] = a;
+                round.beta[count] = b;
+                round.gamma[count] = gamma;
                 count += 1;
             }
-            for r in &mut rots[..count] {
-                let zeta = (norms[r.j] - norms[r.i]) / (2.0 * r.gamma);
-                r.t = if zeta.abs() < 1e150 {
-                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
-                } else {
-                    0.5 / zeta
-                };
-                r.c = 1.0 / (1.0 + r.t * r.t).sqrt();
-                r.s = r.c * r.t;
+            // Angles. |ζ| < √(max(α,β)/min(α,β)) / (2√p·ε) < 1e91 because α, β ∈ (TINY², 4p²),
+            // so 1 + ζ² cannot overflow.
+            let angles = round.t[..count]
+                .iter_mut()
+                .zip(&mut round.c[..count])
+                .zip(&mut round.s[..count]);
+            let inputs = round.alpha[..count]
+                .iter()
+                .zip(&round.beta[..count])
+                .zip(&round.gamma[..count]);
+            for (((t, c), s), ((&a, &b), &g)) in angles.zip(inputs) {
+                let zeta = (b - a) / (2.0 * g);
+                *t = 1.0_f64.copysign(zeta) / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                *c = 1.0 / (1.0 + *t * *t).sqrt();
+                *s = *c * *t;
             }
-            for r in &rots[..count] {
-                let (xi, xj) = two_columns_mut(x, p, p, r.i, r.j);
-                rotate(xi, xj, r.c, r.s);
+            for k in 0..count {
+                let (i, j, t, c, s) = (round.i[k], round.j[k], round.t[k], round.c[k], round.s[k]);
+                let (xi, xj) = two_columns_mut(xw, ld, ld, i, j);
+                rotate(xi, xj, c, s);
                 // Norm updates; recomputed when cancellation would make them inaccurate.
-                let (a, b) = (norms[r.i], norms[r.j]);
-                let na = a - r.t * r.gamma;
-                let nb = b + r.t * r.gamma;
-                norms[r.i] = if na < 0.1 * a { dot(xi, xi) } else { na };
-                norms[r.j] = if nb < 0.1 * b { dot(xj, xj) } else { nb };
-                let (wi, wj) = two_columns_mut(w, q, q, r.i, r.j);
-                rotate(wi, wj, r.c, r.s);
+                let (a, b, g) = (round.alpha[k], round.beta[k], round.gamma[k]);
+                let na = a - t * g;
+                let nb = b + t * g;
+                norms[i] = if na < 0.1 * a {
+                    dot(&xi[..xlen], &xi[..xlen])
+                } else {
+                    na
+                };
+                norms[j] = if nb < 0.1 * b {
+                    dot(&xj[..xlen], &xj[..xlen])
+                } else {
+                    nb
+                };
             }
             rotated |= count > 0;
-            dbg_count += count;
         }
-        if std::env::var("JDEBUG").is_ok() {
-            eprint!("{} ", dbg_count);
-        }
-        dbg_count = 0;
         if !rotated {
-            if std::env::var("JDEBUG").is_ok() {
-                eprintln!();
-            }
             return Some(sweep);
         }
     }
@@ -668,8 +727,17 @@ fn householder_qrcp(
         vn1[j] = dot(c, c).sqrt();
         vn2[j] = vn1[j];
     }
+    // Negligible trailing block: ‖R[k.., k..]‖_F ≤ √(q−k)·max_j vn1[j] ≤ √p·ε·|R₀₀|.
+    let cut = (p as f64).sqrt() * f64::EPSILON * vn1.iter().fold(0.0_f64, |m, &v| m.max(v));
     for k in 0..q {
         let best = argmax(&vn1[k..q]) + k;
+        if vn1[best] * ((q - k) as f64).sqrt() <= cut {
+            for j in k..q {
+                g[j * p + k..j * p + p].fill(0.0);
+            }
+            tau[k..].fill(0.0);
+            return;
+        }
         if best != k {
             swap_columns(g, p, p, k, best);
             perm.swap(k, best);
@@ -698,25 +766,33 @@ fn householder_qrcp(
     }
 }
 
-/// Replaces columns `start..q` of `G` (`p×q`, stride `p`, columns `0..start` orthonormal) by an
-/// orthonormal completion: for each, the unit vector `e_k` whose row of the current basis has the
-/// least norm (so `‖e_k − proj‖² ≥ 1 − i/p > 0`), orthogonalised twice by Gram–Schmidt.
-fn complete_orthonormal(g: &mut [f64], p: usize, start: usize, q: usize, row_sq: &mut [f64]) {
+/// Replaces columns `start..q` of `G` (`len` rows used, column stride `stride`, columns
+/// `0..start` orthonormal) by an orthonormal completion: for each, the unit vector `e_k` whose row
+/// of the current basis has the least norm (so `‖e_k − proj‖² ≥ 1 − i/len > 0`), orthogonalised
+/// twice by Gram–Schmidt.
+fn complete_orthonormal(
+    g: &mut [f64],
+    stride: usize,
+    len: usize,
+    start: usize,
+    q: usize,
+    row_sq: &mut [f64],
+) {
     for i in start..q {
         row_sq.fill(0.0);
         for j in 0..i {
-            for (r, x) in row_sq.iter_mut().zip(&g[j * p..j * p + p]) {
+            for (r, x) in row_sq.iter_mut().zip(&g[j * stride..j * stride + len]) {
                 *r += x * x;
             }
         }
         let k = argmin(row_sq);
-        let (head, tail) = g.split_at_mut(i * p);
-        let col = &mut tail[..p];
+        let (head, tail) = g.split_at_mut(i * stride);
+        let col = &mut tail[..len];
         col.fill(0.0);
         col[k] = 1.0;
         for _ in 0..2 {
             for j in 0..i {
-                let gj = &head[j * p..j * p + p];
+                let gj = &head[j * stride..j * stride + len];
                 let d = dot(gj, col);
                 axpy(-d, gj, col);
             }

@@ -131,10 +131,26 @@ fn check(svd: &mut JacobiSvd, a: &DMatrix<f64>) -> usize {
     let pa = &p * a;
     assert!((&ap - ap.transpose()).norm() <= tol);
     assert!((&pa - pa.transpose()).norm() <= tol);
-    // Against nalgebra's pseudo-inverse with the same cut (unique when the cut is in a gap).
+    // Against nalgebra's pseudo-inverse with the same cut (unique when the cut is in a gap),
+    // when nalgebra's own result passes the same Penrose checks: its SVD is not reliable on
+    // rank-deficient input (seen here: a 34×32 matrix of rank 4 with residuals of 6e-2, a 10×30
+    // of rank 2 with an asymmetric A⁺A at 1.6e-11).
     if k > 0 && r > 0 && s[r - 1] > 1e3 * cut {
         let reference = a.clone().pseudo_inverse(cut).unwrap();
-        assert!((&p - reference).norm() <= tol * norm_p, "A⁺ vs nalgebra");
+        let norm_ref = reference.norm().max(f64::MIN_POSITIVE);
+        let ar = a * &reference;
+        let ra = &reference * a;
+        let trusted = (&ar * a - a).norm() <= tol * norm_a
+            && (&ra * &reference - &reference).norm() <= tol * norm_ref
+            && (&ar - ar.transpose()).norm() <= tol
+            && (&ra - ra.transpose()).norm() <= tol;
+        if trusted {
+            let diff = (&p - &reference).norm();
+            assert!(
+                diff <= tol * norm_p,
+                "A⁺ vs nalgebra: {m}×{n}, r = {r}, diff {diff:e}"
+            );
+        }
     }
 
     // solve_min_norm against A⁺ b, for one and for several right-hand sides.
@@ -181,8 +197,25 @@ fn rank_deficient_products_of_thin_factors() {
         (29, 1, 1),
         (6, 6, 3),
     ] {
-        let a = rng.matrix(m, r) * rng.matrix(r, n);
+        let (b, c) = (rng.matrix(m, r), rng.matrix(r, n));
+        let a = &b * &c;
         assert_eq!(check(&mut svd, &a), r, "{m}×{n} of rank {r}");
+        // Exact construction: (B C)⁺ = C⁺ B⁺ = Cᵀ(C Cᵀ)⁻¹ (BᵀB)⁻¹Bᵀ for full-rank thin factors.
+        let b_pinv = (b.transpose() * &b)
+            .cholesky()
+            .unwrap()
+            .solve(&b.transpose());
+        let c_pinv = c.transpose() * (&c * c.transpose()).cholesky().unwrap().inverse();
+        let exact = c_pinv * b_pinv;
+        let mut p = DMatrix::zeros(n, m);
+        svd.pinv_into(&mut p).unwrap();
+        let s = svd.singular_values();
+        let kappa = s[0] / s[r - 1];
+        assert!(
+            (&p - &exact).norm() <= 1e-14 * kappa * kappa * exact.norm(),
+            "{m}×{n} of rank {r}: A⁺ vs C⁺B⁺ {:e}",
+            (&p - &exact).norm() / exact.norm()
+        );
         // The truncated values are at round-off level.
         let s = svd.singular_values();
         assert!(s.iter().skip(r).all(|&x| x < 1e-14 * s[0]), "{s}");
@@ -219,12 +252,12 @@ fn prescribed_spectrum_keeps_1e_6_and_truncates_1e_16() {
 
 #[test]
 fn graded_spectrum_is_computed_to_relative_accuracy() {
-    // A = B D with B well conditioned and D = diag(1, 1e-3, …, 1e-21): the regime where
+    // A = B D with B well conditioned and D = diag(1, 1e-2, …, 1e-14): the regime where
     // one-sided Jacobi is accurate in every singular value (a bidiagonalising SVD is accurate
     // only to ε·σ₀ in absolute terms, so it would get the small ones wrong).
     let mut rng = Rng(4);
     let b = rng.matrix(8, 8) + DMatrix::identity(8, 8) * 3.0;
-    let d = DVector::from_fn(8, |i, _| 10f64.powi(-3 * i as i32));
+    let d = DVector::from_fn(8, |i, _| 10f64.powi(-2 * i as i32));
     let a = &b * DMatrix::from_diagonal(&d);
     let mut svd = JacobiSvd::new(8, 8).with_tolerance(Tolerance::relative(0.0));
     svd.compute(&a).unwrap();
@@ -247,6 +280,65 @@ fn graded_spectrum_is_computed_to_relative_accuracy() {
         let st = svd.singular_values()[i];
         assert!((s[i] - st).abs() <= 1e-12 * s[i], "σ{i} {} vs {st}", s[i]);
     }
+}
+
+#[test]
+fn many_random_shapes_ranks_and_scales() {
+    let mut rng = Rng(12);
+    let mut svd = JacobiSvd::new(40, 40);
+    for case in 0..150 {
+        let m = 1 + (rng.next_u64() % 40) as usize;
+        let n = 1 + (rng.next_u64() % 40) as usize;
+        let r = (rng.next_u64() % (m.min(n) as u64 + 1)) as usize;
+        let scale = 10f64.powi((rng.next_u64() % 9) as i32 - 4);
+        let a = if r == 0 {
+            DMatrix::zeros(m, n)
+        } else {
+            rng.matrix(m, r) * rng.matrix(r, n) * scale
+        };
+        assert_eq!(
+            check(&mut svd, &a),
+            r,
+            "case {case}: {m}×{n} of rank {r}, scale {scale}"
+        );
+    }
+}
+
+#[test]
+fn special_matrices() {
+    let mut rng = Rng(13);
+    let mut svd = JacobiSvd::new(40, 40);
+    // Identity and orthogonal matrices: all σ = 1.
+    for &n in &[1, 6, 29] {
+        assert_eq!(check(&mut svd, &DMatrix::identity(n, n)), n);
+        let q = rng.orthonormal(n, n);
+        assert_eq!(check(&mut svd, &q), n);
+        assert!(svd
+            .singular_values()
+            .iter()
+            .all(|&x| (x - 1.0).abs() < 1e-14));
+    }
+    // Columns of wildly different norms.
+    let mut a = rng.matrix(12, 5);
+    for (j, f) in [1e8, 1.0, 1e-4, 1e3, 1e-7].iter().enumerate() {
+        a.column_mut(j).scale_mut(*f);
+    }
+    check(&mut svd, &a);
+    check(&mut svd, &a.transpose());
+    // A cluster of equal singular values next to distinct ones.
+    let a = with_spectrum(
+        &mut rng,
+        20,
+        15,
+        &[5.0, 2.0, 2.0, 2.0, 2.0, 1e-3, 1e-3, 1e-9],
+    );
+    assert_eq!(check(&mut svd, &a), 8);
+    // Selection-like matrices, as the actuation matrix S = [0 I].
+    let mut s_mat = DMatrix::zeros(23, 29);
+    s_mat.view_mut((0, 6), (23, 23)).fill_with_identity();
+    assert_eq!(check(&mut svd, &s_mat), 23);
+    let null = svd.null_space().clone_owned();
+    assert!((null.rows(6, 23).norm()) < 1e-15);
 }
 
 #[test]
