@@ -13,6 +13,7 @@ mod error;
 pub mod runner;
 pub mod scenario;
 mod simulator;
+mod tree_cholesky;
 
 pub use contact::{ContactParams, ContactPoint, PairState, Plane, SensorGroup};
 pub use error::SimError;

@@ -1,11 +1,11 @@
 //! The simulator: a floating-base robot with compliant contacts, stepped at a fixed `dt`.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
-use pfc_dynamics::linalg::Cholesky;
 use pfc_dynamics::{aba, crba, integrate, nonlinear_effects, update_joint_jacobians, Data, Model};
 
 use crate::contact::{ContactParams, ContactPoint, PairState, Plane, SensorGroup};
 use crate::error::SimError;
+use crate::tree_cholesky;
 
 /// Default integration step, s: half the 1 kHz control period (justified by the step-size
 /// convergence test in `sim/tests/physics.rs`).
@@ -23,7 +23,7 @@ pub const DEFAULT_DT: f64 = 5e-4;
 /// (M + dt·Σ JᵢᵀKᵢJᵢ)·v⁺ = M·v + dt·(Sᵀτ − h(q, v) + Σ JᵢᵀF₀ᵢ),      q⁺ = q ⊕ dt·v⁺
 /// ```
 ///
-/// by Cholesky; an active-set pass then drops points whose normal force would pull and puts
+/// by a Cholesky factorisation that keeps the tree's sparsity; an active-set pass then drops points whose normal force would pull and puts
 /// points beyond the friction cone on it (sliding friction explicit), and solves again. With
 /// no contact active, the step is ABA in a Runge-Kutta 4. The stiff contact modes (a sole corner of a few hundred
 /// grams on a 2e5 N/m spring) are thus unconditionally stable, and the step is chosen for
@@ -45,10 +45,11 @@ pub struct Simulator {
     // Workspace.
     jac6: DMatrix<f64>,
     jp: DMatrix<f64>,
+    /// For each contact point, the velocity indices that move it (its joint's support).
+    support: Vec<Vec<usize>>,
     pos: Vec<Vector3<f64>>,
     a: DMatrix<f64>,
     rhs: DVector<f64>,
-    chol: Cholesky,
     v_next: DVector<f64>,
     q_next: DVector<f64>,
     dq: DVector<f64>,
@@ -118,10 +119,10 @@ impl Simulator {
         Ok(Self {
             jac6: DMatrix::zeros(6, nv),
             jp: DMatrix::zeros(3 * np.max(1), nv),
+            support: points.iter().map(|p| support_columns(&model, model.frames[p.point.frame].parent)).collect(),
             pos: vec![Vector3::zeros(); np],
             a: DMatrix::zeros(nv, nv),
             rhs: DVector::zeros(nv),
-            chol: Cholesky::new(nv),
             v_next: DVector::zeros(nv),
             q_next: q.clone(),
             dq: DVector::zeros(nv),
@@ -370,19 +371,29 @@ impl Simulator {
                     continue;
                 }
                 let (k_mat, f0) = self.linearised_force(i, j, &pair);
-                let jp = self.jp.rows(3 * i, 3);
-                self.kj.gemm(1.0, &k_mat, &jp, 0.0);
-                self.a.gemm_tr(dt, &jp, &self.kj, 1.0);
-                self.rhs.gemv_tr(dt, &jp, &f0, 1.0);
+                // A += dt·JᵀKJ and rhs += dt·JᵀF₀ over the DoFs that move the point only.
+                let cols = &self.support[i];
+                for &c in cols {
+                    let jc = Vector3::new(self.jp[(3 * i, c)], self.jp[(3 * i + 1, c)], self.jp[(3 * i + 2, c)]);
+                    let kjc = k_mat * jc * dt;
+                    self.kj[(0, c)] = kjc.x;
+                    self.kj[(1, c)] = kjc.y;
+                    self.kj[(2, c)] = kjc.z;
+                    self.rhs[c] += dt * jc.dot(&f0);
+                }
+                for &r in cols {
+                    let jr = Vector3::new(self.jp[(3 * i, r)], self.jp[(3 * i + 1, r)], self.jp[(3 * i + 2, r)]);
+                    for &c in cols {
+                        self.a[(r, c)] += jr.x * self.kj[(0, c)] + jr.y * self.kj[(1, c)] + jr.z * self.kj[(2, c)];
+                    }
+                }
             }
         }
-        self.chol
-            .factor(&self.a)
-            .map_err(|e| SimError::Numerical(e.to_string()))?;
+        if !tree_cholesky::factor(&mut self.a, &self.model.parent_dof) {
+            return Err(SimError::Numerical("the step's system matrix is not positive definite".into()));
+        }
         self.v_next.copy_from(&self.rhs);
-        self.chol
-            .solve_in_place(&mut self.v_next)
-            .map_err(|e| SimError::Numerical(e.to_string()))?;
+        tree_cholesky::solve(&self.a, &self.model.parent_dof, &mut self.v_next);
         Ok(())
     }
 
@@ -539,11 +550,24 @@ impl Simulator {
     }
 }
 
+/// The velocity indices of joint `j` and its ancestors, in increasing order.
+fn support_columns(model: &Model, mut j: usize) -> Vec<usize> {
+    let mut cols = Vec::new();
+    while j > 0 {
+        let joint = &model.joints[j];
+        cols.extend(joint.idx_v..joint.idx_v + joint.model.nv());
+        j = joint.parent;
+    }
+    cols.sort_unstable();
+    cols
+}
+
 /// `J_i·v` for the 3 rows of point `i` in the stacked point Jacobian, without allocating.
 #[inline]
 fn row_velocity(jp: &DMatrix<f64>, i: usize, v: &DVector<f64>) -> Vector3<f64> {
     let mut out = Vector3::zeros();
     for c in 0..v.len() {
+        // (Columns outside the point's support are zero.)
         let vc = v[c];
         out.x += jp[(3 * i, c)] * vc;
         out.y += jp[(3 * i + 1, c)] * vc;
