@@ -15,7 +15,7 @@
 //!
 //! (The paper numbers the levels from the bottom; here they are pushed from the top.)
 
-use nalgebra::{DMatrix, DMatrixView, DVector};
+use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut, DVector};
 use pfc_dynamics::linalg::{JacobiSvd, LinalgError, Tolerance};
 
 /// Workspace of the hierarchy for one robot (allocated once).
@@ -29,6 +29,8 @@ pub struct Hierarchy {
     e: DVector<f64>,
     x: DVector<f64>,
     free: usize,
+    /// `Z = I` (no level pushed since the reset): `J Z = J` and `Z W = W`, no products.
+    identity: bool,
 }
 
 /// What one level achieved.
@@ -52,6 +54,7 @@ impl Hierarchy {
             e: DVector::zeros(max_rows.max(nv)),
             x: DVector::zeros(nv),
             free: nv,
+            identity: true,
         }
     }
 
@@ -64,6 +67,7 @@ impl Hierarchy {
     pub fn reset(&mut self, qdd: &mut DVector<f64>) {
         self.z.fill_with_identity();
         self.free = self.nv;
+        self.identity = true;
         qdd.fill(0.0);
     }
 
@@ -87,23 +91,45 @@ impl Hierarchy {
         }
         let z = self.z.columns(0, r);
         let mut a = self.a.view_mut((0, 0), (m, r));
-        a.gemm(1.0, j, &z, 0.0);
+        let identity = self.identity;
+        if identity {
+            a.copy_from(j);
+        } else {
+            mul_to(j, &z, &mut a);
+        }
         let mut e = self.e.rows_mut(0, m);
         e.copy_from_slice(&rhs[..m]);
         e.gemv(-1.0, j, qdd, 1.0);
         self.svd.compute(&self.a.view((0, 0), (m, r)))?;
         let mut x = self.x.rows_mut(0, r);
         self.svd.solve_min_norm(&self.e.rows(0, m), &mut x)?;
-        qdd.gemv(1.0, &self.z.columns(0, r), &self.x.rows(0, r), 1.0);
+        if identity {
+            *qdd += &self.x.rows(0, r);
+        } else {
+            qdd.gemv(1.0, &self.z.columns(0, r), &self.x.rows(0, r), 1.0);
+        }
         let rank = self.svd.rank();
         let left = r - rank;
         if left > 0 {
             let w = self.svd.null_space();
             let mut zw = self.zw.columns_mut(0, left);
-            zw.gemm(1.0, &self.z.columns(0, r), &w, 0.0);
+            if identity {
+                zw.copy_from(&w);
+            } else {
+                mul_to(&self.z.columns(0, r), &w, &mut zw);
+            }
             std::mem::swap(&mut self.z, &mut self.zw);
         }
         self.free = left;
+        self.identity = false;
         Ok(LevelReport { rank, free: left })
+    }
+}
+
+/// `c = a·b`, column by column. nalgebra's `gemm` on dynamic sizes goes through
+/// matrixmultiply, whose packing buffers are allocated on every call; `gemv` is not.
+fn mul_to(a: &DMatrixView<f64>, b: &DMatrixView<f64>, c: &mut DMatrixViewMut<f64>) {
+    for k in 0..b.ncols() {
+        c.column_mut(k).gemv(1.0, a, &b.column(k), 0.0);
     }
 }

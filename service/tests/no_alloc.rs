@@ -1,0 +1,243 @@
+//! `Controller::step` allocates nothing after construction: a counting global allocator proves
+//! it over steps that include every transition a step can perform (a contact break ramp that
+//! ends in the contact's removal and a pose-holding task, a pending contact made on a measured
+//! force above the threshold, its making ramp ending with rows handed over to support, the
+//! handover's blended torques, and its end).
+//!
+//! The changes are applied before the counted steps: `Controller::apply` may allocate (it
+//! builds contacts and tasks), the step that carries them out must not.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use nalgebra::DVector;
+use pfc_dynamics::models;
+use pfc_proto::config::*;
+use pfc_proto::ContactWrench;
+use pfc_service::contact::RowMode;
+use pfc_service::Controller;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(|c| c.get());
+    f();
+    ALLOCATIONS.with(|c| c.get()) - before
+}
+
+fn surface(name: &str, frame: &str) -> ContactConfig {
+    ContactConfig {
+        name: name.into(),
+        frame: FrameRef::Named(frame.into()),
+        kind: ContactKind::Surface,
+        directions: None,
+        normal: None,
+        force_control: vec![],
+    }
+}
+
+fn point(name: &str, frame: &str, force_control: Vec<ForceRow>) -> ContactConfig {
+    ContactConfig {
+        name: name.into(),
+        frame: FrameRef::Named(frame.into()),
+        kind: ContactKind::Point,
+        directions: None,
+        normal: Some([0.0, 1.0, 0.0]),
+        force_control,
+    }
+}
+
+fn stack() -> StackConfig {
+    StackConfig {
+        contacts: vec![
+            surface("l_foot", "l_sole"),
+            surface("r_foot", "r_sole"),
+            point(
+                "r_hand",
+                "r_hand",
+                vec![ForceRow {
+                    row: 0,
+                    target: 20.0,
+                }],
+            ),
+        ],
+        tasks: vec![
+            TaskConfig {
+                name: "com".into(),
+                kind: TaskKind::Com {
+                    axes: "xy".into(),
+                    target: None,
+                },
+                kp: 100.0,
+                kd: None,
+            },
+            TaskConfig {
+                name: "posture".into(),
+                kind: TaskKind::Posture {
+                    joints_only: false,
+                    target: None,
+                },
+                kp: 10.0,
+                kd: None,
+            },
+        ],
+        settings: ControllerSettings {
+            constraint_damping: 50.0,
+            clip_to_effort_limits: false,
+            // Short, so that the handover of the made contact's rows ends within the steps.
+            handover_time: 0.005,
+            ..ControllerSettings::default()
+        },
+    }
+}
+
+/// A standing state with small deterministic velocities.
+fn state(model: &pfc_dynamics::Model, k: usize) -> (DVector<f64>, DVector<f64>) {
+    let mut q = model.neutral();
+    q[2] = 0.51;
+    let v = DVector::from_fn(model.nv, |i, _| 0.01 * ((i * 7 + k * 3) % 11) as f64 - 0.05);
+    (q, v)
+}
+
+fn wrench(name: &str, force: [f64; 3]) -> ContactWrench {
+    ContactWrench {
+        name: name.into(),
+        force,
+        moment: [0.0; 3],
+    }
+}
+
+#[test]
+fn control_steps_with_transitions_do_not_allocate() {
+    let model = models::coman23();
+    let (q0, v0) = state(&model, 0);
+    let mut ctrl = Controller::new(model.clone(), &stack(), &q0, &v0, 0.0).unwrap();
+    // Break the right hand over 10 ms (its force ramps to zero, then it is removed and a task
+    // holds its pose); wait for the left hand to touch, then make it over 10 ms.
+    ctrl.apply(
+        &ConfigChange::RemoveContact {
+            contact: "r_hand".into(),
+            duration: 0.010,
+        },
+        0.0,
+    )
+    .unwrap();
+    ctrl.apply(
+        &ConfigChange::AddContact {
+            contact: point(
+                "l_hand",
+                "l_hand",
+                vec![ForceRow {
+                    row: 0,
+                    target: 15.0,
+                }],
+            ),
+            duration: 0.010,
+            release_task: None,
+            immediate: false,
+        },
+        0.0,
+    )
+    .unwrap();
+    assert_eq!(ctrl.pending_contacts().collect::<Vec<_>>(), ["l_hand"]);
+    // A refused change restores the previous configuration; the room a step needs stays.
+    let mut only_hand = stack();
+    only_hand.contacts.truncate(0);
+    only_hand.contacts.push(point("r_hand", "r_hand", vec![]));
+    assert!(ctrl
+        .apply(&ConfigChange::SetStack { stack: only_hand }, 0.0)
+        .is_err());
+
+    // Everything the steps read is built before counting.
+    let states: Vec<_> = (0..40).map(|k| state(&model, k)).collect();
+    let untouched = vec![
+        wrench("l_foot", [0.0, 0.0, 150.0]),
+        wrench("r_foot", [0.0, 0.0, 150.0]),
+        wrench("l_hand", [0.0, 0.5, 0.0]),
+    ];
+    let touching = vec![
+        wrench("l_foot", [0.0, 0.0, 150.0]),
+        wrench("r_foot", [0.0, 0.0, 150.0]),
+        wrench("l_hand", [0.0, 5.0, 0.0]),
+    ];
+    let mut seen = Vec::with_capacity(states.len());
+    let mut failures = 0;
+    let mut per_step = [0usize; 40];
+    let mut handing_over = [false; 40];
+    let n = allocations_during(|| {
+        for (k, (q, v)) in states.iter().enumerate() {
+            let t = k as f64 * 0.001;
+            let wrenches = if k < 15 { &untouched } else { &touching };
+            let before = ALLOCATIONS.with(|c| c.get());
+            let r = ctrl.step(t, q, v, wrenches);
+            per_step[k] = ALLOCATIONS.with(|c| c.get()) - before;
+            match r {
+                Ok(out) => seen.push((out.rows.len(), out.f_f_star.len(), out.task_errors.len())),
+                Err(_) => failures += 1,
+            }
+            handing_over[k] = ctrl
+                .contacts()
+                .get(2)
+                .is_some_and(|c| matches!(c.rows[1], RowMode::Handover { .. }));
+        }
+    });
+    assert_eq!(failures, 0);
+    // The transitions did happen: 15 rows (two feet, one hand) while the right hand breaks,
+    // 12 once it is removed (and its hold task added), 15 again from the left hand's touch at
+    // step 15; its ramp ends at step 25 and its two target-less rows are handed over to
+    // support (their torques blended) for 5 ms.
+    assert_eq!(seen[0], (15, 3, 2));
+    assert_eq!(seen[9], (15, 3, 2));
+    assert_eq!(seen[10], (12, 0, 3));
+    assert_eq!(seen[15], (15, 3, 3));
+    assert_eq!(seen[39], (15, 1, 3));
+    let handover: Vec<usize> = (0..40).filter(|&k| handing_over[k]).collect();
+    assert_eq!(
+        handover.first(),
+        Some(&25),
+        "steps handing over: {handover:?}"
+    );
+    assert!(
+        handover.len() >= 4 && !handing_over[39],
+        "steps handing over: {handover:?}"
+    );
+    assert_eq!(ctrl.pending_contacts().count(), 0);
+    let names: Vec<_> = ctrl.contacts().iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["l_foot", "r_foot", "l_hand"]);
+    assert_eq!(ctrl.tasks()[0].name, "r_hand_hold");
+    assert_eq!(
+        n, 0,
+        "Controller::step allocated {n} times; per step: {per_step:?}"
+    );
+}
+
+#[test]
+fn the_counter_counts() {
+    // Guard against a counter that cannot fail.
+    let n = allocations_during(|| {
+        let v: Vec<u8> = Vec::with_capacity(16);
+        std::hint::black_box(v);
+    });
+    assert_eq!(n, 1);
+}
