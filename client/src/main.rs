@@ -33,6 +33,8 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         frames: Vec<String>,
     },
+    /// The partial force controller on a batch of states, as JSON (τ, q̈₁, f_f*, f_s, J_c layout).
+    Control(commands::control::ControlArgs),
 }
 
 fn main() -> ExitCode {
@@ -63,5 +65,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!("{}", serde_json::to_string(&out)?);
             Ok(())
         }
+        Command::Control(args) => commands::control::run(args),
     }
 }

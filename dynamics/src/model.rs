@@ -338,7 +338,11 @@ fn unit_axis(joint: &str, axis: Vector3<f64>) -> Result<Vector3<f64>, ModelError
 }
 
 /// Checks a rigid-body inertia: finite, non-negative mass, symmetric positive semi-definite
-/// rotational inertia whose principal moments satisfy the triangle inequality.
+/// rotational inertia (no rotational inertia without mass).
+///
+/// The triangle inequality of the principal moments is *not* enforced: public models violate
+/// it (Romeo's shoulder links by 60%) and Pinocchio accepts them; the algorithms only need a
+/// positive semi-definite inertia.
 pub fn check_inertia(body: &str, inertia: &Inertia) -> Result<(), ModelError> {
     let bad = |why: &str| ModelError::BadInertia {
         body: body.to_string(),
@@ -362,10 +366,6 @@ pub fn check_inertia(body: &str, inertia: &Inertia) -> Result<(), ModelError> {
     let tol = 1e-9 * scale;
     if e.iter().any(|&x| x < -tol) {
         return Err(bad("rotational inertia is not positive semi-definite"));
-    }
-    let (a, b, c) = (e[0], e[1], e[2]);
-    if a + b < c - tol || a + c < b - tol || b + c < a - tol {
-        return Err(bad("principal moments violate the triangle inequality"));
     }
     if inertia.mass == 0.0 && e.iter().any(|&x| x > tol) {
         return Err(bad("rotational inertia without mass"));

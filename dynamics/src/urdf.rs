@@ -54,7 +54,10 @@ pub fn load_urdf_str(text: &str) -> Result<Model, ModelError> {
 
 /// Loads a URDF document with the given root joint.
 pub fn load_urdf_str_with(text: &str, root: RootJoint) -> Result<Model, ModelError> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse(e.to_string()))?;
+    // urdf-rs requires a `filename` on `<texture>`; urdfdom (and so Pinocchio) accepts the
+    // empty `<texture />` that some public models (iCub) carry. Textures do not matter here.
+    let text = text.replace("<texture />", "").replace("<texture/>", "");
+    let robot = urdf_rs::read_from_string(&text).map_err(|e| ModelError::Parse(e.to_string()))?;
     model_from_urdf(&robot, root)
 }
 
