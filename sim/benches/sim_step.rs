@@ -12,16 +12,31 @@ fn bench(c: &mut Criterion) {
     let (mut sim, q0, v0) = scenario.build().unwrap();
     // Settle onto the springs with the controller, then time from there.
     let mut ctrl = Controller::new(sim.model().clone(), &scenario.stack, &q0, &v0, 0.0).unwrap();
-    let mut wrenches: Vec<ContactWrench> = sim.groups().iter().map(|g| ContactWrench { name: g.name.clone(), force: [0.0; 3], moment: [0.0; 3] }).collect();
+    let mut wrenches: Vec<ContactWrench> = sim
+        .groups()
+        .iter()
+        .map(|g| ContactWrench {
+            name: g.name.clone(),
+            force: [0.0; 3],
+            moment: [0.0; 3],
+        })
+        .collect();
     let sub = scenario.steps_per_control();
     let mut t = 0.0;
-    let mut period = |sim: &mut pfc_sim::Simulator, ctrl: &mut Controller, wrenches: &mut [ContactWrench], t: &mut f64| {
+    let mut period = |sim: &mut pfc_sim::Simulator,
+                      ctrl: &mut Controller,
+                      wrenches: &mut [ContactWrench],
+                      t: &mut f64| {
         for (g, w) in wrenches.iter_mut().enumerate() {
             let x = sim.wrench(g);
             w.force = [x[0], x[1], x[2]];
             w.moment = [x[3], x[4], x[5]];
         }
-        let tau = ctrl.step(*t, sim.q(), sim.v(), wrenches).unwrap().tau.clone();
+        let tau = ctrl
+            .step(*t, sim.q(), sim.v(), wrenches)
+            .unwrap()
+            .tau
+            .clone();
         sim.set_torque(tau.as_slice()).unwrap();
         sim.advance(sub).unwrap();
         *t += 1e-3;
@@ -34,9 +49,15 @@ fn bench(c: &mut Criterion) {
     // millions of steps, take the robot anywhere).
     let settled = sim.clone();
     g.bench_function("sim_step_8_contacts", |b| {
-        b.iter_batched_ref(|| settled.clone(), |s| s.step().unwrap(), criterion::BatchSize::SmallInput)
+        b.iter_batched_ref(
+            || settled.clone(),
+            |s| s.step().unwrap(),
+            criterion::BatchSize::SmallInput,
+        )
     });
-    g.bench_function("closed_loop_period_1ms", |b| b.iter(|| period(&mut sim, &mut ctrl, &mut wrenches, &mut t)));
+    g.bench_function("closed_loop_period_1ms", |b| {
+        b.iter(|| period(&mut sim, &mut ctrl, &mut wrenches, &mut t))
+    });
     g.finish();
 }
 

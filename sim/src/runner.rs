@@ -3,7 +3,8 @@
 use std::io::Write;
 use std::time::Instant;
 
-use nalgebra::Vector3;
+use nalgebra::{DVector, Vector3};
+use pfc_proto::config::ConfigChange;
 use pfc_proto::ContactWrench;
 use pfc_service::Controller;
 use serde::Serialize;
@@ -95,12 +96,150 @@ struct RowRecord<'a> {
     measured: Option<f64>,
 }
 
-/// Runs `scenario` closed-loop and returns its summary; the per-step series goes to `series`.
-pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimError> {
-    let (mut sim, q0, v0) = scenario.build()?;
+/// One row of `J_c` as the runner sees it after a control step.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RowReport {
+    /// The contact's name.
+    pub contact: String,
+    /// Row within the contact.
+    pub row: usize,
+    /// Supporting (else force-controlled).
+    pub supporting: bool,
+    /// `f_f*`, or the predicted supporting force.
+    pub force: f64,
+    /// The measured force along the row.
+    pub measured: Option<f64>,
+    /// A force-controlled row holding its target after its ramp.
+    pub held: bool,
+}
+
+/// What a control step gives the runner.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct StepReport {
+    /// Joint torques (n), N·m.
+    pub tau: Vec<f64>,
+    /// The rows of `J_c`.
+    pub rows: Vec<RowReport>,
+    /// The COM as the controller sees it, m.
+    pub com: [f64; 3],
+    /// The COM task's position error (its axes), m.
+    pub com_error: Option<f64>,
+}
+
+/// A controller the runner closes the loop with: the in-process [`InProcess`], or a service
+/// reached over the network.
+pub trait ControlLink {
+    /// Applies a configuration change at time `t`; an error says why it was refused.
+    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), String>;
+    /// One control step for the state `(q, v)` and the measured wrenches.
+    fn step(
+        &mut self,
+        t: f64,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+        wrenches: &[ContactWrench],
+    ) -> Result<&StepReport, String>;
+}
+
+/// The controller in the same process.
+pub struct InProcess {
+    ctrl: Controller,
+    com_task: Option<String>,
+    report: StepReport,
+}
+
+impl InProcess {
+    /// The scenario's controller at the state `(q, v)`.
+    pub fn new(
+        scenario: &Scenario,
+        model: &pfc_dynamics::Model,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+    ) -> Result<Self, SimError> {
+        let ctrl = Controller::new(model.clone(), &scenario.stack, q, v, 0.0)
+            .map_err(|e| SimError::Control(e.to_string()))?;
+        let com_task = match &scenario.metrics.com_task {
+            Some(name) => Some(name.clone()),
+            None => ctrl
+                .tasks()
+                .iter()
+                .find(|t| matches!(t.spec, pfc_service::task::TaskSpec::Com { .. }))
+                .map(|t| t.name.clone()),
+        };
+        Ok(Self {
+            ctrl,
+            com_task,
+            report: StepReport {
+                tau: vec![0.0; model.nv - 6],
+                ..StepReport::default()
+            },
+        })
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller {
+        &self.ctrl
+    }
+}
+
+impl ControlLink for InProcess {
+    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), String> {
+        self.ctrl.apply(change, t).map_err(|e| e.to_string())
+    }
+
+    fn step(
+        &mut self,
+        t: f64,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+        wrenches: &[ContactWrench],
+    ) -> Result<&StepReport, String> {
+        self.ctrl
+            .step(t, q, v, wrenches)
+            .map_err(|e| e.to_string())?;
+        let (ctrl, r) = (&self.ctrl, &mut self.report);
+        let out = ctrl.output();
+        r.tau.copy_from_slice(out.tau.as_slice());
+        r.rows.resize_with(out.rows.len(), RowReport::default);
+        for (dst, src) in r.rows.iter_mut().zip(&out.rows) {
+            let name = &ctrl.contacts()[src.contact].name;
+            if &dst.contact != name {
+                dst.contact.clone_from(name);
+            }
+            dst.row = src.row;
+            dst.supporting = src.supporting;
+            dst.force = src.force;
+            dst.measured = src.measured;
+            dst.held = src.held;
+        }
+        let com = ctrl.data().com;
+        r.com = [com.x, com.y, com.z];
+        r.com_error = self
+            .com_task
+            .as_ref()
+            .and_then(|n| ctrl.tasks().iter().position(|t| &t.name == n))
+            .map(|i| out.task_errors[i]);
+        Ok(&self.report)
+    }
+}
+
+/// Runs `scenario` closed-loop with the controller in this process and returns its summary;
+/// the per-step series goes to `series`.
+pub fn run(scenario: &Scenario, series: Series<'_>) -> Result<Summary, SimError> {
+    let (sim, q0, v0) = scenario.build()?;
+    let mut link = InProcess::new(scenario, sim.model(), &q0, &v0)?;
+    run_with(scenario, sim, &mut link, series)
+}
+
+/// Runs `scenario` closed-loop on `sim` (from [`Scenario::build`]) with any controller link,
+/// in lock-step: each control step waits for the link's torques.
+pub fn run_with(
+    scenario: &Scenario,
+    mut sim: Simulator,
+    link: &mut dyn ControlLink,
+    mut series: Series<'_>,
+) -> Result<Summary, SimError> {
     let model = sim.model().clone();
-    let mut ctrl = Controller::new(model.clone(), &scenario.stack, &q0, &v0, 0.0)
-        .map_err(|e| SimError::Control(e.to_string()))?;
     let mut events: Vec<_> = scenario.events.iter().collect();
     events.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut next_event = 0;
@@ -108,14 +247,6 @@ pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimEr
     let n_steps = (scenario.duration * scenario.control_hz).round() as usize;
     let sub = scenario.steps_per_control();
     let metrics = &scenario.metrics;
-    let com_task = match &metrics.com_task {
-        Some(name) => ctrl.tasks().iter().position(|t| &t.name == name),
-        None => ctrl
-            .tasks()
-            .iter()
-            .position(|t| matches!(t.spec, pfc_service::task::TaskSpec::Com { .. })),
-    };
-    let com_task_name = com_task.map(|i| ctrl.tasks()[i].name.clone());
     let mut wrenches: Vec<ContactWrench> = sim
         .groups()
         .iter()
@@ -168,11 +299,13 @@ pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimEr
     let mut step_us = Vec::with_capacity(n_steps);
     let mut sim_us = Vec::with_capacity(n_steps);
     let mut held_since: Vec<(String, usize, f64)> = Vec::new();
+    let mut supporting = vec![false; sim.groups().len()];
+    let mut last = StepReport::default();
     let wall = Instant::now();
     for k in 0..n_steps {
         let t = k as f64 * period;
         while next_event < events.len() && events[next_event].t <= t + 1e-9 {
-            if let Err(e) = ctrl.apply(&events[next_event].change, t) {
+            if let Err(e) = link.apply(&events[next_event].change, t) {
                 s.refused_events
                     .push(format!("t = {:.3} s: {e}", events[next_event].t));
             }
@@ -184,18 +317,24 @@ pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimEr
             w.moment = [x[3], x[4], x[5]];
         }
         let started = Instant::now();
-        let result = ctrl.step(t, sim.q(), sim.v(), &wrenches).map(|_| ());
+        let result = link.step(t, sim.q(), sim.v(), &wrenches);
         let elapsed = started.elapsed().as_secs_f64() * 1e6;
         step_us.push(elapsed);
         let measuring = t >= metrics.settle_time;
         match result {
-            Ok(()) => {
-                let out = ctrl.output();
-                tau.copy_from_slice(out.tau.as_slice());
+            Ok(report) => {
+                tau.copy_from_slice(&report.tau);
+                for (g, sup) in supporting.iter_mut().enumerate() {
+                    let name = &sim.groups()[g].name;
+                    *sup = report
+                        .rows
+                        .iter()
+                        .any(|r| &r.contact == name && r.supporting);
+                }
                 if measuring {
                     // Force rows held after their ramp.
-                    for info in out.rows.iter().filter(|r| !r.supporting) {
-                        let name = &ctrl.contacts()[info.contact].name;
+                    for info in report.rows.iter().filter(|r| !r.supporting) {
+                        let name = &info.contact;
                         if !info.held {
                             held_since.retain(|(n, r, _)| !(n == name && *r == info.row));
                             continue;
@@ -216,14 +355,13 @@ pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimEr
                             s.force_samples += 1;
                         }
                     }
-                    if let Some(ti) = com_task_name
-                        .as_ref()
-                        .and_then(|n| ctrl.tasks().iter().position(|t| &t.name == n))
-                    {
-                        let e = out.task_errors[ti];
+                    if let Some(e) = report.com_error {
                         com_se += e * e;
                         com_n += 1;
                     }
+                }
+                if series.0.is_some() {
+                    last.clone_from(report);
                 }
             }
             Err(_) => s.non_finite_torques += 1,
@@ -237,7 +375,10 @@ pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimEr
                     .fold(0.0, f64::max);
                 s.max_torque_jump_nm = s.max_torque_jump_nm.max(jump);
             }
-            prev_tau = Some(tau.clone());
+            match &mut prev_tau {
+                Some(p) => p.copy_from_slice(&tau),
+                None => prev_tau = Some(tau.clone()),
+            }
         }
         sim.set_torque(&tau)?;
         let started = Instant::now();
@@ -255,22 +396,8 @@ pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimEr
                 }
             }
             prev_normal[g] = Some(normal);
-            let supporting = ctrl.contacts().iter().any(|c| {
-                c.name == sim.groups()[g].name
-                    && c.rows
-                        .iter()
-                        .take(c.nrows())
-                        .any(|r| *r == pfc_service::contact::RowMode::Supporting)
-            });
-            if measuring && sole[g] && supporting {
-                for (i, p) in sim.points().iter().enumerate() {
-                    if p.group == g {
-                        let f: f64 = (0..sim.planes().len())
-                            .map(|j| sim.pairs()[i * sim.planes().len() + j].force.z)
-                            .sum();
-                        s.min_corner_force_n = s.min_corner_force_n.min(f);
-                    }
-                }
+            if measuring && sole[g] && supporting[g] {
+                s.min_corner_force_n = s.min_corner_force_n.min(min_corner_force(&sim, g));
                 let drift = group_position(&sim, g) - foot_start[g];
                 s.max_foot_slip_mm = s
                     .max_foot_slip_mm
@@ -278,20 +405,16 @@ pub fn run(scenario: &Scenario, mut series: Series<'_>) -> Result<Summary, SimEr
             }
         }
         if let Some(w) = series.0.as_deref_mut() {
-            let out = ctrl.output();
-            let data = ctrl.data();
             let rec = Record {
                 t,
-                com: [data.com.x, data.com.y, data.com.z],
-                com_error: com_task
-                    .map(|i| out.task_errors.get(i).copied().unwrap_or(0.0))
-                    .unwrap_or(0.0),
+                com: last.com,
+                com_error: last.com_error.unwrap_or(0.0),
                 tau: &tau,
-                rows: out
+                rows: last
                     .rows
                     .iter()
                     .map(|r| RowRecord {
-                        contact: &ctrl.contacts()[r.contact].name,
+                        contact: &r.contact,
                         row: r.row,
                         supporting: r.supporting,
                         target: r.force,

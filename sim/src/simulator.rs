@@ -119,7 +119,10 @@ impl Simulator {
         Ok(Self {
             jac6: DMatrix::zeros(6, nv),
             jp: DMatrix::zeros(3 * np.max(1), nv),
-            support: points.iter().map(|p| support_columns(&model, model.frames[p.point.frame].parent)).collect(),
+            support: points
+                .iter()
+                .map(|p| support_columns(&model, model.frames[p.point.frame].parent))
+                .collect(),
             pos: vec![Vector3::zeros(); np],
             a: DMatrix::zeros(nv, nv),
             rhs: DVector::zeros(nv),
@@ -374,7 +377,11 @@ impl Simulator {
                 // A += dt·JᵀKJ and rhs += dt·JᵀF₀ over the DoFs that move the point only.
                 let cols = &self.support[i];
                 for &c in cols {
-                    let jc = Vector3::new(self.jp[(3 * i, c)], self.jp[(3 * i + 1, c)], self.jp[(3 * i + 2, c)]);
+                    let jc = Vector3::new(
+                        self.jp[(3 * i, c)],
+                        self.jp[(3 * i + 1, c)],
+                        self.jp[(3 * i + 2, c)],
+                    );
                     let kjc = k_mat * jc * dt;
                     self.kj[(0, c)] = kjc.x;
                     self.kj[(1, c)] = kjc.y;
@@ -382,15 +389,23 @@ impl Simulator {
                     self.rhs[c] += dt * jc.dot(&f0);
                 }
                 for &r in cols {
-                    let jr = Vector3::new(self.jp[(3 * i, r)], self.jp[(3 * i + 1, r)], self.jp[(3 * i + 2, r)]);
+                    let jr = Vector3::new(
+                        self.jp[(3 * i, r)],
+                        self.jp[(3 * i + 1, r)],
+                        self.jp[(3 * i + 2, r)],
+                    );
                     for &c in cols {
-                        self.a[(r, c)] += jr.x * self.kj[(0, c)] + jr.y * self.kj[(1, c)] + jr.z * self.kj[(2, c)];
+                        self.a[(r, c)] += jr.x * self.kj[(0, c)]
+                            + jr.y * self.kj[(1, c)]
+                            + jr.z * self.kj[(2, c)];
                     }
                 }
             }
         }
         if !tree_cholesky::factor(&mut self.a, &self.model.parent_dof) {
-            return Err(SimError::Numerical("the step's system matrix is not positive definite".into()));
+            return Err(SimError::Numerical(
+                "the step's system matrix is not positive definite".into(),
+            ));
         }
         self.v_next.copy_from(&self.rhs);
         tree_cholesky::solve(&self.a, &self.model.parent_dof, &mut self.v_next);
