@@ -871,10 +871,20 @@ impl Controller {
                 &mut self.j_task,
                 &mut self.t_rhs,
             );
-            let report = self
-                .hierarchy
-                .push(&self.j_task.rows(0, dim), &self.t_rhs, &mut self.out.qdd)
-                .map_err(num)?;
+            let identity = matches!(
+                self.tasks[ti].spec,
+                TaskSpec::Posture {
+                    joints_only: false,
+                    ..
+                }
+            );
+            let report = if identity {
+                self.hierarchy.push_identity(&self.t_rhs, &mut self.out.qdd)
+            } else {
+                self.hierarchy
+                    .push(&self.j_task.rows(0, dim), &self.t_rhs, &mut self.out.qdd)
+                    .map_err(num)?
+            };
             self.out.task_errors.push(err);
             self.out.task_ranks.push(report.rank);
         }

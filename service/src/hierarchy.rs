@@ -124,6 +124,25 @@ impl Hierarchy {
         self.identity = false;
         Ok(LevelReport { rank, free: left })
     }
+
+    /// Pushes a level whose Jacobian is the identity (a posture task over all `nv`):
+    /// `J Z = Z` has orthonormal columns, so `(J Z)⁺ = Zᵀ` and no decomposition is needed:
+    /// `q̈ ← q̈ + Z Zᵀ (rhs − q̈)`. Nothing is left free below it.
+    pub fn push_identity(&mut self, rhs: &[f64], qdd: &mut DVector<f64>) -> LevelReport {
+        let (nv, r) = (self.nv, self.free);
+        if r == 0 {
+            return LevelReport { rank: 0, free: 0 };
+        }
+        let mut e = self.e.rows_mut(0, nv);
+        e.copy_from_slice(&rhs[..nv]);
+        e -= &*qdd;
+        let mut x = self.x.rows_mut(0, r);
+        x.gemv_tr(1.0, &self.z.columns(0, r), &self.e.rows(0, nv), 0.0);
+        qdd.gemv(1.0, &self.z.columns(0, r), &self.x.rows(0, r), 1.0);
+        self.free = 0;
+        self.identity = false;
+        LevelReport { rank: r, free: 0 }
+    }
 }
 
 /// `c = a·b`, column by column. nalgebra's `gemm` on dynamic sizes goes through
