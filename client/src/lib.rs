@@ -3,3 +3,4 @@
 
 pub mod commands;
 pub mod input;
+pub mod net;

@@ -35,6 +35,18 @@ enum Command {
     },
     /// The partial force controller on a batch of states, as JSON (τ, q̈₁, f_f*, f_s, J_c layout).
     Control(commands::control::ControlArgs),
+    /// Ramp a contact row's force target on the running service.
+    Force(commands::force::ForceArgs),
+    /// Ramp the COM target on the running service.
+    Com(commands::com::ComArgs),
+    /// Make or break a contact on the running service.
+    Contact(commands::contact::ContactArgs),
+    /// Ramp a task's gains on the running service.
+    Gains(commands::gains::GainsArgs),
+    /// The running service's health, configuration, counters and timing.
+    Status(commands::status::StatusArgs),
+    /// Live diagnostics of the running service.
+    Watch(commands::watch::WatchArgs),
 }
 
 fn main() -> ExitCode {
@@ -66,5 +78,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Control(args) => commands::control::run(args),
+        Command::Force(args) => commands::force::run(args),
+        Command::Com(args) => commands::com::run(args),
+        Command::Contact(args) => commands::contact::run(args),
+        Command::Gains(args) => commands::gains::run(args),
+        Command::Status(args) => commands::status::run(args),
+        Command::Watch(args) => commands::watch::run(args),
     }
 }

@@ -4,6 +4,8 @@
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod keys;
+pub mod messages;
 pub mod wrench;
 
 pub use wrench::ContactWrench;

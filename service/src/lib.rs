@@ -20,6 +20,8 @@ pub mod error;
 pub mod frame_point;
 pub mod hierarchy;
 pub mod law;
+#[cfg(feature = "node")]
+pub mod node;
 pub mod task;
 pub mod trajectory;
 

@@ -1,4 +1,10 @@
 //! One module per `pfc` subcommand; each takes typed arguments and returns typed output.
 
+pub mod com;
+pub mod contact;
 pub mod control;
 pub mod dynamics;
+pub mod force;
+pub mod gains;
+pub mod status;
+pub mod watch;

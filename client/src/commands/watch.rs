@@ -1,0 +1,93 @@
+//! `pfc watch`: live diagnostics in the terminal.
+
+use std::time::{Duration, Instant};
+
+use pfc_proto::messages::{encode, Diagnostics};
+
+use crate::net::args::{block_on, NetArgs};
+use crate::net::PfcClient;
+
+/// Arguments of `pfc watch`.
+#[derive(clap::Args, Debug)]
+pub struct WatchArgs {
+    /// Stop after this many messages (default: until Ctrl-C).
+    #[arg(long)]
+    pub count: Option<u64>,
+    /// Print at most this many lines per second (the service publishes faster).
+    #[arg(long, default_value_t = 10.0)]
+    pub rate: f64,
+    /// Print every message received as one JSON line (no rate limit).
+    #[arg(long)]
+    pub json: bool,
+    /// How to reach the service.
+    #[command(flatten)]
+    pub net: NetArgs,
+}
+
+/// Runs `pfc watch`.
+pub fn run(args: WatchArgs) -> anyhow::Result<()> {
+    let config = args.net.client_config()?;
+    anyhow::ensure!(args.rate > 0.0, "--rate must be positive");
+    let period = Duration::from_secs_f64(1.0 / args.rate);
+    block_on(async move {
+        let client = PfcClient::connect(config).await?;
+        let mut stream = client.watch().await?;
+        let mut seen = 0u64;
+        let mut last_print: Option<Instant> = None;
+        if !args.json {
+            eprintln!(
+                "watching {}/diagnostics (Ctrl-C to stop)",
+                client.keys().prefix()
+            );
+        }
+        loop {
+            let next = tokio::select! {
+                d = stream.next() => d,
+                _ = tokio::signal::ctrl_c() => None,
+            };
+            let Some(d) = next else { break };
+            seen += 1;
+            match d {
+                Ok(d) if args.json => println!("{}", String::from_utf8(encode(&d))?),
+                Ok(d) => {
+                    if last_print.is_none_or(|at| at.elapsed() >= period) {
+                        last_print = Some(Instant::now());
+                        println!("{}", line(&d));
+                    }
+                }
+                Err(e) => eprintln!("pfc watch: {e}"),
+            }
+            if args.count.is_some_and(|n| seen >= n) {
+                break;
+            }
+        }
+        let _ = client.close().await;
+        Ok(())
+    })?
+}
+
+/// One line of text for a diagnostics message.
+pub fn line(d: &Diagnostics) -> String {
+    let tau_max = d.tau.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let mut s = format!(
+        "t {:8.3} s  seq {:7}  step {:6.1} µs  |τ|max {:7.2} Nm  COM [{:+.4} {:+.4} {:+.4}]",
+        d.t, d.seq, d.compute_us, tau_max, d.com[0], d.com[1], d.com[2]
+    );
+    if let Some(c) = d.com_target {
+        let e = ((d.com[0] - c[0]).powi(2) + (d.com[1] - c[1]).powi(2)).sqrt();
+        s += &format!(" (xy err {:.2} mm)", e * 1e3);
+    }
+    for r in d.rows.iter().filter(|r| !r.supporting) {
+        s += &format!(
+            "  {}[{}] f* {:.2} meas {}",
+            r.contact,
+            r.row,
+            r.target.unwrap_or(f64::NAN),
+            r.measured.map_or("-".to_string(), |m| format!("{m:.2}"))
+        );
+    }
+    if d.clipped > 0 {
+        s += &format!("  clipped {}", d.clipped);
+    }
+    s
+}

@@ -1,0 +1,276 @@
+//! Wire-format tests: canonical JSON round trips, version checks, unknown fields, NaN.
+
+use pfc_proto::config::*;
+use pfc_proto::messages::*;
+use pfc_proto::ContactWrench;
+
+/// Decodes `json` as `M`, re-encodes it, and checks the bytes are the same.
+fn round_trip<M: Message + PartialEq + std::fmt::Debug>(json: &str) -> M {
+    let m: M = decode(json.as_bytes()).unwrap_or_else(|e| panic!("{e}\n{json}"));
+    let again = encode(&m);
+    assert_eq!(std::str::from_utf8(&again).unwrap(), json);
+    assert_eq!(decode::<M>(&again).unwrap(), m);
+    m
+}
+
+const STATE: &str = r#"{"version":1,"seq":42,"t":0.042,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0,0.1],"v":[0.0,0.0,0.0,0.0,0.0,0.0,-0.25],"wrenches":[{"name":"l_foot","force":[0.0,0.0,152.125],"moment":[0.5,-0.0,1e-9]}]}"#;
+
+#[test]
+fn state_round_trip() {
+    let s: State = round_trip(STATE);
+    assert_eq!(s.seq, 42);
+    assert_eq!(s.wrenches[0].force[2], 152.125);
+}
+
+#[test]
+fn torque_round_trip() {
+    round_trip::<Torque>(
+        r#"{"version":1,"seq":42,"t":0.042,"tau":[0.12,-3.4,1e-7],"status":"ok","clipped":0}"#,
+    );
+    let hold: Torque = round_trip(
+        r#"{"version":1,"seq":43,"t":0.043,"tau":[0.0],"status":"hold","reason":"q: expected 30 values, got 29","clipped":0}"#,
+    );
+    assert_eq!(hold.status, TorqueStatus::Hold);
+}
+
+#[test]
+fn config_request_round_trip() {
+    let r: ConfigRequest = round_trip(
+        r#"{"version":1,"client":"pfc-cli-4711","id":1,"changes":[{"op":"set_force","contact":"r_hand","row":0,"target":20.0,"duration":1.0},{"op":"set_com","target":[0.0,0.03,0.5],"duration":1.5},{"op":"remove_contact","contact":"r_foot","duration":1.0},{"op":"set_gains","task":"com","kp":100.0,"duration":0.0}]}"#,
+    );
+    assert_eq!(r.changes.len(), 4);
+    let add: ConfigRequest = round_trip(
+        r#"{"version":1,"client":"py","id":7,"changes":[{"op":"add_contact","contact":{"name":"r_hand","frame":"r_hand","kind":"point","normal":[0.0,1.0,0.0],"force_control":[{"row":0,"target":20.0}]},"duration":1.0,"immediate":false}]}"#,
+    );
+    assert!(matches!(add.changes[0], ConfigChange::AddContact { .. }));
+}
+
+#[test]
+fn config_reply_round_trip() {
+    round_trip::<ConfigReply>(
+        r#"{"version":1,"client":"pfc-cli-4711","id":1,"accepted":true,"t":1.234,"generation":3}"#,
+    );
+    let r: ConfigReply = round_trip(
+        r#"{"version":1,"client":"c","id":2,"accepted":false,"kind":"refused","failed_change":0,"error":"change 0 (set_force) refused: unknown contact 'r_hnd'; the previous configuration is kept","t":1.5,"generation":3}"#,
+    );
+    assert_eq!(r.kind, Some(RejectKind::Refused));
+    round_trip::<ConfigReply>(
+        r#"{"version":1,"accepted":false,"kind":"malformed","error":"x","generation":0}"#,
+    );
+}
+
+fn status() -> StatusReply {
+    StatusReply {
+        version: PROTOCOL_VERSION,
+        robot: "coman23".into(),
+        prefix: "pfc/coman23".into(),
+        health: Health::Ok,
+        stale: false,
+        stale_after_ms: 100,
+        last_state: Some(LastState {
+            seq: 1000,
+            t: 1.0,
+            age_ms: 0.4,
+        }),
+        config: Some(ConfigView {
+            contacts: vec![ContactView {
+                name: "l_foot".into(),
+                frame: "l_sole".into(),
+                kind: ContactKind::Surface,
+                phase: PhaseView::Active,
+                rows: vec![
+                    RowView {
+                        row: 0,
+                        mode: RowModeView::Supporting,
+                        target: None,
+                        goal: None,
+                    },
+                    RowView {
+                        row: 2,
+                        mode: RowModeView::Force,
+                        target: Some(50.0),
+                        goal: Some(100.0),
+                    },
+                ],
+            }],
+            pending_contacts: vec!["r_hand".into()],
+            tasks: vec![TaskView {
+                name: "com".into(),
+                kind: "com".into(),
+                kp: 100.0,
+                kd: 20.0,
+                target: Some([0.0, 0.0, 0.52]),
+            }],
+            settings: ControllerSettings::default(),
+        }),
+        generation: 2,
+        counters: Counters {
+            states: 1000,
+            torques: 999,
+            holds: 1,
+            ..Counters::default()
+        },
+        rejected: Rejections {
+            state_invalid: 1,
+            ..Rejections::default()
+        },
+        timing: Timing {
+            samples: 1000,
+            p50_us: 21.5,
+            p99_us: 30.25,
+            max_us: 61.0,
+        },
+        last_error: Some("state seq 5: invalid state: q: expected 30 values, got 29".into()),
+        uptime_s: 12.5,
+    }
+}
+
+#[test]
+fn status_round_trip() {
+    let s = status();
+    let json = String::from_utf8(encode(&s)).unwrap();
+    let back: StatusReply = round_trip(&json);
+    assert_eq!(back, s);
+    assert!(json.contains(r#""health":"ok""#), "{json}");
+    assert!(json.contains(r#""mode":"partial_force""#), "{json}");
+}
+
+#[test]
+fn diagnostics_round_trip() {
+    let d: Diagnostics = round_trip(
+        r#"{"version":1,"seq":1000,"t":1.0,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0],"tau":[1.5],"rows":[{"contact":"r_hand","row":0,"supporting":false,"direction":[0.0,1.0,0.0],"target":20.0,"measured":19.98},{"contact":"l_foot","row":2,"supporting":true,"direction":[0.0,0.0,1.0],"predicted":151.0}],"com":[0.01,0.0,0.52],"com_target":[0.01,0.0,0.52],"tasks":[{"name":"com","error":0.0001,"rank":2}],"compute_us":21.4,"clipped":0}"#,
+    );
+    assert_eq!(d.rows[1].measured, None);
+}
+
+#[test]
+fn built_messages_round_trip() {
+    let s = State {
+        version: PROTOCOL_VERSION,
+        seq: u64::MAX,
+        t: 1.0 / 3.0,
+        q: vec![std::f64::consts::PI, -0.0, 1e-300, 1e300],
+        v: vec![],
+        wrenches: vec![ContactWrench {
+            name: "ü\"quoted\"".into(),
+            force: [0.1, 0.2, 0.3],
+            moment: [0.0; 3],
+        }],
+    };
+    let json = String::from_utf8(encode(&s)).unwrap();
+    assert_eq!(round_trip::<State>(&json), s);
+}
+
+#[test]
+fn unknown_version_is_rejected() {
+    let v2 = STATE.replace(r#""version":1"#, r#""version":2"#);
+    let e = decode::<State>(v2.as_bytes()).unwrap_err();
+    assert_eq!(
+        e,
+        DecodeError::Version {
+            kind: "State",
+            got: 2,
+            expected: 1
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "unsupported protocol version 2 in State: this side speaks version 1"
+    );
+    // A future version with other fields still says "version", not "unknown field".
+    let e = decode::<ConfigRequest>(br#"{"version":3,"who":"x","ops":[]}"#).unwrap_err();
+    assert!(matches!(e, DecodeError::Version { got: 3, .. }), "{e}");
+    // No version at all is malformed.
+    let e =
+        decode::<Torque>(br#"{"seq":1,"t":0.0,"tau":[],"status":"ok","clipped":0}"#).unwrap_err();
+    assert!(e.to_string().contains("missing field `version`"), "{e}");
+}
+
+#[test]
+fn unknown_fields_are_rejected() {
+    let extra = STATE.replace(r#""seq":42"#, r#""seq":42,"sequence":42"#);
+    let e = decode::<State>(extra.as_bytes()).unwrap_err();
+    assert!(
+        matches!(e, DecodeError::Malformed { kind: "State", .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("unknown field `sequence`"), "{e}");
+    // In a nested change too: a misspelt target must not be ignored.
+    let e = decode::<ConfigRequest>(
+        br#"{"version":1,"client":"c","id":1,"changes":[{"op":"set_force","contact":"r_hand","row":0,"targt":20.0,"duration":1.0}]}"#,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("targt"), "{e}");
+}
+
+#[test]
+fn nan_and_garbage_are_malformed() {
+    for bad in [
+        STATE.replace("0.042", "NaN"),
+        STATE.replace("0.042", "1e999"),
+        STATE.replace("0.042", "Infinity"),
+        STATE.replace("0.042", "null"),
+        "not json".to_string(),
+        String::new(),
+        "[]".to_string(),
+        STATE[..STATE.len() - 1].to_string(),
+    ] {
+        let e = decode::<State>(bad.as_bytes()).unwrap_err();
+        assert!(e.to_string().starts_with("malformed State: "), "{bad}: {e}");
+    }
+    let e = decode::<State>(&[0xff, 0xfe, 0x00]).unwrap_err();
+    assert!(matches!(e, DecodeError::Malformed { .. }));
+}
+
+#[test]
+fn encode_into_reuses_the_buffer() {
+    let t = Torque {
+        version: PROTOCOL_VERSION,
+        seq: 1,
+        t: 0.001,
+        tau: vec![1.0; 23],
+        status: TorqueStatus::Ok,
+        reason: None,
+        clipped: 0,
+    };
+    let mut buf = b"old content that is longer than nothing".to_vec();
+    encode_into(&t, &mut buf);
+    assert_eq!(buf, encode(&t));
+}
+
+/// Every f64 comes back bit for bit (serde_json's `float_roundtrip`), so a lock-step run over
+/// Zenoh sees the same numbers as one in process.
+#[test]
+fn floats_round_trip_bit_for_bit() {
+    let mut x = 0x1234_5678_9abc_def0_u64;
+    let mut values = vec![
+        0.013000000000000001,
+        13.0 * 1e-3,
+        0.1 + 0.2,
+        f64::MIN_POSITIVE,
+        f64::MAX,
+        -0.0,
+        5e-324,
+    ];
+    for _ in 0..10_000 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let v = f64::from_bits(x);
+        if v.is_finite() {
+            values.push(v);
+        }
+    }
+    let s = State {
+        version: PROTOCOL_VERSION,
+        seq: 1,
+        t: 0.0,
+        q: values.clone(),
+        v: vec![],
+        wrenches: vec![],
+    };
+    let back: State = decode(&encode(&s)).unwrap();
+    for (a, b) in values.iter().zip(&back.q) {
+        assert_eq!(a.to_bits(), b.to_bits(), "{a:e} came back as {b:e}");
+    }
+}

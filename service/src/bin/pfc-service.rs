@@ -1,0 +1,128 @@
+//! `pfc-service`: the partial force controller served over Zenoh. Parses its arguments into a
+//! [`NodeConfig`] and calls [`node::run`]; see `pfc_service::node` for the keys and behaviour.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::Parser;
+use pfc_proto::config::StackConfig;
+use pfc_proto::keys::Keys;
+use pfc_service::node::{self, CoreSettings, Mode, NodeConfig, ZenohArgs};
+
+/// Where the service listens when no endpoint and no Zenoh file is given (loopback only).
+const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
+
+/// The partial force controller (Del Prete et al., eq. 2) served over Zenoh.
+#[derive(Parser, Debug)]
+#[command(name = "pfc-service", version)]
+struct Args {
+    /// `coman23` (built in) or a URDF file (a free-flyer is added at its root).
+    #[arg(long, default_value = "coman23")]
+    robot: String,
+    /// The initial stack (JSON `StackConfig`); default: both soles supporting, COM xy, posture.
+    #[arg(long)]
+    stack: Option<PathBuf>,
+    /// Key prefix; default `pfc/<robot name>`.
+    #[arg(long)]
+    prefix: Option<String>,
+    /// Flag the state stale in status after this long without one, ms.
+    #[arg(long, default_value_t = 100)]
+    stale_ms: u64,
+    /// Publish diagnostics every N successful control steps (0: never).
+    #[arg(long, default_value_t = 10)]
+    diagnostics_every: u64,
+    /// Configuration requests accepted per second (sustained).
+    #[arg(long, default_value_t = 1000.0)]
+    max_config_rate: f64,
+    /// Configuration requests accepted in a burst.
+    #[arg(long, default_value_t = 200.0)]
+    config_burst: f64,
+    /// A Zenoh JSON5 configuration file (layered over the default: peer, no multicast scouting).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Zenoh mode: peer, client or router.
+    #[arg(long)]
+    mode: Option<Mode>,
+    /// Endpoints to connect to, e.g. tcp/127.0.0.1:7447 (repeatable or comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    connect: Vec<String>,
+    /// Endpoints to listen on (repeatable or comma-separated); default tcp/127.0.0.1:7447 when
+    /// neither --listen, --connect nor --config is given.
+    #[arg(long, value_delimiter = ',')]
+    listen: Vec<String>,
+    /// Zenoh configuration override KEY:VALUE (VALUE in JSON5), applied last (repeatable).
+    #[arg(long)]
+    cfg: Vec<String>,
+}
+
+fn config(args: Args) -> anyhow::Result<NodeConfig> {
+    let model = pfc_dynamics::models::load(&args.robot)
+        .with_context(|| format!("loading robot '{}'", args.robot))?;
+    let stack = match &args.stack {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            serde_json::from_str::<StackConfig>(&text)
+                .with_context(|| format!("parsing the stack {}", path.display()))?
+        }
+        None => node::default_stack(),
+    };
+    let keys = match &args.prefix {
+        Some(p) => Keys::new(p)?,
+        None => Keys::for_robot(&model.name).with_context(|| {
+            format!(
+                "the robot's name '{}' makes no valid prefix: give --prefix",
+                model.name
+            )
+        })?,
+    };
+    anyhow::ensure!(
+        args.max_config_rate > 0.0 && args.config_burst >= 1.0,
+        "--max-config-rate must be positive and --config-burst at least 1"
+    );
+    anyhow::ensure!(args.stale_ms > 0, "--stale-ms must be positive");
+    let mut listen = args.listen;
+    if listen.is_empty() && args.connect.is_empty() && args.config.is_none() {
+        listen.push(DEFAULT_ENDPOINT.to_string());
+    }
+    Ok(NodeConfig {
+        robot: model.name.clone(),
+        model,
+        stack,
+        keys,
+        zenoh: ZenohArgs {
+            config_file: args.config,
+            mode: args.mode,
+            connect: args.connect,
+            listen,
+            cfg: args.cfg,
+        },
+        settings: CoreSettings {
+            stale_after: Duration::from_millis(args.stale_ms),
+            diagnostics_every: args.diagnostics_every,
+            config_rate: args.max_config_rate,
+            config_burst: args.config_burst,
+        },
+    })
+}
+
+fn main() -> ExitCode {
+    let result = config(Args::parse()).and_then(|config| {
+        // Two workers: the control loop itself runs in zenoh's receive threads.
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .context("starting the tokio runtime")?;
+        rt.block_on(node::run(config)).map_err(anyhow::Error::from)
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("pfc-service: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,224 @@
+//! The Zenoh session configuration, layered as in zenoh's own examples.
+//!
+//! 1. The default: peer mode, multicast scouting **off** (endpoints are explicit, so a test or a
+//!    demo never talks to a stranger on the LAN), zenoh's defaults for everything else.
+//! 2. A JSON5 file (`--config`): every value it sets replaces the default; multicast scouting
+//!    stays off unless the file sets `scouting/multicast/enabled` itself.
+//! 3. `--mode`, `--connect` (replaces `connect/endpoints`), `--listen` (replaces
+//!    `listen/endpoints`).
+//! 4. `--cfg KEY:VALUE` overrides, in order: `KEY` a config path (`scouting/gossip/enabled`),
+//!    `VALUE` JSON5 (`false`, `["tcp/127.0.0.1:7447"]`); split at the first `:`.
+
+use std::path::PathBuf;
+
+/// A Zenoh session mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Peer: connects to peers and routers, routes nothing for others.
+    Peer,
+    /// Client: connects to one router (or peer) and goes through it.
+    Client,
+    /// Router: routes for clients and peers (a router-mode session replaces `zenohd`).
+    Router,
+}
+
+impl Mode {
+    /// The name zenoh's configuration uses.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Mode::Peer => "peer",
+            Mode::Client => "client",
+            Mode::Router => "router",
+        }
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "peer" => Ok(Mode::Peer),
+            "client" => Ok(Mode::Client),
+            "router" => Ok(Mode::Router),
+            other => Err(format!(
+                "unknown zenoh mode '{other}' (expected peer, client or router)"
+            )),
+        }
+    }
+}
+
+/// The layers of a Zenoh configuration, as given on a command line.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ZenohArgs {
+    /// A JSON5 configuration file.
+    pub config_file: Option<PathBuf>,
+    /// The session mode (default: peer).
+    pub mode: Option<Mode>,
+    /// Endpoints to connect to, e.g. `tcp/127.0.0.1:7447`.
+    pub connect: Vec<String>,
+    /// Endpoints to listen on.
+    pub listen: Vec<String>,
+    /// `KEY:VALUE` overrides, applied last, in order.
+    pub cfg: Vec<String>,
+}
+
+/// A configuration layer that zenoh refused.
+#[derive(Debug, thiserror::Error)]
+#[error("zenoh configuration: {0}")]
+pub struct ZenohConfigError(pub String);
+
+impl ZenohArgs {
+    /// Explicit tcp endpoints: listen on `listen`, connect to `connect` (`host:port` each).
+    pub fn tcp(listen: &[&str], connect: &[&str]) -> Self {
+        Self {
+            listen: listen.iter().map(|a| format!("tcp/{a}")).collect(),
+            connect: connect.iter().map(|a| format!("tcp/{a}")).collect(),
+            ..Self::default()
+        }
+    }
+
+    /// Builds the layered configuration.
+    pub fn build(&self) -> Result<zenoh::Config, ZenohConfigError> {
+        let err = |what: String| move |e: zenoh::Error| ZenohConfigError(format!("{what}: {e}"));
+        let mut config = zenoh::Config::default();
+        config
+            .insert_json5("mode", "\"peer\"")
+            .map_err(err("mode".into()))?;
+        config
+            .insert_json5("scouting/multicast/enabled", "false")
+            .map_err(err("scouting/multicast/enabled".into()))?;
+        if let Some(path) = &self.config_file {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| ZenohConfigError(format!("reading {}: {e}", path.display())))?;
+            let file: serde_json::Value = json5::from_str(&text)
+                .map_err(|e| ZenohConfigError(format!("parsing {}: {e}", path.display())))?;
+            let mut from_file = zenoh::Config::from_json5(&text)
+                .map_err(err(format!("loading {}", path.display())))?;
+            let sets_multicast = file
+                .pointer("/scouting/multicast/enabled")
+                .is_some_and(|v| !v.is_null());
+            if !sets_multicast {
+                from_file
+                    .insert_json5("scouting/multicast/enabled", "false")
+                    .map_err(err("scouting/multicast/enabled".into()))?;
+            }
+            if file.get("mode").is_none() {
+                from_file
+                    .insert_json5("mode", "\"peer\"")
+                    .map_err(err("mode".into()))?;
+            }
+            config = from_file;
+        }
+        if let Some(mode) = self.mode {
+            config
+                .insert_json5("mode", &format!("\"{}\"", mode.as_str()))
+                .map_err(err("--mode".into()))?;
+        }
+        if !self.connect.is_empty() {
+            config
+                .insert_json5("connect/endpoints", &json_list(&self.connect))
+                .map_err(err(format!("--connect {}", self.connect.join(","))))?;
+        }
+        if !self.listen.is_empty() {
+            config
+                .insert_json5("listen/endpoints", &json_list(&self.listen))
+                .map_err(err(format!("--listen {}", self.listen.join(","))))?;
+        }
+        for kv in &self.cfg {
+            let (key, value) = kv.split_once(':').ok_or_else(|| {
+                ZenohConfigError(format!(
+                    "--cfg '{kv}': expected KEY:VALUE, e.g. scouting/gossip/enabled:false"
+                ))
+            })?;
+            config
+                .insert_json5(key, value)
+                .map_err(err(format!("--cfg '{kv}'")))?;
+        }
+        Ok(config)
+    }
+}
+
+fn json_list(items: &[String]) -> String {
+    serde_json::to_string(items).expect("strings serialize")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_and_layers() {
+        let c = ZenohArgs::default().build().unwrap();
+        assert_eq!(c.get_json("mode").unwrap(), "\"peer\"");
+        assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
+        let args = ZenohArgs {
+            mode: Some(Mode::Client),
+            connect: vec!["tcp/127.0.0.1:7447".into()],
+            cfg: vec!["scouting/gossip/enabled:false".into()],
+            ..ZenohArgs::default()
+        };
+        let c = args.build().unwrap();
+        assert_eq!(c.get_json("mode").unwrap(), "\"client\"");
+        assert!(c
+            .get_json("connect/endpoints")
+            .unwrap()
+            .contains("tcp/127.0.0.1:7447"));
+        assert_eq!(c.get_json("scouting/gossip/enabled").unwrap(), "false");
+    }
+
+    #[test]
+    fn file_layer() {
+        let dir = std::env::temp_dir().join(format!("pfc-zcfg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("z.json5");
+        std::fs::write(
+            &path,
+            "{ // a comment\n scouting: { gossip: { enabled: false } } }",
+        )
+        .unwrap();
+        let c = ZenohArgs {
+            config_file: Some(path.clone()),
+            ..ZenohArgs::default()
+        }
+        .build()
+        .unwrap();
+        assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
+        assert_eq!(c.get_json("scouting/gossip/enabled").unwrap(), "false");
+        std::fs::write(&path, "{ scouting: { multicast: { enabled: true } } }").unwrap();
+        let c = ZenohArgs {
+            config_file: Some(path.clone()),
+            ..ZenohArgs::default()
+        }
+        .build()
+        .unwrap();
+        assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "true");
+        std::fs::write(&path, "{ not json").unwrap();
+        let e = ZenohArgs {
+            config_file: Some(path),
+            ..ZenohArgs::default()
+        }
+        .build()
+        .unwrap_err();
+        assert!(e.to_string().contains("parsing"), "{e}");
+    }
+
+    #[test]
+    fn bad_overrides() {
+        for args in [
+            ZenohArgs {
+                cfg: vec!["no-colon".into()],
+                ..ZenohArgs::default()
+            },
+            ZenohArgs {
+                cfg: vec!["no/such/key:1".into()],
+                ..ZenohArgs::default()
+            },
+            ZenohArgs {
+                connect: vec!["nonsense".into()],
+                ..ZenohArgs::default()
+            },
+        ] {
+            assert!(args.build().is_err(), "{args:?}");
+        }
+    }
+}
