@@ -39,6 +39,7 @@
 //! ```
 
 mod cholesky;
+mod cod;
 mod error;
 mod kernels;
 mod svd;
@@ -48,6 +49,7 @@ mod tolerance;
 mod tests;
 
 pub use cholesky::Cholesky;
+pub use cod::Cod;
 pub use error::LinalgError;
 pub use svd::JacobiSvd;
 pub use tolerance::Tolerance;

@@ -1,0 +1,88 @@
+//! Criterion benchmarks of the allocation-free decompositions on the controller's shapes:
+//! [`Cod`] against [`JacobiSvd`], each doing what a level of the hierarchy or the torque solve
+//! does with it: decompose, solve `x = A⁺ b` for one right-hand side, build the null-space
+//! basis.
+//!
+//! `cargo bench -p pfc-dynamics --bench linalg`; the medians are in
+//! `target/criterion/<group>/<bench>/new/estimates.json`. On a loaded machine run it several
+//! times and compare medians.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use nalgebra::{DMatrix, DVector};
+use pfc_dynamics::linalg::{Cod, JacobiSvd};
+use std::hint::black_box;
+use std::time::Duration;
+
+/// Deterministic entries in [−1, 1) (SplitMix64).
+fn matrix(seed: u64, m: usize, n: usize) -> DMatrix<f64> {
+    let mut state = seed;
+    DMatrix::from_fn(m, n, |_, _| {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
+    })
+}
+
+/// `(m, n, rank)`: task and constraint Jacobians on CoMan (nv = 29), full row rank, the
+/// supporting-row solves of the torque law, and one rank-deficient level.
+const SHAPES: [(usize, usize, usize); 6] = [
+    (15, 29, 15),
+    (12, 29, 12),
+    (2, 14, 2),
+    (23, 12, 12),
+    (6, 12, 6),
+    (15, 29, 9),
+];
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("linalg");
+    g.warm_up_time(Duration::from_millis(500));
+    g.measurement_time(Duration::from_secs(2));
+    for (k, &(m, n, r)) in SHAPES.iter().enumerate() {
+        let a = if r == m.min(n) {
+            matrix(k as u64, m, n)
+        } else {
+            matrix(k as u64, m, r) * matrix(100 + k as u64, r, n)
+        };
+        let b = DVector::from_fn(m, |i, _| (i as f64 * 0.7).sin());
+        let mut x = DVector::zeros(n);
+        let label = if r == m.min(n) {
+            format!("{m}x{n}")
+        } else {
+            format!("{m}x{n}_rank{r}")
+        };
+
+        let mut svd = JacobiSvd::new(m, n);
+        g.bench_function(BenchmarkId::new("svd", &label), |bch| {
+            bch.iter(|| {
+                svd.compute(black_box(&a)).unwrap();
+                svd.solve_min_norm(&b, &mut x).unwrap();
+                let rank = svd.rank();
+                let null = svd.null_space();
+                black_box((rank, null.get(0).copied(), x[0]))
+            })
+        });
+        let mut cod = Cod::new(m, n);
+        g.bench_function(BenchmarkId::new("cod", &label), |bch| {
+            bch.iter(|| {
+                cod.compute(black_box(&a)).unwrap();
+                cod.solve_min_norm(&b, &mut x).unwrap();
+                let rank = cod.rank();
+                let null = cod.null_space();
+                black_box((rank, null.get(0).copied(), x[0]))
+            })
+        });
+        g.bench_function(BenchmarkId::new("cod_compute_only", &label), |bch| {
+            bch.iter(|| {
+                cod.compute(black_box(&a)).unwrap();
+                black_box(cod.rank())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
