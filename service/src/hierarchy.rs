@@ -16,13 +16,13 @@
 //! (The paper numbers the levels from the bottom; here they are pushed from the top.)
 
 use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut, DVector};
-use pfc_dynamics::linalg::{JacobiSvd, LinalgError, Tolerance};
+use pfc_dynamics::linalg::{Cod, LinalgError, Tolerance};
 
 /// Workspace of the hierarchy for one robot (allocated once).
 #[derive(Debug, Clone)]
 pub struct Hierarchy {
     nv: usize,
-    svd: JacobiSvd,
+    svd: Cod,
     z: DMatrix<f64>,
     zw: DMatrix<f64>,
     a: DMatrix<f64>,
@@ -47,7 +47,7 @@ impl Hierarchy {
     pub fn new(nv: usize, max_rows: usize, tolerance: Tolerance) -> Self {
         Self {
             nv,
-            svd: JacobiSvd::new(max_rows.max(nv), nv).with_tolerance(tolerance),
+            svd: Cod::new(max_rows.max(nv), nv).with_tolerance(tolerance),
             z: DMatrix::identity(nv, nv),
             zw: DMatrix::zeros(nv, nv),
             a: DMatrix::zeros(max_rows.max(nv), nv),

@@ -20,7 +20,7 @@
 //! The implied `f_s` is returned too: the supporting forces the rigid-contact model predicts.
 
 use nalgebra::{DMatrix, DMatrixView, DVector};
-use pfc_dynamics::linalg::{JacobiSvd, Tolerance};
+use pfc_dynamics::linalg::{Cod, Tolerance};
 
 use crate::error::ControlError;
 
@@ -28,8 +28,8 @@ use crate::error::ControlError;
 #[derive(Debug, Clone)]
 pub struct TorqueSolver {
     n: usize,
-    svd_b: JacobiSvd,
-    svd_w: JacobiSvd,
+    svd_b: Cod,
+    svd_w: Cod,
     jb_t: DMatrix<f64>,
     jw: DMatrix<f64>,
     w: DMatrix<f64>,
@@ -45,8 +45,8 @@ impl TorqueSolver {
         let n = nv - 6;
         Self {
             n,
-            svd_b: JacobiSvd::new(6, max_rows).with_tolerance(tolerance),
-            svd_w: JacobiSvd::new(n, max_rows).with_tolerance(tolerance),
+            svd_b: Cod::new(6, max_rows).with_tolerance(tolerance),
+            svd_w: Cod::new(n, max_rows).with_tolerance(tolerance),
             jb_t: DMatrix::zeros(6, max_rows),
             jw: DMatrix::zeros(n, max_rows),
             w: DMatrix::zeros(max_rows, max_rows),
