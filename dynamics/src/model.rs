@@ -313,15 +313,13 @@ impl Model {
                 composite[p] = composite[p].combined(&c);
             }
         }
-        for i in 1..n {
-            let j = &self.joints[i];
+        for (j, c) in self.joints.iter().zip(&composite).skip(1) {
             let weight = match j.model.axis_motion() {
-                Some(s) => s.dot(&composite[i].mul_motion(&s)),
-                None => composite[i]
-                    .mass
-                    .min(composite[i].rotational.symmetric_eigenvalues().min()),
+                Some(s) => s.dot(&c.mul_motion(&s)),
+                None => c.mass.min(c.rotational.symmetric_eigenvalues().min()),
             };
-            if !(weight > 1e-12) {
+            // (NaN counts as singular.)
+            if weight.is_nan() || weight <= 1e-12 {
                 return Err(ModelError::SingularJoint(j.name.clone()));
             }
         }

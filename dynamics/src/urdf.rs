@@ -235,7 +235,8 @@ fn axis(joint: &urdf_rs::Joint) -> Result<Vector3<f64>, ModelError> {
 fn limits(joint: &urdf_rs::Joint, kind: JointKind) -> JointLimits {
     let l = &joint.limit;
     let or_inf = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
-    let (lower, upper) = if kind == JointKind::Continuous || !(l.lower < l.upper) {
+    let ordered = l.lower < l.upper; // false for NaN or absent limits
+    let (lower, upper) = if kind == JointKind::Continuous || !ordered {
         (f64::NEG_INFINITY, f64::INFINITY)
     } else {
         (l.lower, l.upper)

@@ -33,7 +33,7 @@ fn rows_of(v: &Value) -> Vec<f64> {
     v.as_array()
         .expect("rows")
         .iter()
-        .flat_map(|r| vec_of(r))
+        .flat_map(vec_of)
         .collect()
 }
 

@@ -1023,10 +1023,14 @@ impl Controller {
                 &mut self.out.tau,
                 &mut self.out.f_s,
             )?;
-            let mut s = 0;
-            for info in self.out.rows.iter_mut().filter(|r| r.supporting) {
-                info.force = self.out.f_s[s];
-                s += 1;
+            for (info, f) in self
+                .out
+                .rows
+                .iter_mut()
+                .filter(|r| r.supporting)
+                .zip(&self.out.f_s)
+            {
+                info.force = *f;
             }
         }
         Ok(ks)

@@ -13,6 +13,8 @@
 //! - Baselines: [`pfc_proto::config::ControlMode::Righetti`] (every row supporting) and
 //!   [`pfc_proto::config::TransitionMode::Hard`] (contacts switched in one step).
 #![warn(missing_docs)]
+// Row loops index several per-row arrays (modes, targets, support flags) at once.
+#![allow(clippy::needless_range_loop)]
 
 pub mod contact;
 pub mod controller;

@@ -113,10 +113,7 @@ fn parse_axes(task: &str, axes: &str) -> Result<[bool; 3], ControlError> {
 
 fn parse_rows(task: &str, rows: &str) -> Result<[bool; 6], ControlError> {
     let mut out = [false; 6];
-    for token in rows
-        .split(|c: char| c == ' ' || c == ',')
-        .filter(|s| !s.is_empty())
-    {
+    for token in rows.split([' ', ',']).filter(|s| !s.is_empty()) {
         let mut chars = token.chars();
         match (token.starts_with('r'), token.len()) {
             (true, 2) => {

@@ -23,7 +23,7 @@ fn bench(c: &mut Criterion) {
         .collect();
     let sub = scenario.steps_per_control();
     let mut t = 0.0;
-    let mut period = |sim: &mut pfc_sim::Simulator,
+    let period = |sim: &mut pfc_sim::Simulator,
                       ctrl: &mut Controller,
                       wrenches: &mut [ContactWrench],
                       t: &mut f64| {

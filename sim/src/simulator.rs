@@ -98,8 +98,9 @@ impl Simulator {
             ));
         }
         for p in &planes {
-            if !(p.friction.is_finite() && p.friction >= 0.0)
-                || !p.normal.iter().all(|x| x.is_finite())
+            if !(p.friction.is_finite()
+                && p.friction >= 0.0
+                && p.normal.iter().all(|x| x.is_finite()))
             {
                 return Err(SimError::InvalidParameter(format!("plane '{}'", p.name)));
             }

@@ -15,7 +15,7 @@ pub fn factor(h: &mut DMatrix<f64>, parent: &[usize]) -> bool {
     let n = parent.len();
     for k in (0..n).rev() {
         let d = h[(k, k)];
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
         let a = d.sqrt();
