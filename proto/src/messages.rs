@@ -218,7 +218,8 @@ pub mod client_to_service {
 
     /// A configuration request, the payload of a query on `<prefix>/config`.
     ///
-    /// The changes are applied in order, at the time of the last state, as one transaction:
+    /// The changes are applied in order, at `t` (default: the time of the last state), as one
+    /// transaction:
     /// if any is refused, none is kept. `id` must increase from one request of a `client` to
     /// the next (a repeated or older id is refused as out of order, so a retried request is
     /// never applied twice).
@@ -238,6 +239,10 @@ pub mod client_to_service {
         pub id: u64,
         /// One or more changes, applied in order as a transaction.
         pub changes: Vec<ConfigChange>,
+        /// The sim time to apply them at, s (default: the last state's `t`; not before it). A
+        /// lock-step sim passes the time of its next state, as an in-process run would.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub t: Option<f64>,
     }
     message!(ConfigRequest, "ConfigRequest");
 }
@@ -295,7 +300,7 @@ pub mod service_to_client {
         /// What was wrong, and that the previous configuration is kept.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub error: Option<String>,
-        /// The sim time the changes were applied at (the last state's), s.
+        /// The sim time the changes were applied at, s.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub t: Option<f64>,
         /// Configuration generation after this request: the number of accepted requests.

@@ -43,6 +43,10 @@ fn config_request_round_trip() {
         r#"{"version":1,"client":"py","id":7,"changes":[{"op":"add_contact","contact":{"name":"r_hand","frame":"r_hand","kind":"point","normal":[0.0,1.0,0.0],"force_control":[{"row":0,"target":20.0}]},"duration":1.0,"immediate":false}]}"#,
     );
     assert!(matches!(add.changes[0], ConfigChange::AddContact { .. }));
+    let at: ConfigRequest = round_trip(
+        r#"{"version":1,"client":"sim","id":3,"changes":[{"op":"remove_task","task":"hold"}],"t":2.5}"#,
+    );
+    assert_eq!(at.t, Some(2.5));
 }
 
 #[test]

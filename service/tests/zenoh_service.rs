@@ -359,6 +359,14 @@ async fn config_requests_are_acknowledged_or_refused_clearly() {
             "no changes",
         ),
         (
+            format!(
+                r#"{{"version":1,"client":"t","id":{},"changes":[{{"op":"set_gains","task":"com","kp":50.0,"duration":0.0}}],"t":0.0}}"#,
+                next()
+            ),
+            RejectKind::Refused,
+            "t = 0 is before the last state's t",
+        ),
+        (
             request(
                 "t",
                 1,
@@ -401,15 +409,23 @@ async fn config_requests_are_acknowledged_or_refused_clearly() {
     );
     rig.good_step().await;
 
+    // At a given time (a lock-step sim passes its next state's).
+    let later = format!(
+        r#"{{"version":1,"client":"t","id":{},"changes":[{{"op":"set_gains","task":"posture","kp":10.0,"duration":0.0}}],"t":5.0}}"#,
+        next()
+    );
+    let r = rig.sim.config(later).await;
+    assert!(r.accepted && r.t == Some(5.0), "{r:?}");
+
     let st = rig.sim.status().await;
     let rej = &st.rejected;
     assert_eq!(rej.config_no_state, 1);
-    assert_eq!(rej.config_refused, 8);
+    assert_eq!(rej.config_refused, 9);
     assert_eq!(rej.config_malformed, 4);
     assert_eq!(rej.config_version, 1);
     assert_eq!(rej.config_out_of_order, 1);
-    assert_eq!(st.counters.config_accepted, 1);
-    assert_eq!(st.counters.config_requests, 2 + cases.len() as u64 + 1);
+    assert_eq!(st.counters.config_accepted, 2);
+    assert_eq!(st.counters.config_requests, 2 + cases.len() as u64 + 2);
     assert_eq!(st.health, Health::Ok);
     assert_eq!(st.counters.holds, 0);
     rig.close().await;

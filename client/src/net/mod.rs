@@ -216,11 +216,22 @@ impl PfcClient {
     /// Applies `changes` as one transaction; `Err(Rejected)` if the service refused any (then
     /// none is applied).
     pub async fn configure(&self, changes: Vec<ConfigChange>) -> Result<ConfigReply, ClientError> {
+        self.configure_at(changes, None).await
+    }
+
+    /// [`PfcClient::configure`] at sim time `t` (`None`: the last state's time; a time before
+    /// it is refused).
+    pub async fn configure_at(
+        &self,
+        changes: Vec<ConfigChange>,
+        t: Option<f64>,
+    ) -> Result<ConfigReply, ClientError> {
         let request = ConfigRequest {
             version: PROTOCOL_VERSION,
             client: self.name.clone(),
             id: self.next_id.fetch_add(1, Ordering::Relaxed),
             changes,
+            t,
         };
         let bytes = self
             .query_raw(&self.keys.config(), encode(&request))

@@ -515,7 +515,21 @@ impl Core {
                 "the request has no changes".into(),
             );
         }
-        let t = self.last_t;
+        let t = match req.t {
+            Some(t) if !t.is_finite() || t < self.last_t => {
+                self.rejected.config_refused += 1;
+                return self.refuse(
+                    reply,
+                    RejectKind::Refused,
+                    format!(
+                        "t = {t} is before the last state's t = {} (or not finite)",
+                        self.last_t
+                    ),
+                );
+            }
+            Some(t) => t,
+            None => self.last_t,
+        };
         reply.t = Some(t);
         let controller = self.controller.as_mut().expect("checked above");
         let backup = (req.changes.len() > 1).then(|| controller.clone());
