@@ -7,44 +7,16 @@
 //! The changes are applied before the counted steps: `Controller::apply` may allocate (it
 //! builds contacts and tasks), the step that carries them out must not.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use nalgebra::DVector;
 use pfc_dynamics::models;
 use pfc_proto::config::*;
 use pfc_proto::ContactWrench;
 use pfc_service::contact::RowMode;
 use pfc_service::Controller;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use pfc_tests::alloc::{allocations_during, CountingAllocator};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations_during(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.with(|c| c.get());
-    f();
-    ALLOCATIONS.with(|c| c.get()) - before
-}
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 fn surface(name: &str, frame: &str) -> ContactConfig {
     ContactConfig {
@@ -189,9 +161,9 @@ fn control_steps_with_transitions_do_not_allocate() {
         for (k, (q, v)) in states.iter().enumerate() {
             let t = k as f64 * 0.001;
             let wrenches = if k < 15 { &untouched } else { &touching };
-            let before = ALLOCATIONS.with(|c| c.get());
+            let before = pfc_tests::alloc::count();
             let r = ctrl.step(t, q, v, wrenches);
-            per_step[k] = ALLOCATIONS.with(|c| c.get()) - before;
+            per_step[k] = pfc_tests::alloc::count() - before;
             match r {
                 Ok(out) => seen.push((out.rows.len(), out.f_f_star.len(), out.task_errors.len())),
                 Err(_) => failures += 1,

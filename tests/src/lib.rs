@@ -1,1 +1,70 @@
-//! Cross-crate integration tests of pfc live in `tests/tests/`.
+//! Shared test support of pfc, and the cross-crate integration tests in `tests/tests/`.
+//!
+//! [`alloc`] is the counting allocator the no-allocation tests of every crate install.
+
+pub mod alloc {
+    //! A counting global allocator: a test binary installs it with
+    //!
+    //! ```ignore
+    //! #[global_allocator]
+    //! static GLOBAL: pfc_tests::alloc::CountingAllocator = pfc_tests::alloc::CountingAllocator;
+    //! ```
+    //!
+    //! and [`allocations_during`] counts what a closure allocates on the calling thread (per
+    //! thread, so the test harness's other threads do not count).
+
+    use std::alloc::{GlobalAlloc, Layout, System};
+    use std::cell::Cell;
+
+    /// Forwards to [`System`], counting allocations and reallocations per thread.
+    pub struct CountingAllocator;
+
+    thread_local! {
+        static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+    }
+
+    fn bump() {
+        // `try_with`: the thread-local may already be gone while a thread shuts down.
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+    }
+
+    // SAFETY: every call is forwarded unchanged to `System`; the counter is a const-initialised
+    // thread-local `Cell`, which itself never allocates.
+    unsafe impl GlobalAlloc for CountingAllocator {
+        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+            bump();
+            unsafe { System.alloc(layout) }
+        }
+
+        unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+            bump();
+            unsafe { System.alloc_zeroed(layout) }
+        }
+
+        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+            bump();
+            unsafe { System.realloc(ptr, layout, new_size) }
+        }
+
+        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+            unsafe { System.dealloc(ptr, layout) }
+        }
+    }
+
+    /// Allocations made so far on this thread.
+    pub fn count() -> usize {
+        ALLOCATIONS.with(Cell::get)
+    }
+
+    /// Allocations made on this thread while `f` runs, and its result.
+    pub fn allocations_in<R>(f: impl FnOnce() -> R) -> (usize, R) {
+        let before = count();
+        let result = f();
+        (count() - before, result)
+    }
+
+    /// Allocations made on this thread while `f` runs.
+    pub fn allocations_during(f: impl FnOnce()) -> usize {
+        allocations_in(f).0
+    }
+}
