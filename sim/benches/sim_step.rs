@@ -24,9 +24,9 @@ fn bench(c: &mut Criterion) {
     let sub = scenario.steps_per_control();
     let mut t = 0.0;
     let period = |sim: &mut pfc_sim::Simulator,
-                      ctrl: &mut Controller,
-                      wrenches: &mut [ContactWrench],
-                      t: &mut f64| {
+                  ctrl: &mut Controller,
+                  wrenches: &mut [ContactWrench],
+                  t: &mut f64| {
         for (g, w) in wrenches.iter_mut().enumerate() {
             let x = sim.wrench(g);
             w.force = [x[0], x[1], x[2]];
