@@ -23,7 +23,8 @@
 //! ```
 
 pub mod args;
-pub mod zenoh_config;
+/// The Zenoh session configuration, shared with the service node (one set of layering rules).
+pub use pfc_service::node::zenoh_config;
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
