@@ -89,21 +89,23 @@ pub fn update_com_jacobian(model: &Model, data: &mut Data) {
     }
     let total = data.mass;
     let mut mc = Vector3::zeros();
+    let jac = data.j.as_slice();
+    let jcom = data.jcom.as_mut_slice();
     for i in 1..nj {
-        if model.joints[i].parent == 0 {
+        let joint = &model.joints[i];
+        if joint.parent == 0 {
             mc += data.sub_mc[i];
         }
-        let joint = &model.joints[i];
-        let nv = joint.model.nv();
-        for k in joint.idx_v..joint.idx_v + nv {
-            let col = data.j.column(k);
+        let cols = joint.idx_v..joint.idx_v + joint.model.nv();
+        let (m, mc_i) = (data.sub_mass[i] / total, data.sub_mc[i] / total);
+        for (out, col) in jcom[3 * cols.start..3 * cols.end]
+            .chunks_exact_mut(3)
+            .zip(jac[6 * cols.start..6 * cols.end].chunks_exact(6))
+        {
             let lin = Vector3::new(col[0], col[1], col[2]);
             let ang = Vector3::new(col[3], col[4], col[5]);
-            let c = (lin * data.sub_mass[i] + ang.cross(&data.sub_mc[i])) / total;
-            let mut out = data.jcom.column_mut(k);
-            out[0] = c.x;
-            out[1] = c.y;
-            out[2] = c.z;
+            let c = lin * m + ang.cross(&mc_i);
+            out.copy_from_slice(c.as_slice());
         }
     }
     data.com = mc / total;

@@ -1,9 +1,9 @@
 //! The workspace of the algorithms: every buffer they need, allocated once.
 
-use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::model::Model;
-use crate::spatial::{Force, Inertia, Motion, Se3};
+use crate::spatial::{ArticulatedInertia, Force, InertiaMoments, Motion, Se3};
 
 /// Preallocated results and scratch memory of the algorithms for one [`Model`], as Pinocchio's
 /// `Data`. Build it once with [`Data::new`]; no algorithm allocates afterwards.
@@ -33,6 +33,10 @@ pub struct Data {
     /// Generalized gravity `g(q)` of [`crate::generalized_gravity`] (nv).
     pub g: DVector<f64>,
     /// Joint-space inertia matrix `M(q)` of [`crate::crba`] (nv × nv, both triangles filled).
+    ///
+    /// [`crate::crba`] writes only the entries that can be non-zero (DoF pairs where one is an
+    /// ancestor of the other); the others are zero from `Data::new`. Copy `M` before
+    /// modifying it in place.
     pub m: DMatrix<f64>,
     /// Accelerations of [`crate::aba`] (nv).
     pub ddq: DVector<f64>,
@@ -49,13 +53,24 @@ pub struct Data {
     pub jcom: DMatrix<f64>,
     /// Total mass of the model, kg.
     pub mass: f64,
-    pub(crate) ycrb: Vec<Inertia>,
-    pub(crate) yaba: Vec<Matrix6<f64>>,
-    pub(crate) pa: Vec<Vector6<f64>>,
+    /// Composite inertias of the CRBA, moments about the world origin.
+    pub(crate) ycrb: Vec<InertiaMoments>,
+    /// CRBA force columns `F_k = Ic·J_k` (world frame), one per DoF.
+    pub(crate) crb_f: Vec<Force>,
+    /// ABA: articulated inertias `IA_i` (joint frames).
+    pub(crate) yaba: Vec<ArticulatedInertia>,
+    /// ABA: articulated bias forces `pA_i` (joint frames).
+    pub(crate) pa: Vec<Force>,
+    /// ABA: bias accelerations `c_i = v_i ×ₘ S_i q̇_i` (joint frames).
     pub(crate) c: Vec<Motion>,
-    pub(crate) u: Vec<Vector6<f64>>,
+    /// ABA: `U_i = IA_i S_i`.
+    pub(crate) u: Vec<Force>,
+    /// ABA: `D_i⁻¹`.
     pub(crate) d_inv: Vec<f64>,
+    /// ABA: `u_i = τ_i − S_iᵀ pA_i`.
     pub(crate) u_tau: Vec<f64>,
+    /// Generalized gravity: forces on each subtree in the world frame.
+    pub(crate) of: Vec<Force>,
     pub(crate) sub_mass: Vec<f64>,
     pub(crate) sub_mc: Vec<Vector3<f64>>,
 }
@@ -86,13 +101,15 @@ impl Data {
             acom: Vector3::zeros(),
             jcom: DMatrix::zeros(3, nv),
             mass: model.total_mass(),
-            ycrb: vec![Inertia::zero(); nj],
-            yaba: vec![Matrix6::zeros(); nj],
-            pa: vec![Vector6::zeros(); nj],
+            ycrb: vec![InertiaMoments::zero(); nj],
+            crb_f: vec![Force::zero(); nv],
+            yaba: vec![ArticulatedInertia::default(); nj],
+            pa: vec![Force::zero(); nj],
             c: vec![Motion::zero(); nj],
-            u: vec![Vector6::zeros(); nj],
+            u: vec![Force::zero(); nj],
             d_inv: vec![0.0; nj],
             u_tau: vec![0.0; nj],
+            of: vec![Force::zero(); nj],
             sub_mass: vec![0.0; nj],
             sub_mc: vec![Vector3::zeros(); nj],
         }

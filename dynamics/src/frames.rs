@@ -1,6 +1,6 @@
 //! Frames: placements, velocities, classical accelerations and Jacobians.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use crate::data::Data;
 use crate::joint::JointModel;
@@ -112,28 +112,45 @@ pub fn compute_joint_jacobians<'d>(
 /// World-frame joint Jacobians from the placements already in `data.o_m_i`.
 pub fn update_joint_jacobians(model: &Model, data: &mut Data) {
     for i in 1..model.njoints() {
-        let joint = &model.joints[i];
-        let o_m_i = &data.o_m_i[i];
-        match joint.model.axis_motion() {
-            Some(s) => set_column(&mut data.j, joint.idx_v, &o_m_i.act_motion(&s)),
-            None => {
-                for k in 0..6 {
-                    let mut s = Motion::zero();
-                    if k < 3 {
-                        s.linear[k] = 1.0;
-                    } else {
-                        s.angular[k - 3] = 1.0;
-                    }
-                    set_column(&mut data.j, joint.idx_v + k, &o_m_i.act_motion(&s));
-                }
+        set_joint_jacobian_columns(model, data, i);
+    }
+}
+
+/// The columns of joint `i` in `data.j`, from `data.o_m_i[i] = (R, t)`: `o_m_i·S`. For a 1-DoF
+/// joint see [`JointModel::world_axis`]; for the free-flyer (`S = E` in the base frame) the
+/// 6×6 action matrix `[R, [t]×R; 0, R]`.
+#[inline]
+pub(crate) fn set_joint_jacobian_columns(model: &Model, data: &mut Data, i: usize) {
+    let joint = &model.joints[i];
+    let o_m_i = &data.o_m_i[i];
+    match joint.model {
+        JointModel::FreeFlyer => {
+            let (r, t) = (&o_m_i.rotation, &o_m_i.translation);
+            for k in 0..3 {
+                let axis: Vector3<f64> = r.column(k).into();
+                let linear = Motion::new(axis, Vector3::zeros());
+                let angular = Motion::new(t.cross(&axis), axis);
+                set_column(&mut data.j, joint.idx_v + k, &linear);
+                set_column(&mut data.j, joint.idx_v + 3 + k, &angular);
             }
         }
+        m => set_column(&mut data.j, joint.idx_v, &m.world_axis(o_m_i)),
     }
+}
+
+/// Column `k` of a 6-row Jacobian as a motion (linear rows first).
+#[inline]
+pub(crate) fn jacobian_column(j: &DMatrix<f64>, k: usize) -> Motion {
+    let c = &j.as_slice()[6 * k..6 * k + 6];
+    Motion::new(
+        Vector3::new(c[0], c[1], c[2]),
+        Vector3::new(c[3], c[4], c[5]),
+    )
 }
 
 #[inline]
 fn set_column(j: &mut DMatrix<f64>, col: usize, m: &Motion) {
-    let mut c = j.column_mut(col);
+    let c = &mut j.as_mut_slice()[6 * col..6 * col + 6];
     c[0] = m.linear.x;
     c[1] = m.linear.y;
     c[2] = m.linear.z;
@@ -146,6 +163,8 @@ fn set_column(j: &mut DMatrix<f64>, col: usize, m: &Motion) {
 /// frame's spatial velocity in `rf`. Columns of joints that do not move the frame are zero.
 ///
 /// Needs [`compute_joint_jacobians`] (or [`update_joint_jacobians`] after forward kinematics).
+/// The world-frame column `(v, ω)` of a DoF that moves the frame becomes `(v + ω × p, ω)` at
+/// the frame origin `p` (LOCAL_WORLD_ALIGNED), then `Rᵀ·` both parts for LOCAL.
 pub fn frame_jacobian(
     model: &Model,
     data: &Data,
@@ -158,28 +177,31 @@ pub fn frame_jacobian(
         (6, model.nv),
         "frame Jacobian output must be 6 × nv"
     );
-    out.fill(0.0);
     let f = &model.frames[frame];
-    let o_m_f = data.o_m_i[f.parent].compose(&f.placement);
-    let p = o_m_f.translation;
-    let rt = o_m_f.rotation.transpose();
+    let o_m_p = &data.o_m_i[f.parent];
+    let p = o_m_p.act_point(&f.placement.translation);
+    let rt = match rf {
+        ReferenceFrame::Local => (o_m_p.rotation * f.placement.rotation).transpose(),
+        _ => Matrix3::identity(),
+    };
+    let out = out.as_mut_slice();
+    out.fill(0.0);
+    let jac = &data.j.as_slice()[..6 * model.nv];
     let mut k = f.parent;
     while k > 0 {
         let joint = &model.joints[k];
-        let nv = match joint.model {
-            JointModel::FreeFlyer => 6,
-            _ => 1,
-        };
-        for c in joint.idx_v..joint.idx_v + nv {
-            let col = data.j.column(c);
-            let lin = Vector3::new(col[0], col[1], col[2]);
-            let ang = Vector3::new(col[3], col[4], col[5]);
+        let cols = 6 * joint.idx_v..6 * (joint.idx_v + joint.model.nv());
+        for (o, c) in out[cols.clone()]
+            .chunks_exact_mut(6)
+            .zip(jac[cols].chunks_exact(6))
+        {
+            let lin = Vector3::new(c[0], c[1], c[2]);
+            let ang = Vector3::new(c[3], c[4], c[5]);
             let (l, a) = match rf {
                 ReferenceFrame::World => (lin, ang),
                 ReferenceFrame::LocalWorldAligned => (lin + ang.cross(&p), ang),
                 ReferenceFrame::Local => (rt * (lin + ang.cross(&p)), rt * ang),
             };
-            let mut o = out.column_mut(c);
             o[0] = l.x;
             o[1] = l.y;
             o[2] = l.z;

@@ -17,13 +17,18 @@ pub(crate) fn check_len(what: &str, x: &DVector<f64>, n: usize) {
     );
 }
 
-/// `λ(i)_m_i = λ(i)_m_j · M_J(q_i)` and `o_m_i = o_m_λ(i) · λ(i)_m_i` for joint `i`.
+/// `λ(i)_m_i = λ(i)_m_j · M_J(q_i)` and `o_m_i = o_m_λ(i) · λ(i)_m_i` for joint `i`
+/// (`o_m_i = λ(i)_m_i` under the universe, whose placement is the identity).
 #[inline]
 pub(crate) fn place_joint(model: &Model, data: &mut Data, i: usize, q: &[f64]) {
     let joint = &model.joints[i];
-    let m_j = joint.model.transform(&q[joint.idx_q..]);
-    data.li_m_i[i] = joint.placement.compose(&m_j);
-    data.o_m_i[i] = data.o_m_i[joint.parent].compose(&data.li_m_i[i]);
+    let li_m_i = joint.model.placed(&joint.placement, &q[joint.idx_q..]);
+    data.li_m_i[i] = li_m_i;
+    data.o_m_i[i] = if joint.parent == 0 {
+        li_m_i
+    } else {
+        data.o_m_i[joint.parent].compose(&li_m_i)
+    };
 }
 
 /// Placements of every joint frame: `data.li_m_i`, `data.o_m_i`.

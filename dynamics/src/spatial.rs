@@ -136,6 +136,16 @@ impl Se3 {
     }
 }
 
+/// `R·S·Rᵀ` for a symmetric `S`: `R·S`, then the six distinct entries of the product by `Rᵀ`
+/// (45 products instead of 54).
+#[inline]
+pub fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
+    let rs = r * s;
+    let e = |i: usize, j: usize| rs.row(i).dot(&r.row(j));
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+}
+
 /// `R = Rz(yaw)·Ry(pitch)·Rx(roll)`, the URDF and ROS convention.
 pub fn rpy_to_matrix(rpy: [f64; 3]) -> Matrix3<f64> {
     let (sr, cr) = rpy[0].sin_cos();
@@ -352,6 +362,17 @@ impl std::ops::AddAssign for Force {
     }
 }
 
+impl std::ops::Mul<f64> for Force {
+    type Output = Force;
+    #[inline]
+    fn mul(self, s: f64) -> Force {
+        Force {
+            linear: self.linear * s,
+            angular: self.angular * s,
+        }
+    }
+}
+
 impl std::ops::Sub for Force {
     type Output = Force;
     #[inline]
@@ -418,7 +439,7 @@ impl Inertia {
         Inertia {
             mass: self.mass,
             lever: a_m_b.act_point(&self.lever),
-            rotational: a_m_b.rotation * self.rotational * a_m_b.rotation.transpose(),
+            rotational: rotate_symmetric(&a_m_b.rotation, &self.rotational),
         }
     }
 
@@ -458,6 +479,223 @@ impl Inertia {
         out.fixed_view_mut::<3, 3>(3, 3)
             .copy_from(&(self.rotational - sc * sc * m));
         out
+    }
+}
+
+/// A rigid-body inertia by its moments about the frame origin: mass `m`, first moment
+/// `h = m·c` and second moment `I_o = I_c − m·[c]×²` (the rotational inertia about the origin).
+///
+/// As a 6×6 matrix (linear first): `[m·E, −[h]×; [h]×, I_o]`, the same matrix as
+/// [`Inertia::matrix`]. Unlike `(m, c, I_c)`, the moments of bodies expressed in one frame
+/// simply add, so composite inertias cost ten additions each: the form the world-frame CRBA and
+/// ABA accumulate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InertiaMoments {
+    /// Mass `m`, kg.
+    pub mass: f64,
+    /// First moment `h = m·c`, kg·m.
+    pub first: Vector3<f64>,
+    /// Second moment `I_o` about the frame origin (symmetric), kg·m².
+    pub second: Matrix3<f64>,
+}
+
+impl Default for InertiaMoments {
+    fn default() -> Self {
+        Self::zero()
+    }
+}
+
+impl InertiaMoments {
+    /// The moments of nothing.
+    pub fn zero() -> Self {
+        Self {
+            mass: 0.0,
+            first: Vector3::zeros(),
+            second: Matrix3::zeros(),
+        }
+    }
+
+    /// The moments of `inertia`: `h = m·c`, `I_o = I_c + m·(|c|²·E − c·cᵀ)` (parallel axes).
+    #[inline]
+    pub fn from_inertia(inertia: &Inertia) -> Self {
+        let (m, c) = (inertia.mass, &inertia.lever);
+        let h = c * m;
+        let mut second = inertia.rotational - h * c.transpose();
+        let shift = h.dot(c);
+        second.m11 += shift;
+        second.m22 += shift;
+        second.m33 += shift;
+        Self {
+            mass: m,
+            first: h,
+            second,
+        }
+    }
+
+    /// These moments, given in frame B, expressed in frame A by `a_m_b = (R, t)`
+    /// (Pinocchio's `InertiaTpl::se3Action` in moment form): with `h_R = R·h`,
+    /// `h' = h_R + m·t` and `I_o' = R·I_o·Rᵀ − t·h_Rᵀ − h_R·tᵀ − m·t·tᵀ + (2·h_R·t + m·|t|²)·E`,
+    /// which is `R·I_o·Rᵀ − [h_R]×[t]× − [t]×[h_R]× − m·[t]×²`.
+    #[inline]
+    pub fn transformed(&self, a_m_b: &Se3) -> InertiaMoments {
+        let (r, t, m) = (&a_m_b.rotation, &a_m_b.translation, self.mass);
+        let h_r = r * self.first;
+        let first = h_r + t * m;
+        // `t·h'ᵀ + h_R·tᵀ` = `t·h_Rᵀ + h_R·tᵀ + m·t·tᵀ`.
+        let mut second =
+            rotate_symmetric(r, &self.second) - t * first.transpose() - h_r * t.transpose();
+        let shift = 2.0 * h_r.dot(t) + m * t.norm_squared();
+        second.m11 += shift;
+        second.m22 += shift;
+        second.m33 += shift;
+        InertiaMoments {
+            mass: m,
+            first,
+            second,
+        }
+    }
+
+    /// `I·m`: the momentum of a body with these moments moving with `m`:
+    /// `f = m·v − h × ω`, `n = I_o·ω + h × v`.
+    #[inline]
+    pub fn mul_motion(&self, m: &Motion) -> Force {
+        Force {
+            linear: m.linear * self.mass - self.first.cross(&m.angular),
+            angular: self.second * m.angular + self.first.cross(&m.linear),
+        }
+    }
+
+    /// The 6×6 spatial inertia matrix `[m·E, −[h]×; [h]×, I_o]` (linear first).
+    #[inline]
+    pub fn matrix(&self) -> Matrix6<f64> {
+        let (m, h, i) = (self.mass, &self.first, &self.second);
+        #[rustfmt::skip]
+        let out = Matrix6::new(
+            m,    0.0,  0.0,  0.0,   h.z,  -h.y,
+            0.0,  m,    0.0,  -h.z,  0.0,  h.x,
+            0.0,  0.0,  m,    h.y,   -h.x, 0.0,
+            0.0,  -h.z, h.y,  i.m11, i.m12, i.m13,
+            h.z,  0.0,  -h.x, i.m21, i.m22, i.m23,
+            -h.y, h.x,  0.0,  i.m31, i.m32, i.m33,
+        );
+        out
+    }
+}
+
+impl std::ops::AddAssign for InertiaMoments {
+    #[inline]
+    fn add_assign(&mut self, o: InertiaMoments) {
+        self.mass += o.mass;
+        self.first += o.first;
+        self.second += o.second;
+    }
+}
+
+/// A symmetric 6×6 spatial inertia in 3×3 blocks, `Y = [A, B; Bᵀ, C]` (linear first): the
+/// articulated inertias of the ABA, which are not rigid-body inertias (the projection
+/// `IA − U·D⁻¹·Uᵀ` removes the joint's direction).
+///
+/// A rigid-body inertia has `A = m·E`, `B = −[h]×`, `C = I_o` ([`InertiaMoments`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArticulatedInertia {
+    /// `A` (symmetric): the linear-linear block, kg.
+    pub a: Matrix3<f64>,
+    /// `B`: the linear-angular block, kg·m.
+    pub b: Matrix3<f64>,
+    /// `C` (symmetric): the angular-angular block, kg·m².
+    pub c: Matrix3<f64>,
+}
+
+impl Default for ArticulatedInertia {
+    fn default() -> Self {
+        Self {
+            a: Matrix3::zeros(),
+            b: Matrix3::zeros(),
+            c: Matrix3::zeros(),
+        }
+    }
+}
+
+impl ArticulatedInertia {
+    /// The spatial inertia of a rigid body: `[m·E, −[h]×; [h]×, I_o]`.
+    #[inline]
+    pub fn from_rigid(inertia: &Inertia) -> Self {
+        let m = InertiaMoments::from_inertia(inertia);
+        Self {
+            a: Matrix3::from_diagonal_element(m.mass),
+            b: -skew(&m.first),
+            c: m.second,
+        }
+    }
+
+    /// `Y·m = (A·v + B·ω, Bᵀ·v + C·ω)`.
+    #[inline]
+    pub fn mul_motion(&self, m: &Motion) -> Force {
+        Force {
+            linear: self.a * m.linear + self.b * m.angular,
+            angular: self.b.tr_mul(&m.linear) + self.c * m.angular,
+        }
+    }
+
+    /// `Y − u·uᵀ·s`, the rank-one update of the ABA's projection (`u` as a 6-vector).
+    #[inline]
+    pub fn sub_outer(&mut self, u: &Force, s: f64) {
+        let (ul, ua) = (&u.linear, &u.angular);
+        self.a.ger(-s, ul, ul, 1.0);
+        self.b.ger(-s, ul, ua, 1.0);
+        self.c.ger(-s, ua, ua, 1.0);
+    }
+
+    /// This inertia, given in frame B, expressed in frame A by `a_m_b = (R, t)`:
+    /// `X*·Y·X⁻¹`, with `X⁻¹` the matrix of [`Se3::act_inv_motion`] (Pinocchio's `SE3::act` on
+    /// a symmetric 6×6).
+    ///
+    /// The blocks are first turned into A's axes (`A_R = R·A·Rᵀ`, and `B`, `C` alike), then
+    /// the reference point moves from B's origin to A's by `T = [t]×`: `A' = A_R`,
+    /// `B' = B_R − A_R·T`, `C' = C_R + T·B_R + (T·B_R)ᵀ − T·A_R·T`. The products by `T` are
+    /// cross products (`T·X` crosses `t` with each column of `X`, and `A_R·T = −(T·A_R)ᵀ`):
+    /// about 220 products instead of the 430 of two dense 6×6 products.
+    #[inline]
+    pub fn transformed(&self, a_m_b: &Se3) -> ArticulatedInertia {
+        let (r, t) = (&a_m_b.rotation, &a_m_b.translation);
+        let a = rotate_symmetric(r, &self.a);
+        let b = r * self.b * r.transpose();
+        let c = rotate_symmetric(r, &self.c);
+        let t_cross = |x: &Matrix3<f64>| {
+            Matrix3::from_columns(&[
+                t.cross(&x.column(0)),
+                t.cross(&x.column(1)),
+                t.cross(&x.column(2)),
+            ])
+        };
+        let at = -t_cross(&a).transpose();
+        let tb = t_cross(&b);
+        let tat = t_cross(&at);
+        ArticulatedInertia {
+            a,
+            b: b - at,
+            c: c + tb + tb.transpose() - tat,
+        }
+    }
+
+    /// The 6×6 matrix `[A, B; Bᵀ, C]`.
+    pub fn matrix(&self) -> Matrix6<f64> {
+        let mut out = Matrix6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.a);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&self.b);
+        out.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&self.b.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.c);
+        out
+    }
+}
+
+impl std::ops::AddAssign for ArticulatedInertia {
+    #[inline]
+    fn add_assign(&mut self, o: ArticulatedInertia) {
+        self.a += o.a;
+        self.b += o.b;
+        self.c += o.c;
     }
 }
 
@@ -517,6 +755,49 @@ mod tests {
         );
         let sum = a.matrix() + b.matrix();
         assert!((a.combined(&b).matrix() - sum).norm() < 1e-14);
+    }
+
+    #[test]
+    fn articulated_inertia_acts_as_its_dense_matrix() {
+        let m = sample_se3();
+        let i = Inertia::new(
+            2.5,
+            Vector3::new(0.1, -0.05, 0.2),
+            Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.25),
+        );
+        let mut y = ArticulatedInertia::from_rigid(&i);
+        assert!((y.matrix() - i.matrix()).norm() < 1e-14);
+        // An articulated inertia: the rigid one minus the projection along a joint axis.
+        let s = Motion::new(Vector3::zeros(), Vector3::new(0.6, 0.0, 0.8));
+        let u = y.mul_motion(&s);
+        assert!((u.to_vector() - i.matrix() * s.to_vector()).norm() < 1e-14);
+        let d_inv = 1.0 / s.dot(&u);
+        y.sub_outer(&u, d_inv);
+        let dense = i.matrix() - u.to_vector() * u.to_vector().transpose() * d_inv;
+        assert!((y.matrix() - dense).norm() < 1e-14);
+        let x = m.act_inv_motion_matrix();
+        let expected = x.transpose() * dense * x;
+        assert!((y.transformed(&m).matrix() - expected).norm() < 1e-13);
+    }
+
+    #[test]
+    fn moments_have_the_same_matrix_and_transform_and_add() {
+        let i = Inertia::new(
+            2.5,
+            Vector3::new(0.1, -0.05, 0.2),
+            Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.25),
+        );
+        let mo = InertiaMoments::from_inertia(&i);
+        assert!((mo.matrix() - i.matrix()).norm() < 1e-14);
+        let m = sample_se3();
+        let moved = mo.transformed(&m);
+        assert!((moved.matrix() - i.transformed(&m).matrix()).norm() < 1e-13);
+        let v = Motion::new(Vector3::new(1.0, -2.0, 0.5), Vector3::new(0.3, 0.1, -0.7));
+        let f = moved.mul_motion(&v).to_vector();
+        assert!((f - moved.matrix() * v.to_vector()).norm() < 1e-13);
+        let mut sum = mo;
+        sum += moved;
+        assert!((sum.matrix() - mo.matrix() - moved.matrix()).norm() < 1e-14);
     }
 
     #[test]
