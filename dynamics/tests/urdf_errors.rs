@@ -1,0 +1,555 @@
+//! Every `ModelError` the URDF loader can return, each from a small URDF that has exactly that
+//! fault, with a message that names the culprit; and the corner cases that must load (a
+//! massless link without `<inertial>`, principal moments that violate the triangle inequality,
+//! IIT's CoMan with its massless root link).
+
+use nalgebra::{Matrix3, Vector3};
+use pfc_dynamics::urdf::{load_urdf_file, load_urdf_str, load_urdf_str_with, RootJoint};
+use pfc_dynamics::{
+    check_inertia, Inertia, JointKind, JointLimits, JointModel, Model, ModelError, Se3,
+};
+
+/// A link with a valid inertia (a 1 kg box of 0.1 × 0.2 × 0.3 m).
+fn link(name: &str) -> String {
+    format!(
+        r#"<link name="{name}"><inertial><mass value="1"/>
+           <inertia ixx="0.010833" ixy="0" ixz="0" iyy="0.008333" iyz="0" izz="0.004167"/>
+           </inertial></link>"#
+    )
+}
+
+/// A link whose inertial block is `<mass value="{mass}"/><inertia {inertia}/>`.
+fn link_with(name: &str, mass: &str, inertia: &str) -> String {
+    format!(
+        r#"<link name="{name}"><inertial><mass value="{mass}"/><inertia {inertia}/></inertial></link>"#
+    )
+}
+
+/// A joint of type `kind` about `axis` with the given origin.
+fn joint_full(name: &str, kind: &str, parent: &str, child: &str, axis: &str, xyz: &str) -> String {
+    format!(
+        r#"<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>
+           <origin xyz="{xyz}" rpy="0 0 0"/><axis xyz="{axis}"/>
+           <limit lower="-1" upper="1" effort="10" velocity="1"/></joint>"#
+    )
+}
+
+/// A revolute joint about z at the parent's origin.
+fn joint(name: &str, parent: &str, child: &str) -> String {
+    joint_full(name, "revolute", parent, child, "0 0 1", "0 0 0.1")
+}
+
+fn robot(parts: &[String]) -> String {
+    format!(
+        r#"<?xml version="1.0"?><robot name="test">{}</robot>"#,
+        parts.concat()
+    )
+}
+
+/// Loads `urdf`, expecting an error; returns it with its message.
+fn error_of(urdf: &str) -> (ModelError, String) {
+    match load_urdf_str(urdf) {
+        Ok(model) => panic!(
+            "expected an error, the URDF loaded ({} joints)",
+            model.njoints()
+        ),
+        Err(e) => {
+            let message = e.to_string();
+            (e, message)
+        }
+    }
+}
+
+/// Asserts that the message names every one of `words`.
+fn assert_mentions(message: &str, words: &[&str]) {
+    for w in words {
+        assert!(
+            message.contains(w),
+            "message {message:?} does not mention {w:?}"
+        );
+    }
+}
+
+#[test]
+fn a_valid_two_link_robot_loads() {
+    let model = load_urdf_str(&robot(&[
+        link("base"),
+        link("arm"),
+        joint("shoulder", "base", "arm"),
+    ]))
+    .expect("valid URDF");
+    assert_eq!((model.nq, model.nv), (8, 7));
+}
+
+#[test]
+fn malformed_xml_is_a_parse_error() {
+    let (e, message) = error_of("<robot name='r'><link name='a'></robot>");
+    assert!(matches!(e, ModelError::Parse(_)), "{e:?}");
+    assert_mentions(&message, &["URDF parse error"]);
+}
+
+#[test]
+fn a_robot_without_links_is_refused() {
+    let (e, message) = error_of(r#"<?xml version="1.0"?><robot name="empty"></robot>"#);
+    assert_eq!(e, ModelError::NoLinks);
+    assert_mentions(&message, &["no links"]);
+}
+
+#[test]
+fn a_fixed_base_robot_without_movable_joints_is_refused() {
+    let urdf = robot(&[link("base")]);
+    let e = load_urdf_str_with(&urdf, RootJoint::Fixed).expect_err("nothing moves");
+    assert_eq!(e, ModelError::NoJoints);
+    assert_mentions(&e.to_string(), &["no joints"]);
+}
+
+#[test]
+fn a_joint_naming_a_missing_link_is_refused() {
+    for (parent, child) in [("base", "ghost"), ("ghost", "arm")] {
+        let urdf = robot(&[link("base"), link("arm"), joint("shoulder", parent, child)]);
+        let (e, message) = error_of(&urdf);
+        assert_eq!(
+            e,
+            ModelError::MissingLink {
+                joint: "shoulder".into(),
+                link: "ghost".into()
+            }
+        );
+        assert_mentions(&message, &["'shoulder'", "'ghost'", "does not exist"]);
+    }
+}
+
+#[test]
+fn a_link_with_two_parents_is_refused() {
+    let urdf = robot(&[
+        link("base"),
+        link("a"),
+        link("b"),
+        joint("j1", "base", "a"),
+        joint("j2", "base", "b"),
+        joint("j3", "a", "b"),
+    ]);
+    let (e, message) = error_of(&urdf);
+    assert_eq!(e, ModelError::TwoParents("b".into()));
+    assert_mentions(&message, &["'b'", "more than one joint"]);
+}
+
+#[test]
+fn a_cycle_through_every_link_is_refused() {
+    let urdf = robot(&[
+        link("a"),
+        link("b"),
+        link("c"),
+        joint("ab", "a", "b"),
+        joint("bc", "b", "c"),
+        joint("ca", "c", "a"),
+    ]);
+    let (e, message) = error_of(&urdf);
+    assert!(matches!(e, ModelError::NotATree(_)), "{e:?}");
+    assert_mentions(&message, &["not form a tree", "cycle"]);
+}
+
+#[test]
+fn a_cycle_beside_the_tree_is_refused() {
+    // `base` is the only root; `b` and `c` are each other's parent, unreachable from it.
+    let urdf = robot(&[
+        link("base"),
+        link("a"),
+        link("b"),
+        link("c"),
+        joint("base_a", "base", "a"),
+        joint("bc", "b", "c"),
+        joint("cb", "c", "b"),
+    ]);
+    let (e, message) = error_of(&urdf);
+    assert!(matches!(e, ModelError::NotATree(_)), "{e:?}");
+    assert_mentions(&message, &["not connected to the root", "cycle"]);
+}
+
+#[test]
+fn several_roots_are_refused_with_their_names() {
+    let urdf = robot(&[link("base"), link("arm"), link("stray")]);
+    let urdf = urdf.replace(
+        "</robot>",
+        &format!("{}</robot>", joint("j", "base", "arm")),
+    );
+    let (e, message) = error_of(&urdf);
+    assert!(matches!(e, ModelError::NotATree(_)), "{e:?}");
+    assert_mentions(&message, &["base", "stray", "one root"]);
+}
+
+#[test]
+fn unsupported_joint_types_are_refused_with_their_type() {
+    for kind in ["floating", "planar", "spherical"] {
+        let urdf = robot(&[
+            link("base"),
+            link("arm"),
+            joint_full("free", kind, "base", "arm", "0 0 1", "0 0 0"),
+        ]);
+        let (e, message) = error_of(&urdf);
+        assert_eq!(
+            e,
+            ModelError::UnsupportedJoint {
+                joint: "free".into(),
+                kind: kind.into()
+            }
+        );
+        assert_mentions(&message, &["'free'", kind, "not supported"]);
+    }
+}
+
+#[test]
+fn a_zero_axis_is_refused() {
+    for kind in ["revolute", "continuous", "prismatic"] {
+        let urdf = robot(&[
+            link("base"),
+            link("arm"),
+            joint_full("shoulder", kind, "base", "arm", "0 0 0", "0 0 0"),
+        ]);
+        let (e, message) = error_of(&urdf);
+        assert_eq!(e, ModelError::BadAxis("shoulder".into()), "{kind}");
+        assert_mentions(&message, &["'shoulder'", "zero or non-finite axis"]);
+    }
+}
+
+#[test]
+fn a_non_finite_axis_is_refused() {
+    let urdf = robot(&[
+        link("base"),
+        link("arm"),
+        joint_full("shoulder", "revolute", "base", "arm", "0 NaN 1", "0 0 0"),
+    ]);
+    let (e, _) = error_of(&urdf);
+    assert_eq!(e, ModelError::BadAxis("shoulder".into()));
+}
+
+#[test]
+fn nan_in_a_joint_origin_is_refused() {
+    let urdf = robot(&[
+        link("base"),
+        link("arm"),
+        joint_full("shoulder", "revolute", "base", "arm", "0 0 1", "0 NaN 0.1"),
+    ]);
+    let (e, message) = error_of(&urdf);
+    assert_eq!(e, ModelError::NonFinite("the origin of 'shoulder'".into()));
+    assert_mentions(&message, &["non-finite", "'shoulder'"]);
+}
+
+#[test]
+fn infinity_in_an_inertial_origin_is_refused() {
+    let arm = r#"<link name="arm"><inertial><origin xyz="0 inf 0"/><mass value="1"/>
+        <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>"#;
+    let urdf = robot(&[
+        link("base"),
+        arm.to_string(),
+        joint("shoulder", "base", "arm"),
+    ]);
+    let (e, message) = error_of(&urdf);
+    assert_eq!(e, ModelError::NonFinite("the origin of 'arm'".into()));
+    assert_mentions(&message, &["non-finite", "'arm'"]);
+}
+
+/// Loads base + `arm` (with the given inertial values) and expects `BadInertia` on `arm`.
+fn assert_bad_inertia(mass: &str, inertia: &str, why: &str) {
+    let urdf = robot(&[
+        link("base"),
+        link_with("arm", mass, inertia),
+        joint("shoulder", "base", "arm"),
+    ]);
+    let (e, message) = error_of(&urdf);
+    assert_eq!(
+        e,
+        ModelError::BadInertia {
+            body: "arm".into(),
+            why: why.into()
+        },
+        "mass {mass}, inertia {inertia}"
+    );
+    assert_mentions(&message, &["'arm'", "invalid inertia", why]);
+}
+
+#[test]
+fn a_negative_mass_is_refused() {
+    assert_bad_inertia(
+        "-1",
+        r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
+        "negative mass",
+    );
+}
+
+#[test]
+fn a_non_finite_mass_or_inertia_is_refused() {
+    assert_bad_inertia(
+        "NaN",
+        r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
+        "non-finite mass or centre of mass",
+    );
+    assert_bad_inertia(
+        "1",
+        r#"ixx="0.01" ixy="0" ixz="0" iyy="inf" iyz="0" izz="0.01""#,
+        "non-finite rotational inertia",
+    );
+}
+
+#[test]
+fn a_rotational_inertia_that_is_not_positive_semi_definite_is_refused() {
+    // A negative principal moment.
+    assert_bad_inertia(
+        "1",
+        r#"ixx="-0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
+        "rotational inertia is not positive semi-definite",
+    );
+    // Positive diagonal, but the products of inertia make an eigenvalue negative.
+    assert_bad_inertia(
+        "1",
+        r#"ixx="0.01" ixy="0.02" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
+        "rotational inertia is not positive semi-definite",
+    );
+}
+
+#[test]
+fn principal_moments_violating_the_triangle_inequality_load_as_in_pinocchio() {
+    // 0.01 + 0.01 < 0.03: no mass distribution has these moments, but public models do
+    // (Romeo's shoulders), Pinocchio accepts them and the algorithms only need a positive
+    // semi-definite inertia, so the loader accepts them too (see `check_inertia`).
+    let urdf = robot(&[
+        link("base"),
+        link_with(
+            "arm",
+            "1",
+            r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.03""#,
+        ),
+        joint("shoulder", "base", "arm"),
+    ]);
+    let model = load_urdf_str(&urdf).expect("accepted, as in Pinocchio");
+    let arm = model.joint_id("shoulder").unwrap();
+    assert!((model.inertias[arm].rotational.m33 - 0.03).abs() < 1e-15);
+}
+
+#[test]
+fn a_rotational_inertia_without_mass_is_refused() {
+    assert_bad_inertia(
+        "0",
+        r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
+        "rotational inertia without mass",
+    );
+}
+
+#[test]
+fn a_non_symmetric_rotational_inertia_is_refused() {
+    // A URDF gives six values, so its inertia is symmetric by construction; the check guards
+    // inertias built in code, through the same function the loader uses.
+    let inertia = Inertia::new(
+        1.0,
+        Vector3::zeros(),
+        Matrix3::new(0.01, 0.001, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.01),
+    );
+    let e = check_inertia("tool", &inertia).expect_err("not symmetric");
+    assert_eq!(
+        e,
+        ModelError::BadInertia {
+            body: "tool".into(),
+            why: "rotational inertia is not symmetric".into()
+        }
+    );
+    assert_mentions(&e.to_string(), &["'tool'", "not symmetric"]);
+}
+
+#[test]
+fn a_robot_without_mass_is_refused() {
+    let urdf = robot(&["<link name=\"base\"/>".to_string()]);
+    let (e, message) = error_of(&urdf);
+    assert_eq!(e, ModelError::Massless);
+    assert_mentions(&message, &["no mass"]);
+}
+
+#[test]
+fn a_joint_moving_a_massless_subtree_is_refused() {
+    // `arm` and its fixed child `tip` carry nothing: M would have a zero row for `shoulder`.
+    let urdf = robot(&[
+        link("base"),
+        "<link name=\"arm\"/>".to_string(),
+        "<link name=\"tip\"/>".to_string(),
+        joint("shoulder", "base", "arm"),
+        joint_full("tip_joint", "fixed", "arm", "tip", "1 0 0", "0.1 0 0"),
+    ]);
+    let (e, message) = error_of(&urdf);
+    assert_eq!(e, ModelError::SingularJoint("shoulder".into()));
+    assert_mentions(&message, &["'shoulder'", "singular"]);
+}
+
+#[test]
+fn a_point_mass_spinning_on_its_own_axis_is_refused() {
+    // A mass with no rotational inertia, on the axis of the joint that spins it: the joint
+    // moves mass, but no inertia about its axis.
+    let urdf = robot(&[
+        link("base"),
+        link_with(
+            "rotor",
+            "0.5",
+            r#"ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0""#,
+        ),
+        joint("spin", "base", "rotor"),
+    ]);
+    let (e, _) = error_of(&urdf);
+    assert_eq!(e, ModelError::SingularJoint("spin".into()));
+}
+
+#[test]
+fn duplicate_link_or_joint_names_are_refused() {
+    let urdf = robot(&[
+        link("base"),
+        link("arm"),
+        link("arm"),
+        joint("shoulder", "base", "arm"),
+    ]);
+    let (e, message) = error_of(&urdf);
+    assert_eq!(e, ModelError::DuplicateName("arm".into()));
+    assert_mentions(&message, &["'arm'", "used twice"]);
+
+    let urdf = robot(&[
+        link("base"),
+        link("a"),
+        link("b"),
+        joint("shoulder", "base", "a"),
+        joint("shoulder", "base", "b"),
+    ]);
+    let (e, _) = error_of(&urdf);
+    assert_eq!(e, ModelError::DuplicateName("shoulder".into()));
+}
+
+#[test]
+fn a_link_and_a_joint_may_share_a_name() {
+    // Different kinds of frame (as in Pinocchio): not a duplicate.
+    let urdf = robot(&[link("base"), link("arm"), joint("arm", "base", "arm")]);
+    let model = load_urdf_str(&urdf).expect("a link and a joint named alike");
+    assert_eq!(model.joint_id("arm"), Some(2));
+}
+
+#[test]
+fn a_missing_file_is_an_io_error_naming_the_path() {
+    let e = load_urdf_file("/nonexistent/robot.urdf").expect_err("no such file");
+    assert!(matches!(e, ModelError::Io { .. }), "{e:?}");
+    assert_mentions(&e.to_string(), &["/nonexistent/robot.urdf"]);
+}
+
+#[test]
+fn model_building_errors_name_the_joint() {
+    // Not reachable from a URDF (the loader builds the tree itself), but part of the API.
+    let mut model = Model::new("built");
+    let revolute = JointModel::Revolute { axis: Vector3::z() };
+    let limits = JointLimits::default();
+    let e = model
+        .add_joint(
+            3,
+            "j",
+            JointKind::Revolute,
+            revolute,
+            Se3::identity(),
+            limits,
+        )
+        .expect_err("no joint 3");
+    assert_eq!(
+        e,
+        ModelError::UnknownParent {
+            joint: "j".into(),
+            parent: 3
+        }
+    );
+    let j = model
+        .add_joint(
+            0,
+            "j",
+            JointKind::Revolute,
+            revolute,
+            Se3::identity(),
+            limits,
+        )
+        .unwrap();
+    let e = model
+        .add_joint(
+            j,
+            "base",
+            JointKind::FreeFlyer,
+            JointModel::FreeFlyer,
+            Se3::identity(),
+            limits,
+        )
+        .expect_err("a free-flyer under a joint");
+    assert_eq!(e, ModelError::FreeFlyerNotRoot("base".into()));
+    let e = model
+        .add_joint(
+            0,
+            "j",
+            JointKind::Revolute,
+            revolute,
+            Se3::identity(),
+            limits,
+        )
+        .expect_err("two joints named j");
+    assert_eq!(e, ModelError::DuplicateName("j".into()));
+    let zero = JointModel::Prismatic {
+        axis: Vector3::zeros(),
+    };
+    let e = model
+        .add_joint(
+            0,
+            "slide",
+            JointKind::Prismatic,
+            zero,
+            Se3::identity(),
+            limits,
+        )
+        .expect_err("zero axis");
+    assert_eq!(e, ModelError::BadAxis("slide".into()));
+}
+
+#[test]
+fn a_massless_link_without_inertial_loads() {
+    // `hip_cross` carries nothing but has massive children: the joints above it still move
+    // inertia, so the model is valid (as in all_joints.urdf and IIT's CoMan).
+    let urdf = robot(&[
+        link("base"),
+        "<link name=\"hip_cross\"/>".to_string(),
+        link("thigh"),
+        joint("hip_yaw", "base", "hip_cross"),
+        joint_full(
+            "hip_roll",
+            "revolute",
+            "hip_cross",
+            "thigh",
+            "1 0 0",
+            "0 0 -0.05",
+        ),
+    ]);
+    let model = load_urdf_str(&urdf).expect("massless intermediate link");
+    assert_eq!(model.nv, 8);
+    let hip = model.joint_id("hip_yaw").unwrap();
+    assert_eq!(model.inertias[hip].mass, 0.0);
+    // A massless root link, as in IIT's CoMan.
+    let urdf = robot(&[
+        "<link name=\"world_ref\"/>".to_string(),
+        link("pelvis"),
+        link("thigh"),
+        joint_full("root_fix", "fixed", "world_ref", "pelvis", "1 0 0", "0 0 0"),
+        joint("hip", "pelvis", "thigh"),
+    ]);
+    let model = load_urdf_str(&urdf).expect("massless root link");
+    assert_eq!((model.nq, model.nv), (8, 7));
+    assert!((model.total_mass() - 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn iit_coman_loads_when_present() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/robots/coman/coman_no_forearms.urdf"
+    );
+    if !std::path::Path::new(path).exists() {
+        eprintln!("{path} is absent: skipped");
+        return;
+    }
+    let model = load_urdf_file(path).expect("IIT's CoMan loads");
+    assert_eq!((model.nq, model.nv), (30, 29));
+    assert!(model.total_mass() > 20.0 && model.total_mass() < 40.0);
+}
