@@ -354,3 +354,45 @@ pub enum ConfigChange {
         stack: StackConfig,
     },
 }
+
+impl ContactConfig {
+    /// A 6-row surface contact at a frame, every row supporting, world-axis directions.
+    pub fn surface(name: impl Into<String>, frame: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            frame: FrameRef::Named(frame.into()),
+            kind: ContactKind::Surface,
+            directions: None,
+            normal: None,
+            force_control: Vec::new(),
+        }
+    }
+}
+
+impl TaskConfig {
+    /// A COM task on `axes` (e.g. `"xy"`) holding the COM where it is, critically damped.
+    pub fn com(name: impl Into<String>, axes: impl Into<String>, kp: f64) -> Self {
+        Self {
+            name: name.into(),
+            kind: TaskKind::Com {
+                axes: axes.into(),
+                target: None,
+            },
+            kp,
+            kd: None,
+        }
+    }
+
+    /// A posture task over all `nv` holding the current configuration, critically damped.
+    pub fn posture(name: impl Into<String>, kp: f64) -> Self {
+        Self {
+            name: name.into(),
+            kind: TaskKind::Posture {
+                joints_only: false,
+                target: None,
+            },
+            kp,
+            kd: None,
+        }
+    }
+}

@@ -45,24 +45,8 @@ fn stack(contacts: Vec<ContactConfig>, mode: ControlMode) -> StackConfig {
     StackConfig {
         contacts,
         tasks: vec![
-            TaskConfig {
-                name: "com".into(),
-                kind: TaskKind::Com {
-                    axes: "xy".into(),
-                    target: None,
-                },
-                kp: 100.0,
-                kd: None,
-            },
-            TaskConfig {
-                name: "posture".into(),
-                kind: TaskKind::Posture {
-                    joints_only: false,
-                    target: None,
-                },
-                kp: 10.0,
-                kd: None,
-            },
+            TaskConfig::com("com", "xy", 100.0),
+            TaskConfig::posture("posture", 10.0),
         ],
         settings: ControllerSettings {
             mode,

@@ -55,24 +55,8 @@ fn stack() -> StackConfig {
             ),
         ],
         tasks: vec![
-            TaskConfig {
-                name: "com".into(),
-                kind: TaskKind::Com {
-                    axes: "xy".into(),
-                    target: None,
-                },
-                kp: 100.0,
-                kd: None,
-            },
-            TaskConfig {
-                name: "posture".into(),
-                kind: TaskKind::Posture {
-                    joints_only: false,
-                    target: None,
-                },
-                kp: 10.0,
-                kd: None,
-            },
+            TaskConfig::com("com", "xy", 100.0),
+            TaskConfig::posture("posture", 10.0),
         ],
         settings: ControllerSettings {
             constraint_damping: 50.0,

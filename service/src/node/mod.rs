@@ -34,7 +34,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use pfc_dynamics::Model;
-use pfc_proto::config::{ContactConfig, ContactKind, FrameRef, StackConfig, TaskConfig, TaskKind};
+use pfc_proto::config::{ContactConfig, StackConfig, TaskConfig};
 use pfc_proto::keys::{KeyError, Keys};
 use pfc_proto::messages::{encode, encode_into, Diagnostics, StatusReply};
 use zenoh::qos::{CongestionControl, Priority};
@@ -333,35 +333,14 @@ async fn wait_for_signal() {
 /// supporting (6 rows each), the COM held in x and y (Kp 100), and the posture of all `nv`
 /// (Kp 10), targets taken from the first state.
 pub fn default_stack() -> StackConfig {
-    let foot = |name: &str, frame: &str| ContactConfig {
-        name: name.into(),
-        frame: FrameRef::Named(frame.into()),
-        kind: ContactKind::Surface,
-        directions: None,
-        normal: None,
-        force_control: vec![],
-    };
     StackConfig {
-        contacts: vec![foot("l_foot", "l_sole"), foot("r_foot", "r_sole")],
+        contacts: vec![
+            ContactConfig::surface("l_foot", "l_sole"),
+            ContactConfig::surface("r_foot", "r_sole"),
+        ],
         tasks: vec![
-            TaskConfig {
-                name: "com".into(),
-                kind: TaskKind::Com {
-                    axes: "xy".into(),
-                    target: None,
-                },
-                kp: 100.0,
-                kd: None,
-            },
-            TaskConfig {
-                name: "posture".into(),
-                kind: TaskKind::Posture {
-                    joints_only: false,
-                    target: None,
-                },
-                kp: 10.0,
-                kd: None,
-            },
+            TaskConfig::com("com", "xy", 100.0),
+            TaskConfig::posture("posture", 10.0),
         ],
         settings: Default::default(),
     }
