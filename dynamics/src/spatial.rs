@@ -193,6 +193,67 @@ pub fn matrix_to_quaternion(r: &Matrix3<f64>) -> [f64; 4] {
     [s * c.x, s * c.y, s * c.z, s * c.w]
 }
 
+/// What motions and forces share: the pair `[linear; angular]` of 3-vectors, built from parts
+/// or from a 6-vector (linear first), added and accumulated.
+macro_rules! six_vector {
+    ($t:ident, $what:literal) => {
+        impl $t {
+            #[doc = concat!("The zero ", $what, ".")]
+            #[inline]
+            pub fn zero() -> Self {
+                Self {
+                    linear: Vector3::zeros(),
+                    angular: Vector3::zeros(),
+                }
+            }
+
+            #[doc = concat!("A ", $what, " from its linear and angular parts.")]
+            #[inline]
+            pub fn new(linear: Vector3<f64>, angular: Vector3<f64>) -> Self {
+                Self { linear, angular }
+            }
+
+            #[doc = concat!("A ", $what, " from a 6-vector, linear part first.")]
+            #[inline]
+            pub fn from_vector(x: &Vector6<f64>) -> Self {
+                Self {
+                    linear: x.fixed_rows::<3>(0).into(),
+                    angular: x.fixed_rows::<3>(3).into(),
+                }
+            }
+
+            /// The 6-vector, linear part first.
+            #[inline]
+            pub fn to_vector(&self) -> Vector6<f64> {
+                let (l, a) = (&self.linear, &self.angular);
+                Vector6::new(l.x, l.y, l.z, a.x, a.y, a.z)
+            }
+        }
+
+        impl std::ops::Add for $t {
+            type Output = $t;
+            #[inline]
+            fn add(self, o: $t) -> $t {
+                $t {
+                    linear: self.linear + o.linear,
+                    angular: self.angular + o.angular,
+                }
+            }
+        }
+
+        impl std::ops::AddAssign for $t {
+            #[inline]
+            fn add_assign(&mut self, o: $t) {
+                self.linear += o.linear;
+                self.angular += o.angular;
+            }
+        }
+    };
+}
+
+six_vector!(Motion, "motion");
+six_vector!(Force, "force");
+
 /// A spatial motion (twist, spatial velocity or acceleration) `[v; ω]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Motion {
@@ -203,43 +264,6 @@ pub struct Motion {
 }
 
 impl Motion {
-    /// The zero motion.
-    #[inline]
-    pub fn zero() -> Self {
-        Self {
-            linear: Vector3::zeros(),
-            angular: Vector3::zeros(),
-        }
-    }
-
-    /// A motion from its linear and angular parts.
-    #[inline]
-    pub fn new(linear: Vector3<f64>, angular: Vector3<f64>) -> Self {
-        Self { linear, angular }
-    }
-
-    /// A motion from a 6-vector `[v; ω]`.
-    #[inline]
-    pub fn from_vector(x: &Vector6<f64>) -> Self {
-        Self {
-            linear: x.fixed_rows::<3>(0).into(),
-            angular: x.fixed_rows::<3>(3).into(),
-        }
-    }
-
-    /// The 6-vector `[v; ω]`.
-    #[inline]
-    pub fn to_vector(&self) -> Vector6<f64> {
-        Vector6::new(
-            self.linear.x,
-            self.linear.y,
-            self.linear.z,
-            self.angular.x,
-            self.angular.y,
-            self.angular.z,
-        )
-    }
-
     /// The motion cross product `self ×ₘ m = [ω × v_m + v × ω_m; ω × ω_m]`.
     #[inline]
     pub fn cross_motion(&self, m: &Motion) -> Motion {
@@ -265,25 +289,6 @@ impl Motion {
     }
 }
 
-impl std::ops::Add for Motion {
-    type Output = Motion;
-    #[inline]
-    fn add(self, o: Motion) -> Motion {
-        Motion {
-            linear: self.linear + o.linear,
-            angular: self.angular + o.angular,
-        }
-    }
-}
-
-impl std::ops::AddAssign for Motion {
-    #[inline]
-    fn add_assign(&mut self, o: Motion) {
-        self.linear += o.linear;
-        self.angular += o.angular;
-    }
-}
-
 impl std::ops::Mul<f64> for Motion {
     type Output = Motion;
     #[inline]
@@ -302,64 +307,6 @@ pub struct Force {
     pub linear: Vector3<f64>,
     /// Angular part `n` (moment about the frame origin), N·m.
     pub angular: Vector3<f64>,
-}
-
-impl Force {
-    /// The zero force.
-    #[inline]
-    pub fn zero() -> Self {
-        Self {
-            linear: Vector3::zeros(),
-            angular: Vector3::zeros(),
-        }
-    }
-
-    /// A force from its linear and angular parts.
-    #[inline]
-    pub fn new(linear: Vector3<f64>, angular: Vector3<f64>) -> Self {
-        Self { linear, angular }
-    }
-
-    /// A force from a 6-vector `[f; n]`.
-    #[inline]
-    pub fn from_vector(x: &Vector6<f64>) -> Self {
-        Self {
-            linear: x.fixed_rows::<3>(0).into(),
-            angular: x.fixed_rows::<3>(3).into(),
-        }
-    }
-
-    /// The 6-vector `[f; n]`.
-    #[inline]
-    pub fn to_vector(&self) -> Vector6<f64> {
-        Vector6::new(
-            self.linear.x,
-            self.linear.y,
-            self.linear.z,
-            self.angular.x,
-            self.angular.y,
-            self.angular.z,
-        )
-    }
-}
-
-impl std::ops::Add for Force {
-    type Output = Force;
-    #[inline]
-    fn add(self, o: Force) -> Force {
-        Force {
-            linear: self.linear + o.linear,
-            angular: self.angular + o.angular,
-        }
-    }
-}
-
-impl std::ops::AddAssign for Force {
-    #[inline]
-    fn add_assign(&mut self, o: Force) {
-        self.linear += o.linear;
-        self.angular += o.angular;
-    }
 }
 
 impl std::ops::Mul<f64> for Force {
