@@ -24,12 +24,12 @@ const STATES: usize = 100;
 struct Rng(u64);
 
 impl Rng {
+    /// Uniform in [0, 1).
     fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        let mut g = pfc_tests::rng::SplitMix64(self.0);
+        let x = (g.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        self.0 = g.0;
+        x
     }
     fn normal(&mut self) -> f64 {
         let (u1, u2) = (1.0 - self.uniform(), self.uniform());

@@ -15,14 +15,8 @@ use std::time::Duration;
 
 /// Deterministic entries in [−1, 1) (SplitMix64).
 fn matrix(seed: u64, m: usize, n: usize) -> DMatrix<f64> {
-    let mut state = seed;
-    DMatrix::from_fn(m, n, |_, _| {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
-    })
+    let mut g = pfc_tests::rng::SplitMix64(seed);
+    DMatrix::from_fn(m, n, |_, _| g.uniform())
 }
 
 /// `(m, n, rank)`: task and constraint Jacobians on CoMan (nv = 29), full row rank, the

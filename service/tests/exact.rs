@@ -8,16 +8,7 @@ use pfc_dynamics::*;
 use pfc_proto::config::*;
 use pfc_service::{ControlError, Controller};
 
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-}
+use pfc_tests::rng::SplitMix64 as Rng;
 
 /// A random state near standing: joints within ±0.4 rad, a tilted base, random velocities.
 fn random_state(model: &Model, rng: &mut Rng) -> (DVector<f64>, DVector<f64>) {

@@ -68,3 +68,28 @@ pub mod alloc {
         allocations_in(f).0
     }
 }
+
+pub mod rng {
+    //! SplitMix64: a tiny deterministic generator, enough for test states and matrices (no
+    //! `rand` dependency, the same sequence on every machine).
+
+    /// The SplitMix64 generator.
+    #[derive(Clone, Debug)]
+    pub struct SplitMix64(pub u64);
+
+    impl SplitMix64 {
+        /// The next 64 random bits.
+        pub fn next_u64(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        }
+
+        /// Uniform in [−1, 1).
+        pub fn uniform(&mut self) -> f64 {
+            (self.next_u64() >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
+        }
+    }
+}
