@@ -9,6 +9,10 @@
 //! | `<prefix>/config` | queryable | client → service | [`ConfigRequest`](crate::messages::ConfigRequest) → [`ConfigReply`](crate::messages::ConfigReply) |
 //! | `<prefix>/status` | queryable | client → service | (no payload) → [`StatusReply`](crate::messages::StatusReply) |
 //! | `<prefix>/diagnostics` | put | service → clients | [`Diagnostics`](crate::messages::Diagnostics) |
+//! | `<prefix>/run` | queryable | sim → service | [`RunRequest`](crate::messages::RunRequest) → [`RunReply`](crate::messages::RunReply) |
+//! | `<prefix>/trace` | put | sim → clients | [`Trace`](crate::messages::Trace) |
+//! | `<prefix>/scene` | put and queryable | sim → clients | [`Scene`](crate::messages::Scene) |
+//! | `<prefix>/events` | put | sim → clients | [`Event`](crate::messages::Event) |
 //! | `<prefix>/alive/service` | liveliness token | service | — |
 //! | `<prefix>/alive/sim` | liveliness token | sim | — |
 //!
@@ -31,6 +35,14 @@ pub const CONFIG: &str = "config";
 pub const STATUS: &str = "status";
 /// Suffix of the diagnostics key (service → clients).
 pub const DIAGNOSTICS: &str = "diagnostics";
+/// Suffix of the run queryable (sim → service).
+pub const RUN: &str = "run";
+/// Suffix of the trace key (sim → clients).
+pub const TRACE: &str = "trace";
+/// Suffix of the scene key and queryable (sim → clients).
+pub const SCENE: &str = "scene";
+/// Suffix of the events key (sim → clients).
+pub const EVENTS: &str = "events";
 /// Suffix of the service's liveliness token.
 pub const ALIVE_SERVICE: &str = "alive/service";
 /// Suffix of the sim's liveliness token.
@@ -121,6 +133,26 @@ impl Keys {
         self.key(DIAGNOSTICS)
     }
 
+    /// `<prefix>/run`: the queryable where a sim starts a run.
+    pub fn run(&self) -> String {
+        self.key(RUN)
+    }
+
+    /// `<prefix>/trace`: [`Trace`](crate::messages::Trace) from the sim.
+    pub fn trace(&self) -> String {
+        self.key(TRACE)
+    }
+
+    /// `<prefix>/scene`: [`Scene`](crate::messages::Scene) from the sim.
+    pub fn scene(&self) -> String {
+        self.key(SCENE)
+    }
+
+    /// `<prefix>/events`: [`Event`](crate::messages::Event) from the sim.
+    pub fn events(&self) -> String {
+        self.key(EVENTS)
+    }
+
     /// `<prefix>/alive/service`: the service's liveliness token.
     pub fn alive_service(&self) -> String {
         self.key(ALIVE_SERVICE)
@@ -155,6 +187,10 @@ mod tests {
         assert_eq!(k.status(), "pfc/coman23/status");
         assert_eq!(k.diagnostics(), "pfc/coman23/diagnostics");
         assert_eq!(k.alive_sim(), "pfc/coman23/alive/sim");
+        assert_eq!(k.run(), "pfc/coman23/run");
+        assert_eq!(k.trace(), "pfc/coman23/trace");
+        assert_eq!(k.scene(), "pfc/coman23/scene");
+        assert_eq!(k.events(), "pfc/coman23/events");
         assert_eq!(k.alive_any(), "pfc/coman23/alive/*");
     }
 

@@ -11,6 +11,9 @@
 //! | [`service_to_sim`] | [`Torque`] | `<prefix>/torque` |
 //! | [`client_to_service`] | [`ConfigRequest`] | `<prefix>/config` (query payload) |
 //! | [`service_to_client`] | [`ConfigReply`], [`StatusReply`], [`Diagnostics`] | `<prefix>/config`, `<prefix>/status` (replies), `<prefix>/diagnostics` |
+//! | [`sim_to_service`] | [`RunRequest`] | `<prefix>/run` (query payload) |
+//! | [`service_to_sim`] | [`RunReply`] | `<prefix>/run` (reply) |
+//! | [`sim_to_clients`] | [`Trace`], [`Scene`], [`Event`] | `<prefix>/trace`, `<prefix>/scene`, `<prefix>/events` |
 //!
 //! Decoding rules ([`decode`]):
 //! - **Version**: a message whose `version` is not [`PROTOCOL_VERSION`] is rejected with
@@ -27,7 +30,7 @@
 //!
 //! ```
 //! use pfc_proto::messages::{decode, encode, State, PROTOCOL_VERSION};
-//! let s = State { version: PROTOCOL_VERSION, seq: 7, t: 0.007, q: vec![0.0; 3], v: vec![], wrenches: vec![] };
+//! let s = State { version: PROTOCOL_VERSION, seq: 7, t: 0.007, q: vec![0.0; 3], v: vec![], wrenches: vec![], stamp_us: None };
 //! let bytes = encode(&s);
 //! assert_eq!(std::str::from_utf8(&bytes).unwrap(),
 //!            r#"{"version":1,"seq":7,"t":0.007,"q":[0.0,0.0,0.0],"v":[],"wrenches":[]}"#);
@@ -40,6 +43,7 @@ use serde::{Deserialize, Serialize};
 pub use client_to_service::*;
 pub use service_to_client::*;
 pub use service_to_sim::*;
+pub use sim_to_clients::*;
 pub use sim_to_service::*;
 
 /// The protocol version this build speaks. Bumped on any change of a message's fields.
@@ -163,8 +167,47 @@ pub mod sim_to_service {
         /// Measured contact wrenches by contact name (any subset; an unknown name is ignored,
         /// so a sim may report a contact the controller has not added yet).
         pub wrenches: Vec<ContactWrench>,
+        /// The sender's wall clock when it published this, µs since the UNIX epoch (for the
+        /// one-way latency; meaningful across machines only with synchronised clocks).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub stamp_us: Option<u64>,
     }
     message!(State, "State");
+
+    /// The start of a run, the payload of a query on `<prefix>/run`, answered with a
+    /// [`RunReply`](super::RunReply).
+    ///
+    /// The service drops its controller and its sequence books, checks that the sim's robot
+    /// is its own (name, `nq`, `nv`), takes `stack` as the stack to start with (default: the
+    /// node's own) and builds the controller at the next state, whatever its `seq`. A sim
+    /// sends one when it starts, so a restarted sim resynchronises the service.
+    ///
+    /// ```json
+    /// {"version":1,"sim":"pfc-sim-4711","robot":"coman23","nq":30,"nv":29,
+    ///  "stack":{"contacts":["…"],"tasks":["…"]},"diagnostics_every":1}
+    /// ```
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct RunRequest {
+        /// [`PROTOCOL_VERSION`].
+        pub version: u32,
+        /// The sim's name (1 to 128 characters).
+        pub sim: String,
+        /// The robot model's name.
+        pub robot: String,
+        /// Its configuration size.
+        pub nq: usize,
+        /// Its velocity size.
+        pub nv: usize,
+        /// The stack to start with (default: the service's initial stack).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub stack: Option<crate::config::StackConfig>,
+        /// Publish diagnostics every this many steps during the run (default: the service's
+        /// setting; 1 gives a lock-step sim a report of every step).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub diagnostics_every: Option<u64>,
+    }
+    message!(RunRequest, "RunRequest");
 }
 
 /// Sent by the service to the simulator.
@@ -207,8 +250,35 @@ pub mod service_to_sim {
         pub reason: Option<String>,
         /// Joints whose torque was clipped to its limit.
         pub clipped: u32,
+        /// The service's wall clock when the state arrived, µs since the UNIX epoch.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub received_us: Option<u64>,
+        /// The service's wall clock when it published this, µs since the UNIX epoch.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub stamp_us: Option<u64>,
     }
     message!(Torque, "Torque");
+
+    /// The answer to a [`RunRequest`](super::RunRequest).
+    ///
+    /// ```json
+    /// {"version":1,"accepted":true,"run":3}
+    /// {"version":1,"accepted":false,"error":"robot 'talos' (nq 39) is not this service's 'coman23' (nq 30)","run":2}
+    /// ```
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct RunReply {
+        /// [`PROTOCOL_VERSION`].
+        pub version: u32,
+        /// Whether the run starts.
+        pub accepted: bool,
+        /// Why not.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub error: Option<String>,
+        /// Runs started so far on this service (this one included when accepted).
+        pub run: u64,
+    }
+    message!(RunReply, "RunReply");
 }
 
 /// Sent by clients to the service.
@@ -433,6 +503,9 @@ pub mod service_to_client {
         pub diagnostics: u64,
         /// Diagnostics dropped because the publisher was behind.
         pub diagnostics_dropped: u64,
+        /// Runs started by a [`RunRequest`](super::RunRequest).
+        #[serde(default)]
+        pub runs: u64,
     }
 
     /// Rejected messages, by kind.
@@ -462,6 +535,9 @@ pub mod service_to_client {
         pub config_no_state: u64,
         /// Configuration requests the controller refused.
         pub config_refused: u64,
+        /// Run requests refused (malformed, another robot, a bad stack).
+        #[serde(default)]
+        pub run_refused: u64,
     }
 
     /// Timing of the control step (`Controller::step` alone), over the last `samples` steps.
@@ -561,6 +637,9 @@ pub mod service_to_client {
         /// The measured force along the row, when the state carried the contact's wrench.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub measured: Option<f64>,
+        /// A force-controlled row holding its target after its ramp (left out when false).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        pub held: bool,
     }
 
     /// One task of a control step.
@@ -616,4 +695,118 @@ pub mod service_to_client {
         pub clipped: u32,
     }
     message!(Diagnostics, "Diagnostics");
+}
+
+/// Published by the simulator for anyone watching (the Rerun bridge, `pfc watch`).
+pub mod sim_to_clients {
+    use super::*;
+
+    /// One contact sensor's measured wrench at a control step.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct ContactTrace {
+        /// Sensor (contact group) name.
+        pub name: String,
+        /// Its reference point, m (world).
+        pub point: [f64; 3],
+        /// Total force on the robot, N (world).
+        pub force: [f64; 3],
+        /// Moment about `point`, N·m (world).
+        pub moment: [f64; 3],
+        /// Whether any of its points touches.
+        pub touching: bool,
+    }
+
+    /// What the sim applied at one control step, on `<prefix>/trace`.
+    ///
+    /// ```json
+    /// {"version":1,"seq":1000,"t":1.0,"q":["… nq"],"tau":["… n"],"fallback":false,
+    ///  "contacts":[{"name":"r_hand","point":[0.3,-0.2,0.8],"force":[0.0,-20.0,0.0],"moment":[0.0,0.0,0.0],"touching":true}],
+    ///  "latency_us":112.0}
+    /// ```
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Trace {
+        /// [`PROTOCOL_VERSION`].
+        pub version: u32,
+        /// The state's `seq`.
+        pub seq: u64,
+        /// Sim time, s.
+        pub t: f64,
+        /// Configuration (nq).
+        pub q: Vec<f64>,
+        /// The torque applied over the next control period (n), N·m.
+        pub tau: Vec<f64>,
+        /// Whether `tau` is the sim's safe fallback (joint damping) rather than the service's.
+        pub fallback: bool,
+        /// Every contact sensor.
+        pub contacts: Vec<ContactTrace>,
+        /// State published → its torque received, µs (none when no torque came in time).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub latency_us: Option<f64>,
+    }
+    message!(Trace, "Trace");
+
+    /// A plane of the scene (the ground, a wall).
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct PlaneView {
+        /// Name.
+        pub name: String,
+        /// A point on it, m.
+        pub point: [f64; 3],
+        /// Its unit normal, pointing out of the obstacle.
+        pub normal: [f64; 3],
+    }
+
+    /// The scene of a run, on `<prefix>/scene` (published at the start of a run, and served as
+    /// a queryable while it lasts).
+    ///
+    /// ```json
+    /// {"version":1,"scenario":"wall","robot":"coman23","nq":30,"nv":29,"control_hz":1000.0,
+    ///  "duration":6.0,"lock_step":true,"planes":[{"name":"ground","point":[0.0,0.0,0.0],"normal":[0.0,0.0,1.0]}]}
+    /// ```
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Scene {
+        /// [`PROTOCOL_VERSION`].
+        pub version: u32,
+        /// The scenario's name.
+        pub scenario: String,
+        /// Where the robot model comes from: `coman23` (built in) or a URDF path.
+        pub robot: String,
+        /// Its configuration size.
+        pub nq: usize,
+        /// Its velocity size.
+        pub nv: usize,
+        /// Control rate, Hz.
+        pub control_hz: f64,
+        /// Run length, s.
+        pub duration: f64,
+        /// Lock-step (else real-time).
+        pub lock_step: bool,
+        /// The contact planes.
+        pub planes: Vec<PlaneView>,
+    }
+    message!(Scene, "Scene");
+
+    /// Something that happened in a run (a scenario event applied or refused), on
+    /// `<prefix>/events`.
+    ///
+    /// ```json
+    /// {"version":1,"t":1.0,"source":"sim","text":"set_force r_hand row 1 → 20 N over 1 s: accepted"}
+    /// ```
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Event {
+        /// [`PROTOCOL_VERSION`].
+        pub version: u32,
+        /// Sim time, s.
+        pub t: f64,
+        /// Who reports it (`sim`, `service`, a client's name).
+        pub source: String,
+        /// What happened.
+        pub text: String,
+    }
+    message!(Event, "Event");
 }

@@ -145,6 +145,52 @@ fn diagnostics_round_trip() {
         r#"{"version":1,"seq":1000,"t":1.0,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0],"tau":[1.5],"rows":[{"contact":"r_hand","row":0,"supporting":false,"direction":[0.0,1.0,0.0],"target":20.0,"measured":19.98},{"contact":"l_foot","row":2,"supporting":true,"direction":[0.0,0.0,1.0],"predicted":151.0}],"com":[0.01,0.0,0.52],"com_target":[0.01,0.0,0.52],"tasks":[{"name":"com","error":0.0001,"rank":2}],"compute_us":21.4,"clipped":0}"#,
     );
     assert_eq!(d.rows[1].measured, None);
+    assert!(!d.rows[0].held);
+    let held: Diagnostics = round_trip(
+        r#"{"version":1,"seq":1,"t":1.0,"q":[],"tau":[],"rows":[{"contact":"r_hand","row":0,"supporting":false,"direction":[0.0,1.0,0.0],"target":20.0,"measured":19.98,"held":true}],"com":[0.0,0.0,0.5],"tasks":[],"compute_us":20.0,"clipped":0}"#,
+    );
+    assert!(held.rows[0].held);
+}
+
+#[test]
+fn stamps_round_trip() {
+    let s: State = round_trip(
+        r#"{"version":1,"seq":1,"t":0.001,"q":[],"v":[],"wrenches":[],"stamp_us":1781000000000123}"#,
+    );
+    assert_eq!(s.stamp_us, Some(1_781_000_000_000_123));
+    let t: Torque = round_trip(
+        r#"{"version":1,"seq":1,"t":0.001,"tau":[],"status":"ok","clipped":0,"received_us":1781000000000150,"stamp_us":1781000000000170}"#,
+    );
+    assert_eq!(t.stamp_us.unwrap() - t.received_us.unwrap(), 20);
+}
+
+#[test]
+fn run_messages_round_trip() {
+    // The stack's settings are written out in full when encoded: decode, re-encode, decode.
+    let r: RunRequest = decode(
+        br#"{"version":1,"sim":"pfc-sim-1","robot":"coman23","nq":30,"nv":29,"stack":{"contacts":[{"name":"l_foot","frame":"l_sole","kind":"surface"}],"tasks":[]},"diagnostics_every":1}"#,
+    )
+    .unwrap();
+    assert_eq!(decode::<RunRequest>(&encode(&r)).unwrap(), r);
+    assert_eq!(r.stack.unwrap().contacts[0].name, "l_foot");
+    round_trip::<RunRequest>(r#"{"version":1,"sim":"s","robot":"coman23","nq":30,"nv":29}"#);
+    round_trip::<RunReply>(r#"{"version":1,"accepted":true,"run":3}"#);
+    let no: RunReply = round_trip(
+        r#"{"version":1,"accepted":false,"error":"robot 'talos' is not 'coman23'","run":2}"#,
+    );
+    assert!(!no.accepted);
+}
+
+#[test]
+fn sim_messages_round_trip() {
+    let t: Trace = round_trip(
+        r#"{"version":1,"seq":1000,"t":1.0,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0],"tau":[1.5],"fallback":false,"contacts":[{"name":"r_hand","point":[0.3,-0.2,0.8],"force":[0.0,-20.0,0.0],"moment":[0.0,0.0,0.0],"touching":true}],"latency_us":112.5}"#,
+    );
+    assert_eq!(t.contacts[0].force[1], -20.0);
+    round_trip::<Scene>(
+        r#"{"version":1,"scenario":"wall","robot":"coman23","nq":30,"nv":29,"control_hz":1000.0,"duration":6.0,"lock_step":true,"planes":[{"name":"ground","point":[0.0,0.0,0.0],"normal":[0.0,0.0,1.0]}]}"#,
+    );
+    round_trip::<Event>(r#"{"version":1,"t":1.0,"source":"sim","text":"set_force: accepted"}"#);
 }
 
 #[test]
@@ -160,6 +206,7 @@ fn built_messages_round_trip() {
             force: [0.1, 0.2, 0.3],
             moment: [0.0; 3],
         }],
+        stamp_us: Some(1_781_000_000_000_000),
     };
     let json = String::from_utf8(encode(&s)).unwrap();
     assert_eq!(round_trip::<State>(&json), s);
@@ -236,6 +283,8 @@ fn encode_into_reuses_the_buffer() {
         status: TorqueStatus::Ok,
         reason: None,
         clipped: 0,
+        received_us: None,
+        stamp_us: None,
     };
     let mut buf = b"old content that is longer than nothing".to_vec();
     encode_into(&t, &mut buf);
@@ -272,6 +321,7 @@ fn floats_round_trip_bit_for_bit() {
         q: values.clone(),
         v: vec![],
         wrenches: vec![],
+        stamp_us: None,
     };
     let back: State = decode(&encode(&s)).unwrap();
     for (a, b) in values.iter().zip(&back.q) {

@@ -2,7 +2,7 @@
 //! [`super`] calls these from its callbacks under one lock.
 
 use std::collections::HashMap;
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use nalgebra::DVector;
 use pfc_dynamics::Model;
@@ -155,6 +155,17 @@ pub struct Core {
     limiter: RateLimiter,
     started: Instant,
     steps_ok: u64,
+    /// Diagnostics every this many steps in the current run.
+    diagnostics_every: u64,
+    /// The wall clock when the state being stepped arrived, µs since the epoch.
+    received_us: u64,
+}
+
+/// The wall clock, µs since the UNIX epoch (0 if the clock is before it).
+pub fn wall_clock_us() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_micros() as u64)
 }
 
 impl Core {
@@ -177,6 +188,8 @@ impl Core {
             prefix,
             initial_stack: stack,
             limiter: RateLimiter::new(settings.config_rate, settings.config_burst, now),
+            diagnostics_every: settings.diagnostics_every,
+            received_us: 0,
             settings,
             controller: None,
             last_seq: None,
@@ -221,6 +234,7 @@ impl Core {
     /// the torque to publish (τ*, or a hold when the state is invalid or the step failed).
     pub fn on_state(&mut self, payload: &[u8], now: Instant) -> StateOutcome {
         self.counters.states += 1;
+        self.received_us = wall_clock_us();
         let state = match decode::<State>(payload) {
             Ok(s) => s,
             Err(e) => {
@@ -293,7 +307,7 @@ impl Core {
         self.holding = false;
         self.counters.torques += 1;
         self.steps_ok += 1;
-        let every = self.settings.diagnostics_every;
+        let every = self.diagnostics_every;
         let diagnostics = (every > 0 && (self.steps_ok - 1).is_multiple_of(every))
             .then(|| Box::new(self.diagnostics(&state, us)));
         StateOutcome::Answer {
@@ -305,6 +319,8 @@ impl Core {
                 status: TorqueStatus::Ok,
                 reason: None,
                 clipped,
+                received_us: Some(self.received_us),
+                stamp_us: Some(wall_clock_us()),
             },
             diagnostics,
         }
@@ -367,6 +383,8 @@ impl Core {
                 status: TorqueStatus::Hold,
                 reason: Some(reason),
                 clipped: 0,
+                received_us: Some(self.received_us),
+                stamp_us: Some(wall_clock_us()),
             },
             diagnostics: None,
         }
@@ -386,6 +404,7 @@ impl Core {
                 target: (!r.supporting).then_some(r.force),
                 predicted: r.supporting.then_some(r.force),
                 measured: r.measured,
+                held: r.held,
             })
             .collect();
         let com = c.data().com;
@@ -416,6 +435,67 @@ impl Core {
             compute_us: us,
             clipped: out.clipped as u32,
         }
+    }
+
+    // ----------------------------------------------------------------------------------------
+    // Runs.
+
+    /// Handles a [`RunRequest`] payload: on success the controller is dropped and rebuilt,
+    /// from the request's stack, at the next state (whatever its `seq`).
+    pub fn on_run(&mut self, payload: &[u8]) -> RunReply {
+        let mut reply = RunReply {
+            version: PROTOCOL_VERSION,
+            accepted: false,
+            error: None,
+            run: self.counters.runs,
+        };
+        let refuse = |this: &mut Self, mut reply: RunReply, why: String| {
+            this.rejected.run_refused += 1;
+            this.last_error = Some(format!("run refused: {why}"));
+            reply.error = Some(format!("{why}; the current run goes on"));
+            reply
+        };
+        if payload.len() > MAX_CONFIG_BYTES {
+            let why = format!("request of {} bytes is over the limit", payload.len());
+            return refuse(self, reply, why);
+        }
+        let req = match decode::<RunRequest>(payload) {
+            Ok(r) => r,
+            Err(e) => return refuse(self, reply, e.to_string()),
+        };
+        let m = &self.model;
+        if req.robot != self.robot || req.nq != m.nq || req.nv != m.nv {
+            let why = format!(
+                "robot '{}' (nq {}, nv {}) is not this service's '{}' (nq {}, nv {})",
+                req.robot, req.nq, req.nv, self.robot, m.nq, m.nv
+            );
+            return refuse(self, reply, why);
+        }
+        if req.sim.is_empty() || req.sim.len() > 128 {
+            return refuse(self, reply, "'sim' must be 1 to 128 characters".into());
+        }
+        if let Some(stack) = &req.stack {
+            if let Err(e) = check_stack(&self.model, stack) {
+                return refuse(self, reply, format!("the stack is refused: {e}"));
+            }
+        }
+        if let Some(stack) = req.stack {
+            self.initial_stack = stack;
+        }
+        self.diagnostics_every = req
+            .diagnostics_every
+            .unwrap_or(self.settings.diagnostics_every);
+        self.controller = None;
+        self.last_seq = None;
+        self.last_t = 0.0;
+        self.last_tau.iter_mut().for_each(|x| *x = 0.0);
+        self.holding = false;
+        self.steps_ok = 0;
+        self.generation += 1;
+        self.counters.runs += 1;
+        reply.accepted = true;
+        reply.run = self.counters.runs;
+        reply
     }
 
     // ----------------------------------------------------------------------------------------

@@ -8,6 +8,9 @@
 //!   is applied at the last state's time, as one transaction, and answered with a
 //!   [`ConfigReply`](pfc_proto::messages::ConfigReply).
 //! - `<prefix>/status` (queryable): a [`StatusReply`](pfc_proto::messages::StatusReply).
+//! - `<prefix>/run` (queryable): a sim's [`RunRequest`](pfc_proto::messages::RunRequest)
+//!   starts a new run (a new controller from the request's stack at the next state, the
+//!   sequence books reset), answered with a [`RunReply`](pfc_proto::messages::RunReply).
 //! - `<prefix>/diagnostics`: every `diagnostics_every`-th successful step, encoded and
 //!   published by a tokio task off the control path (dropped and counted when it falls behind).
 //! - `<prefix>/alive/service`: a liveliness token while the node runs.
@@ -212,6 +215,27 @@ pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
             .background()
             .await
             .map_err(zerr("declaring the config queryable"))?;
+    }
+
+    {
+        let core = core.clone();
+        let key = keys.run();
+        let reply_key = key.clone();
+        session
+            .declare_queryable(key)
+            .callback(move |query| {
+                let payload = query
+                    .payload()
+                    .map(|p| p.to_bytes().into_owned())
+                    .unwrap_or_default();
+                let reply = lock(&core).on_run(&payload);
+                if let Err(e) = query.reply(reply_key.as_str(), encode(&reply)).wait() {
+                    eprintln!("pfc-service: replying to a run request: {e}");
+                }
+            })
+            .background()
+            .await
+            .map_err(zerr("declaring the run queryable"))?;
     }
 
     {

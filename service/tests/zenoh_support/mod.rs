@@ -197,6 +197,7 @@ pub fn state(k: u64, q: &[f64], v: &[f64], w: &[ContactWrench]) -> State {
         q: q.to_vec(),
         v: v.to_vec(),
         wrenches: w.to_vec(),
+        stamp_us: None,
     }
 }
 
