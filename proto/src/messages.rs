@@ -179,8 +179,10 @@ pub mod sim_to_service {
     ///
     /// The service drops its controller and its sequence books, checks that the sim's robot
     /// is its own (name, `nq`, `nv`), takes `stack` as the stack to start with (default: the
-    /// node's own) and builds the controller at the next state, whatever its `seq`. A sim
-    /// sends one when it starts, so a restarted sim resynchronises the service.
+    /// node's own) and builds the controller at the initial state `(t, q, v)` when given (so
+    /// configuration changes are accepted before the first state, as in-process), else at the
+    /// next state, whatever its `seq`. A sim sends one when it starts, so a restarted sim
+    /// resynchronises the service.
     ///
     /// ```json
     /// {"version":1,"sim":"pfc-sim-4711","robot":"coman23","nq":30,"nv":29,
@@ -206,6 +208,15 @@ pub mod sim_to_service {
         /// setting; 1 gives a lock-step sim a report of every step).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub diagnostics_every: Option<u64>,
+        /// The initial sim time, s (default 0).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub t: Option<f64>,
+        /// The initial configuration (nq): build the controller now, at `(t, q, v)`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub q: Option<Vec<f64>>,
+        /// The initial velocity (nv), with `q`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub v: Option<Vec<f64>>,
     }
     message!(RunRequest, "RunRequest");
 }
@@ -262,8 +273,8 @@ pub mod service_to_sim {
     /// The answer to a [`RunRequest`](super::RunRequest).
     ///
     /// ```json
-    /// {"version":1,"accepted":true,"run":3}
-    /// {"version":1,"accepted":false,"error":"robot 'talos' (nq 39) is not this service's 'coman23' (nq 30)","run":2}
+    /// {"version":1,"accepted":true,"run":3,"subscribed":true}
+    /// {"version":1,"accepted":false,"error":"robot 'talos' (nq 39) is not this service's 'coman23' (nq 30)","run":2,"subscribed":true}
     /// ```
     #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
     #[serde(deny_unknown_fields)]
@@ -277,6 +288,11 @@ pub mod service_to_sim {
         pub error: Option<String>,
         /// Runs started so far on this service (this one included when accepted).
         pub run: u64,
+        /// Whether the service already sees a subscriber on its torque key (and on its
+        /// diagnostics key when the run asks for them at every step). A sim that has just
+        /// declared its subscribers repeats the request until it does, so that the answer
+        /// to its first state is not published before its subscriber is known.
+        pub subscribed: bool,
     }
     message!(RunReply, "RunReply");
 }

@@ -174,9 +174,12 @@ fn run_messages_round_trip() {
     assert_eq!(decode::<RunRequest>(&encode(&r)).unwrap(), r);
     assert_eq!(r.stack.unwrap().contacts[0].name, "l_foot");
     round_trip::<RunRequest>(r#"{"version":1,"sim":"s","robot":"coman23","nq":30,"nv":29}"#);
-    round_trip::<RunReply>(r#"{"version":1,"accepted":true,"run":3}"#);
+    round_trip::<RunRequest>(
+        r#"{"version":1,"sim":"s","robot":"r","nq":1,"nv":1,"t":0.5,"q":[0.25],"v":[0.0]}"#,
+    );
+    round_trip::<RunReply>(r#"{"version":1,"accepted":true,"run":3,"subscribed":true}"#);
     let no: RunReply = round_trip(
-        r#"{"version":1,"accepted":false,"error":"robot 'talos' is not 'coman23'","run":2}"#,
+        r#"{"version":1,"accepted":false,"error":"robot 'talos' is not 'coman23'","run":2,"subscribed":false}"#,
     );
     assert!(!no.accepted);
 }

@@ -10,6 +10,8 @@
 
 pub mod contact;
 mod error;
+#[cfg(feature = "node")]
+pub mod node;
 pub mod runner;
 pub mod scenario;
 mod simulator;

@@ -68,6 +68,37 @@ pub struct Summary {
     pub passed: bool,
     /// The thresholds that failed.
     pub failures: Vec<String>,
+    /// How the loop was closed over the network, when it was (see [`LinkSummary`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkSummary>,
+}
+
+/// What a networked [`ControlLink`] reports of a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LinkSummary {
+    /// `lock_step` or `real_time`.
+    pub mode: String,
+    /// States published.
+    pub states: u64,
+    /// Torques received that answered their state in time and were applied.
+    pub torques: u64,
+    /// Holds received (the service could not control that state).
+    pub holds: u64,
+    /// Real-time: steps that applied the latest, older torque (its own came too late).
+    pub stale_torque_steps: u64,
+    /// Real-time: steps that applied the safe fallback (joint damping) because no valid
+    /// torque was recent enough.
+    pub fallback_steps: u64,
+    /// Steps without a matching diagnostics report (metrics skip them).
+    pub missing_reports: u64,
+    /// State published → its torque received, µs.
+    pub round_trip_us: StepTimes,
+    /// State published → received by the service (wall clocks; synchronised clocks only), µs.
+    pub up_us: StepTimes,
+    /// Torque published by the service → received (same caveat), µs.
+    pub down_us: StepTimes,
+    /// Control steps per second of wall-clock time over the whole loop.
+    pub loop_hz: f64,
 }
 
 /// Where to write the per-step time series (JSON lines), if anywhere.
@@ -139,6 +170,15 @@ pub trait ControlLink {
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
     ) -> Result<&StepReport, String>;
+
+    /// Called after each control step `k` of `n`, with the torque about to be applied over
+    /// the next period (before the sim advances): a networked link publishes its trace here.
+    fn observe(&mut self, _sim: &Simulator, _k: usize, _n: usize, _t: f64, _tau: &[f64]) {}
+
+    /// What the link reports of the run, if it is networked.
+    fn summary(&self) -> Option<LinkSummary> {
+        None
+    }
 }
 
 /// The controller in the same process.
@@ -381,6 +421,7 @@ pub fn run_with(
             }
         }
         sim.set_torque(&tau)?;
+        link.observe(&sim, k, n_steps, t, &tau);
         let started = Instant::now();
         sim.advance(sub)?;
         sim_us.push(started.elapsed().as_secs_f64() * 1e6);
@@ -459,6 +500,7 @@ pub fn run_with(
     s.controller_step_us = percentiles(&mut step_us);
     s.sim_period_us = percentiles(&mut sim_us).p50;
     s.realtime_factor = scenario.duration / wall_s;
+    s.link = link.summary();
     judge(scenario, &mut s);
     Ok(s)
 }
@@ -482,7 +524,8 @@ fn group_position(sim: &Simulator, g: usize) -> Vector3<f64> {
     sim.point_position(&sim.groups()[g].reference)
 }
 
-fn percentiles(x: &mut [f64]) -> StepTimes {
+/// The median, 99th percentile and largest of `x` (sorted in place).
+pub fn percentiles(x: &mut [f64]) -> StepTimes {
     if x.is_empty() {
         return StepTimes::default();
     }

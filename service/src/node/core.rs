@@ -440,14 +440,17 @@ impl Core {
     // ----------------------------------------------------------------------------------------
     // Runs.
 
-    /// Handles a [`RunRequest`] payload: on success the controller is dropped and rebuilt,
-    /// from the request's stack, at the next state (whatever its `seq`).
-    pub fn on_run(&mut self, payload: &[u8]) -> RunReply {
+    /// Handles a [`RunRequest`] payload: on success the controller is dropped and rebuilt
+    /// from the request's stack, at the request's initial state if it has one, else at the
+    /// next state (whatever its `seq`). `subscribed(every_step)` tells whether the torque
+    /// publisher (and the diagnostics one, when `every_step`) sees a subscriber.
+    pub fn on_run(&mut self, payload: &[u8], subscribed: impl Fn(bool) -> bool) -> RunReply {
         let mut reply = RunReply {
             version: PROTOCOL_VERSION,
             accepted: false,
             error: None,
             run: self.counters.runs,
+            subscribed: false,
         };
         let refuse = |this: &mut Self, mut reply: RunReply, why: String| {
             this.rejected.run_refused += 1;
@@ -474,20 +477,49 @@ impl Core {
         if req.sim.is_empty() || req.sim.len() > 128 {
             return refuse(self, reply, "'sim' must be 1 to 128 characters".into());
         }
-        if let Some(stack) = &req.stack {
-            if let Err(e) = check_stack(&self.model, stack) {
-                return refuse(self, reply, format!("the stack is refused: {e}"));
-            }
+        let stack = req.stack.as_ref().unwrap_or(&self.initial_stack);
+        if let Err(e) = check_stack(&self.model, stack) {
+            return refuse(self, reply, format!("the stack is refused: {e}"));
         }
+        let t0 = req.t.unwrap_or(0.0);
+        let controller = match (&req.q, &req.v) {
+            (Some(q), Some(v)) => {
+                let initial = State {
+                    version: PROTOCOL_VERSION,
+                    seq: 0,
+                    t: t0,
+                    q: q.clone(),
+                    v: v.clone(),
+                    wrenches: Vec::new(),
+                    stamp_us: None,
+                };
+                let saved = self.controller.take();
+                let checked = self.check_state(&initial);
+                self.controller = saved;
+                if let Err(why) = checked {
+                    return refuse(self, reply, format!("initial state: {why}"));
+                }
+                let (q, v) = (DVector::from_column_slice(q), DVector::from_column_slice(v));
+                match Controller::new(self.model.clone(), stack, &q, &v, t0) {
+                    Ok(c) => Some(c),
+                    Err(e) => {
+                        let why = format!("the stack is refused at the initial state: {e}");
+                        return refuse(self, reply, why);
+                    }
+                }
+            }
+            (None, None) => None,
+            _ => return refuse(self, reply, "give both 'q' and 'v', or neither".into()),
+        };
         if let Some(stack) = req.stack {
             self.initial_stack = stack;
         }
         self.diagnostics_every = req
             .diagnostics_every
             .unwrap_or(self.settings.diagnostics_every);
-        self.controller = None;
+        self.controller = controller;
         self.last_seq = None;
-        self.last_t = 0.0;
+        self.last_t = t0;
         self.last_tau.iter_mut().for_each(|x| *x = 0.0);
         self.holding = false;
         self.steps_ok = 0;
@@ -495,6 +527,7 @@ impl Core {
         self.counters.runs += 1;
         reply.accepted = true;
         reply.run = self.counters.runs;
+        reply.subscribed = subscribed(self.diagnostics_every == 1);
         reply
     }
 

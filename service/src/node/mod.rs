@@ -140,23 +140,28 @@ pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
         Instant::now(),
     )));
 
-    let torque_pub = session
-        .declare_publisher(keys.torque())
-        .congestion_control(CongestionControl::Block)
-        .priority(Priority::RealTime)
-        .express(true)
-        .await
-        .map_err(zerr("declaring the torque publisher"))?;
-    let diag_pub = session
-        .declare_publisher(keys.diagnostics())
-        .congestion_control(CongestionControl::Drop)
-        .priority(Priority::DataLow)
-        .await
-        .map_err(zerr("declaring the diagnostics publisher"))?;
+    let torque_pub = Arc::new(
+        session
+            .declare_publisher(keys.torque())
+            .congestion_control(CongestionControl::Block)
+            .priority(Priority::RealTime)
+            .express(true)
+            .await
+            .map_err(zerr("declaring the torque publisher"))?,
+    );
+    let diag_pub = Arc::new(
+        session
+            .declare_publisher(keys.diagnostics())
+            .congestion_control(CongestionControl::Drop)
+            .priority(Priority::DataLow)
+            .await
+            .map_err(zerr("declaring the diagnostics publisher"))?,
+    );
     let (diag_tx, mut diag_rx) = tokio::sync::mpsc::channel::<Box<Diagnostics>>(64);
     let mut tasks = Vec::new();
     {
         let core = core.clone();
+        let diag_pub = diag_pub.clone();
         tasks.push(tokio::spawn(async move {
             while let Some(d) = diag_rx.recv().await {
                 let ok = diag_pub.put(encode(&*d)).await.is_ok();
@@ -167,6 +172,7 @@ pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
 
     {
         let core = core.clone();
+        let torque_pub = torque_pub.clone();
         let buf = Mutex::new(Vec::<u8>::with_capacity(1024));
         session
             .declare_subscriber(keys.state())
@@ -228,7 +234,12 @@ pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
                     .payload()
                     .map(|p| p.to_bytes().into_owned())
                     .unwrap_or_default();
-                let reply = lock(&core).on_run(&payload);
+                let matched = |p: &zenoh::pubsub::Publisher<'_>| {
+                    p.matching_status().wait().is_ok_and(|m| m.matching())
+                };
+                let reply = lock(&core).on_run(&payload, |every_step| {
+                    matched(&torque_pub) && (!every_step || matched(&diag_pub))
+                });
                 if let Err(e) = query.reply(reply_key.as_str(), encode(&reply)).wait() {
                     eprintln!("pfc-service: replying to a run request: {e}");
                 }

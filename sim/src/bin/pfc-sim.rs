@@ -1,0 +1,137 @@
+//! `pfc-sim`: runs a scenario against a `pfc-service` over Zenoh (lock-step or real-time),
+//! prints its summary (JSON) and writes it with `--json FILE`; exits 0 when it passes.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::Parser;
+use pfc_proto::keys::Keys;
+use pfc_sim::node::{LinkConfig, Mode, Pacing, RealTime, ZenohArgs, ZenohLink};
+use pfc_sim::runner::{run_with, Series};
+use pfc_sim::scenario::Scenario;
+
+/// Where the sim connects when no endpoint and no Zenoh file is given (the service's default).
+const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "pfc-sim",
+    version,
+    about = "Run a pfc scenario against a pfc-service over Zenoh"
+)]
+struct Args {
+    /// A built-in scenario (wall, switch, switch_hard) or a scenario file.
+    scenario: String,
+    /// Run on the wall clock (default: lock-step, deterministic).
+    #[arg(long)]
+    real_time: bool,
+    /// Real-time: the torque must answer its state within this fraction of the period.
+    #[arg(long, default_value_t = RealTime::default().deadline)]
+    deadline: f64,
+    /// Real-time: a late torque may be replaced by one answering a state this many periods older.
+    #[arg(long, default_value_t = RealTime::default().max_age)]
+    max_age: u64,
+    /// Real-time: the safe fallback's joint damping, N·m·s/rad.
+    #[arg(long, default_value_t = RealTime::default().damping)]
+    damping: f64,
+    /// Key prefix of the service (default `pfc/<robot name>`).
+    #[arg(long)]
+    prefix: Option<String>,
+    /// Write the summary as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// How long to wait for the service, s.
+    #[arg(long, default_value_t = 10.0)]
+    wait: f64,
+    /// A Zenoh JSON5 configuration file.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Zenoh mode: peer, client or router.
+    #[arg(long)]
+    mode: Option<Mode>,
+    /// Endpoints to connect to (default tcp/127.0.0.1:7447 when neither --connect, --listen
+    /// nor --config is given).
+    #[arg(long, value_delimiter = ',')]
+    connect: Vec<String>,
+    /// Endpoints to listen on.
+    #[arg(long, value_delimiter = ',')]
+    listen: Vec<String>,
+    /// Zenoh configuration override KEY:VALUE (VALUE in JSON5), applied last (repeatable).
+    #[arg(long)]
+    cfg: Vec<String>,
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("pfc-sim: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn real_main() -> anyhow::Result<bool> {
+    let args = Args::parse();
+    let scenario = Scenario::load(&args.scenario)?;
+    let (sim, q0, v0) = scenario.build()?;
+    let keys = match &args.prefix {
+        Some(p) => Keys::new(p)?,
+        None => Keys::for_robot(&sim.model().name).with_context(|| {
+            format!(
+                "the robot's name '{}' makes no valid prefix: give --prefix",
+                sim.model().name
+            )
+        })?,
+    };
+    let mut connect = args.connect;
+    if connect.is_empty() && args.listen.is_empty() && args.config.is_none() {
+        connect.push(DEFAULT_ENDPOINT.to_string());
+    }
+    let mut cfg = LinkConfig::new(
+        keys,
+        ZenohArgs {
+            config_file: args.config,
+            mode: args.mode,
+            connect,
+            listen: args.listen,
+            cfg: args.cfg,
+        },
+    );
+    anyhow::ensure!(args.wait > 0.0, "--wait must be positive");
+    cfg.connect_timeout = Duration::from_secs_f64(args.wait);
+    if args.real_time {
+        anyhow::ensure!(
+            args.deadline > 0.0 && args.deadline <= 1.0,
+            "--deadline must be in (0, 1]"
+        );
+        anyhow::ensure!(args.damping >= 0.0, "--damping must not be negative");
+        cfg.pacing = Pacing::RealTime(RealTime {
+            deadline: args.deadline,
+            max_age: args.max_age,
+            damping: args.damping,
+        });
+    }
+    eprintln!(
+        "pfc-sim: {} on {} ({}), waiting for the service",
+        scenario.name,
+        cfg.keys.prefix(),
+        if args.real_time {
+            "real-time"
+        } else {
+            "lock-step"
+        }
+    );
+    let mut link = ZenohLink::connect(cfg, &scenario, &sim, &q0, &v0)?;
+    let summary = run_with(&scenario, sim, &mut link, Series(None))?;
+    link.close();
+    let text = serde_json::to_string_pretty(&summary)?;
+    println!("{text}");
+    if let Some(p) = &args.json {
+        std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(summary.passed)
+}

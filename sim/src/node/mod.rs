@@ -1,0 +1,130 @@
+//! The simulator's Zenoh node: a [`ControlLink`](crate::runner::ControlLink) that closes the
+//! loop with a `pfc-service` over Zenoh, so [`run_with`](crate::runner::run_with) runs a
+//! scenario against a remote controller exactly as it runs one in process.
+//!
+//! What it does on the keys of [`pfc_proto::keys`]:
+//! - waits for the service's liveliness token `<prefix>/alive/service`, then starts a run on
+//!   `<prefix>/run` ([`RunRequest`](pfc_proto::messages::RunRequest)): the scenario's stack,
+//!   its initial state, diagnostics at every step; it repeats the request until the service
+//!   sees its subscribers;
+//! - each control step publishes a [`State`](pfc_proto::messages::State) on `<prefix>/state`
+//!   and takes the [`Torque`](pfc_proto::messages::Torque) answering its `seq` on
+//!   `<prefix>/torque`, and the step's [`Diagnostics`](pfc_proto::messages::Diagnostics)
+//!   for the run's metrics;
+//! - applies the scenario's events as [`ConfigRequest`](pfc_proto::messages::ConfigRequest)s
+//!   at their sim time (`t`), and reports each on `<prefix>/events`;
+//! - publishes a [`Trace`](pfc_proto::messages::Trace) of each step on `<prefix>/trace` and
+//!   the [`Scene`](pfc_proto::messages::Scene) on `<prefix>/scene` (put once, and served);
+//! - holds the liveliness token `<prefix>/alive/sim`.
+//!
+//! Two modes ([`Pacing`]):
+//! - **lock-step**: each step waits for the torque answering its state. The run is the
+//!   in-process run, bit for bit, whatever the load (JSON carries every f64 exactly).
+//! - **real-time**: steps start on the wall clock, one control period apart. A torque that
+//!   does not answer the state by the step's deadline is replaced by the latest valid one if
+//!   it answers a state at most [`RealTime::max_age`] periods old; otherwise the sim applies
+//!   its **safe fallback, joint damping** `τ = −D·q̇_j` ([`RealTime::damping`]), and counts it.
+//!   A hold from the service gets the fallback too.
+//!
+//! The link uses Zenoh's blocking API: run it on a plain thread, not inside a tokio task.
+
+mod link;
+
+use std::time::Duration;
+
+pub use link::{Progress, ZenohLink};
+use pfc_proto::keys::Keys;
+pub use pfc_service::node::{Mode, ZenohArgs};
+
+/// How the sim paces its steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Pacing {
+    /// Wait for each state's torque: deterministic.
+    LockStep,
+    /// On the wall clock.
+    RealTime(RealTime),
+}
+
+/// Real-time settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RealTime {
+    /// A torque must answer its state within this fraction of the control period.
+    pub deadline: f64,
+    /// The latest valid torque may stand in for a late one if it answers a state at most
+    /// this many periods older.
+    pub max_age: u64,
+    /// The fallback's joint damping `D`, N·m·s/rad.
+    pub damping: f64,
+}
+
+impl Default for RealTime {
+    fn default() -> Self {
+        Self {
+            deadline: 0.8,
+            max_age: 3,
+            damping: 5.0,
+        }
+    }
+}
+
+/// Everything the link needs.
+#[derive(Clone, Debug)]
+pub struct LinkConfig {
+    /// The service's keys.
+    pub keys: Keys,
+    /// Zenoh configuration layers.
+    pub zenoh: ZenohArgs,
+    /// Lock-step or real-time.
+    pub pacing: Pacing,
+    /// The sim's name in its run and configuration requests.
+    pub name: String,
+    /// How long to wait for the service to appear and accept the run.
+    pub connect_timeout: Duration,
+    /// Lock-step: how long to wait for a torque (then the step fails and is counted).
+    pub step_timeout: Duration,
+    /// How long to wait for a configuration reply.
+    pub request_timeout: Duration,
+    /// Publish a trace every this many steps (0: never).
+    pub trace_every: usize,
+}
+
+impl LinkConfig {
+    /// Lock-step under `keys` with the given Zenoh layers and default timeouts.
+    pub fn new(keys: Keys, zenoh: ZenohArgs) -> Self {
+        Self {
+            keys,
+            zenoh,
+            pacing: Pacing::LockStep,
+            name: format!("pfc-sim-{}", std::process::id()),
+            connect_timeout: Duration::from_secs(10),
+            step_timeout: Duration::from_secs(5),
+            request_timeout: Duration::from_secs(3),
+            trace_every: 1,
+        }
+    }
+}
+
+/// Why the link could not start.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LinkError {
+    /// A Zenoh configuration layer was refused.
+    #[error(transparent)]
+    Config(#[from] pfc_service::node::ZenohConfigError),
+    /// Zenoh failed.
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    /// No service answered in time.
+    #[error("no service on {prefix} within {secs:.1} s ({what})")]
+    NoService {
+        /// The prefix.
+        prefix: String,
+        /// The timeout.
+        secs: f64,
+        /// What was missing.
+        what: &'static str,
+    },
+    /// The service refused the run.
+    #[error("the service refused the run: {0}")]
+    Refused(String),
+}
