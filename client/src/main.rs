@@ -21,6 +21,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a scenario (wall, switch, ...) against the service over Zenoh, in lock-step.
+    Demo(commands::demo::DemoArgs),
     /// Rigid-body dynamics of a batch of states, as JSON (RNEA, h, g, M, ABA, COM, frames).
     Dynamics {
         /// `coman23` (built in) or a URDF file (a free-flyer is added at its root).
@@ -47,12 +49,14 @@ enum Command {
     Status(commands::status::StatusArgs),
     /// Live diagnostics of the running service.
     Watch(commands::watch::WatchArgs),
+    /// A Zenoh router, for service, sim and clients on different machines.
+    Router(commands::router::RouterArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("pfc: error: {e:#}");
             ExitCode::from(2)
@@ -60,7 +64,9 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> anyhow::Result<()> {
+/// Runs a command; `pfc demo` exits 1 when its scenario fails.
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    let done = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
     match cli.command {
         Command::Dynamics {
             robot,
@@ -75,14 +81,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .with_context(|| format!("parsing {}", input.display()))?;
             let out = commands::dynamics::run(&model, &doc, &frames)?;
             println!("{}", serde_json::to_string(&out)?);
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
-        Command::Control(args) => commands::control::run(args),
-        Command::Force(args) => commands::force::run(args),
-        Command::Com(args) => commands::com::run(args),
-        Command::Contact(args) => commands::contact::run(args),
-        Command::Gains(args) => commands::gains::run(args),
-        Command::Status(args) => commands::status::run(args),
-        Command::Watch(args) => commands::watch::run(args),
+        Command::Demo(args) => Ok(match commands::demo::run(args)? {
+            true => ExitCode::SUCCESS,
+            false => ExitCode::from(1),
+        }),
+        Command::Control(args) => done(commands::control::run(args)),
+        Command::Force(args) => done(commands::force::run(args)),
+        Command::Com(args) => done(commands::com::run(args)),
+        Command::Contact(args) => done(commands::contact::run(args)),
+        Command::Gains(args) => done(commands::gains::run(args)),
+        Command::Status(args) => done(commands::status::run(args)),
+        Command::Watch(args) => done(commands::watch::run(args)),
+        Command::Router(args) => done(commands::router::run(args)),
     }
 }

@@ -93,3 +93,119 @@ pub mod rng {
         }
     }
 }
+
+pub mod procs {
+    //! The workspace's binaries as child processes, for tests that run the service, the sim,
+    //! the router and clients as separate programs.
+
+    use std::net::TcpListener;
+    use std::path::PathBuf;
+    use std::process::{Child, Command, Output, Stdio};
+    use std::time::{Duration, Instant};
+
+    /// A workspace binary beside the running test (`target/<profile>/<name>`), which
+    /// `cargo test --workspace` builds.
+    ///
+    /// # Panics
+    /// If it is not there, saying how to build it.
+    pub fn bin(name: &str) -> PathBuf {
+        let exe = std::env::current_exe().expect("the test's path");
+        let dir = exe
+            .parent()
+            .and_then(|d| d.parent())
+            .expect("target/<profile>/deps/<test>");
+        let path = dir.join(name);
+        assert!(
+            path.exists(),
+            "{} is missing: build the workspace (cargo test --release --workspace)",
+            path.display()
+        );
+        path
+    }
+
+    /// A tcp port free on 127.0.0.1 now.
+    pub fn free_port() -> u16 {
+        TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .expect("a free port")
+            .port()
+    }
+
+    /// `tcp/127.0.0.1:<port>`.
+    pub fn endpoint(port: u16) -> String {
+        format!("tcp/127.0.0.1:{port}")
+    }
+
+    /// A child process killed when dropped; its stderr goes to a file read on failure.
+    pub struct Proc {
+        /// The process.
+        pub child: Child,
+        /// What it is, for messages.
+        pub name: String,
+        log: PathBuf,
+    }
+
+    impl Proc {
+        /// Starts `bin(name)` with `args`, stdout and stderr to a log file.
+        pub fn spawn(name: &str, args: &[&str]) -> Proc {
+            let log = std::env::temp_dir().join(format!(
+                "pfc-test-{name}-{}-{}.log",
+                std::process::id(),
+                free_port()
+            ));
+            let file = std::fs::File::create(&log).expect("a log file");
+            let child = Command::new(bin(name))
+                .args(args)
+                .stdout(Stdio::from(file.try_clone().expect("log")))
+                .stderr(Stdio::from(file))
+                .spawn()
+                .unwrap_or_else(|e| panic!("starting {name}: {e}"));
+            Proc {
+                child,
+                name: name.to_string(),
+                log,
+            }
+        }
+
+        /// What it printed so far.
+        pub fn log(&self) -> String {
+            std::fs::read_to_string(&self.log).unwrap_or_default()
+        }
+
+        /// Waits until it exits, at most `timeout`; panics with its log if it does not.
+        pub fn wait(&mut self, timeout: Duration) -> std::process::ExitStatus {
+            let start = Instant::now();
+            loop {
+                if let Some(status) = self.child.try_wait().expect("try_wait") {
+                    return status;
+                }
+                if start.elapsed() > timeout {
+                    let _ = self.child.kill();
+                    panic!("{} did not exit within {timeout:?}:\n{}", self.name, self.log());
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+
+        /// Stops it with SIGKILL (a crash, as far as the others can tell).
+        pub fn kill(&mut self) {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+
+    impl Drop for Proc {
+        fn drop(&mut self) {
+            self.kill();
+            let _ = std::fs::remove_file(&self.log);
+        }
+    }
+
+    /// Runs `bin(name)` with `args` to completion and returns its output.
+    pub fn run(name: &str, args: &[&str]) -> Output {
+        Command::new(bin(name))
+            .args(args)
+            .output()
+            .unwrap_or_else(|e| panic!("running {name}: {e}"))
+    }
+}

@@ -3,8 +3,10 @@
 pub mod com;
 pub mod contact;
 pub mod control;
+pub mod demo;
 pub mod dynamics;
 pub mod force;
 pub mod gains;
+pub mod router;
 pub mod status;
 pub mod watch;

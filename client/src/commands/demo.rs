@@ -1,0 +1,288 @@
+//! `pfc demo <scenario>`: the service and the sim as two Zenoh sessions over loopback tcp in
+//! one command (no router, nothing to set up), the scenario run in lock-step, its progress on
+//! the terminal, its summary as a table (and as JSON with `--json FILE`).
+//!
+//! The service is the real node ([`pfc_service::node::start`]) listening on a free port of
+//! 127.0.0.1; the sim is the real [`ZenohLink`] connecting to it. They share nothing but the
+//! network, exactly as two processes would.
+
+use std::io::{IsTerminal, Write};
+use std::net::TcpListener;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use pfc_proto::keys::Keys;
+use pfc_service::node::{self, NodeConfig, ZenohArgs};
+use pfc_sim::node::{LinkConfig, Pacing, Progress, RealTime, ZenohLink};
+use pfc_sim::runner::{run_with, Series, Summary};
+use pfc_sim::scenario::Scenario;
+use pfc_sim::Simulator;
+
+/// `pfc demo` arguments.
+#[derive(clap::Args, Debug)]
+pub struct DemoArgs {
+    /// A built-in scenario (`wall`, `switch`, `switch_hard`) or a scenario file.
+    pub scenario: String,
+    /// Write the summary as JSON to this file (the fields of `pfc-scenario --json`).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Run on the wall clock instead of lock-step (late torques fall back to joint damping).
+    #[arg(long)]
+    pub real_time: bool,
+    /// No progress display.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// A service node serving a scenario's robot on a free loopback port, in this process but in
+/// its own Zenoh session.
+pub struct DemoService {
+    rt: tokio::runtime::Runtime,
+    node: Option<node::Node>,
+    endpoint: String,
+    keys: Keys,
+}
+
+impl DemoService {
+    /// Starts the service for `sim`'s robot with `scenario`'s stack.
+    pub fn start(scenario: &Scenario, sim: &Simulator) -> anyhow::Result<Self> {
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .context("starting the tokio runtime")?;
+        // A port the OS says is free now; a race with another program is reported by zenoh.
+        let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+        let address = format!("127.0.0.1:{port}");
+        let mut config = NodeConfig::new(sim.model().clone(), scenario.stack.clone());
+        config.zenoh = ZenohArgs::tcp(&[&address], &[]);
+        let endpoint = format!("tcp/{address}");
+        let keys = config.keys.clone();
+        let node = rt
+            .block_on(node::start(config))
+            .with_context(|| format!("starting the service on {endpoint}"))?;
+        Ok(Self {
+            rt,
+            node: Some(node),
+            endpoint,
+            keys,
+        })
+    }
+
+    /// The endpoint the service listens on.
+    pub fn endpoint(&self) -> &str {
+        &self.endpoint
+    }
+
+    /// A lock-step link configuration reaching this service (a session of its own).
+    pub fn link_config(&self) -> LinkConfig {
+        let zenoh = ZenohArgs {
+            connect: vec![self.endpoint.clone()],
+            ..ZenohArgs::default()
+        };
+        let mut cfg = LinkConfig::new(self.keys.clone(), zenoh);
+        cfg.name = format!("pfc-demo-sim-{}", std::process::id());
+        cfg
+    }
+
+    /// The service's status now.
+    pub fn status(&self) -> Option<pfc_proto::messages::StatusReply> {
+        self.node.as_ref().map(|n| n.status())
+    }
+
+    /// Stops the service.
+    pub fn stop(mut self) {
+        if let Some(node) = self.node.take() {
+            self.rt.block_on(node.close());
+        }
+    }
+}
+
+/// Runs `scenario` against a fresh [`DemoService`] over Zenoh and returns its summary;
+/// `on_progress` is called about ten times a second while it runs.
+pub fn run_scenario(
+    scenario: &Scenario,
+    pacing: Pacing,
+    mut on_progress: impl FnMut(&Progress),
+) -> anyhow::Result<Summary> {
+    let (sim, q0, v0) = scenario.build()?;
+    let service = DemoService::start(scenario, &sim)?;
+    let mut cfg = service.link_config();
+    cfg.pacing = pacing;
+    let (tx, rx) = std::sync::mpsc::channel();
+    let sim_thread = {
+        let scenario = scenario.clone();
+        std::thread::Builder::new()
+            .name("pfc-demo-sim".into())
+            .spawn(move || -> anyhow::Result<Summary> {
+                let mut link = ZenohLink::connect(cfg, &scenario, &sim, &q0, &v0)?;
+                let _ = tx.send(link.progress());
+                let summary = run_with(&scenario, sim, &mut link, Series(None))?;
+                link.close();
+                Ok(summary)
+            })?
+    };
+    if let Ok(progress) = rx.recv() {
+        while !sim_thread.is_finished() {
+            on_progress(&progress);
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        on_progress(&progress);
+    }
+    let summary = sim_thread
+        .join()
+        .map_err(|_| anyhow::anyhow!("the sim thread panicked"))?;
+    service.stop();
+    summary
+}
+
+/// Runs `pfc demo`; the exit status says whether the scenario passed.
+pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
+    let scenario = Scenario::load(&args.scenario)?;
+    let pacing = if args.real_time {
+        Pacing::RealTime(RealTime::default())
+    } else {
+        Pacing::LockStep
+    };
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    let started = Instant::now();
+    eprintln!(
+        "pfc demo: {} ({} s at {} Hz): service and sim as two Zenoh sessions on loopback, {}",
+        scenario.name,
+        scenario.duration,
+        scenario.control_hz,
+        if args.real_time { "real-time" } else { "lock-step" }
+    );
+    let summary = run_scenario(&scenario, pacing, |p| {
+        if show {
+            draw_progress(p, &scenario, started);
+        }
+    })?;
+    if show {
+        eprintln!();
+    }
+    print!("{}", table(&scenario, &summary));
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&summary)?;
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(summary.passed)
+}
+
+fn draw_progress(p: &Progress, scenario: &Scenario, started: Instant) {
+    let (done, total) = (p.done(), p.total().max(1));
+    let frac = done as f64 / total as f64;
+    let width = 30;
+    let filled = (frac * width as f64).round() as usize;
+    let elapsed = started.elapsed().as_secs_f64().max(1e-9);
+    let mut err = std::io::stderr();
+    let _ = write!(
+        err,
+        "\r  [{}{}] {:3.0}%  t = {:.2} / {:.2} s  ({:.1} kHz)",
+        "#".repeat(filled),
+        "-".repeat(width - filled),
+        100.0 * frac,
+        done as f64 / scenario.control_hz,
+        scenario.duration,
+        done as f64 / elapsed / 1e3,
+    );
+    let _ = err.flush();
+}
+
+/// The summary as a table: each measured figure beside the scenario's threshold.
+pub fn table(scenario: &Scenario, s: &Summary) -> String {
+    let th = &scenario.metrics.thresholds;
+    let le = |x: Option<f64>| x.map_or(String::new(), |x| format!("<= {x}"));
+    let ge = |x: Option<f64>| x.map_or(String::new(), |x| format!(">= {x}"));
+    let mut rows: Vec<(String, String, String)> = vec![
+        (
+            "force RMSE (N)".into(),
+            format!("{:.4} ({} samples)", s.force_rmse_n, s.force_samples),
+            le(th.force_rmse_n),
+        ),
+        (
+            "COM RMSE (mm)".into(),
+            format!("{:.4}", s.com_rmse_mm),
+            le(th.com_rmse_mm),
+        ),
+        (
+            "largest force jump per step (N)".into(),
+            format!("{:.3}", s.max_force_jump_n),
+            match (th.max_force_jump_n, th.min_force_jump_n) {
+                (Some(x), _) => format!("<= {x}"),
+                (None, x) => ge(x),
+            },
+        ),
+        (
+            "smallest sole-corner force (N)".into(),
+            format!("{:.2}", s.min_corner_force_n),
+            ge(th.min_corner_force_n),
+        ),
+        (
+            "largest foot slip (mm)".into(),
+            format!("{:.3}", s.max_foot_slip_mm),
+            le(th.max_foot_slip_mm),
+        ),
+        (
+            "largest torque jump per step (N m)".into(),
+            format!("{:.3}", s.max_torque_jump_nm),
+            String::new(),
+        ),
+        (
+            "failed control steps".into(),
+            s.non_finite_torques.to_string(),
+            "0".into(),
+        ),
+    ];
+    if let Some(l) = &s.link {
+        rows.extend([
+            (
+                "state -> torque round trip p50 / p99 (us)".into(),
+                format!("{:.0} / {:.0}", l.round_trip_us.p50, l.round_trip_us.p99),
+                String::new(),
+            ),
+            (
+                "one way up / down p50 (us)".into(),
+                format!("{:.0} / {:.0}", l.up_us.p50, l.down_us.p50),
+                String::new(),
+            ),
+            (
+                "loop rate (Hz)".into(),
+                format!("{:.0}", l.loop_hz),
+                String::new(),
+            ),
+            (
+                "holds / stale torques / fallback steps".into(),
+                format!(
+                    "{} / {} / {}",
+                    l.holds, l.stale_torque_steps, l.fallback_steps
+                ),
+                String::new(),
+            ),
+        ]);
+    }
+    let w0 = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
+    let w1 = rows.iter().map(|r| r.1.len()).max().unwrap_or(0).max(5);
+    let mode = s.link.as_ref().map_or("in process", |l| l.mode.as_str());
+    let mut out = format!(
+        "\n{}: {} ({}, {} steps, {:.1} s simulated, real-time factor {:.1})\n",
+        s.scenario,
+        if s.passed { "PASSED" } else { "FAILED" },
+        mode.replace('_', "-"),
+        s.steps,
+        s.duration_s,
+        s.realtime_factor
+    );
+    out += &format!("  {:w0$}  {:w1$}  threshold\n", "metric", "value");
+    for (name, value, threshold) in rows {
+        out += &format!("  {name:w0$}  {value:w1$}  {threshold}\n");
+    }
+    for f in &s.failures {
+        out += &format!("  FAILED: {f}\n");
+    }
+    for e in &s.refused_events {
+        out += &format!("  refused event: {e}\n");
+    }
+    out
+}
