@@ -193,6 +193,11 @@ pub enum TransitionMode {
 }
 
 /// Numerical settings and safety limits of the controller.
+///
+/// The safety limits are `max_force`, `max_kp`, `max_torque`, `clip_to_effort_limits`,
+/// `max_com_step` and `com_bounds`. A request beyond them is refused, naming the setting. The
+/// limits a controller is built with are its ceiling: a later `set_stack` may tighten them,
+/// never loosen them (a client that may configure the stack cannot lift its own bounds).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSettings {
@@ -210,14 +215,19 @@ pub struct ControllerSettings {
     pub max_force: f64,
     /// Largest gain a client may set (`Kp`, 1/s²; `Kd` is bounded by `2·√max_kp`).
     pub max_kp: f64,
-    /// Largest torque magnitude per joint (N·m); torques are clipped to it and the clipping is
-    /// reported. Default: no limit beyond the URDF's effort limits.
+    /// Largest torque magnitude (N·m): one number for every joint, or one per joint in joint
+    /// order. Torques are clipped to it (and to the URDF's effort limits when
+    /// `clip_to_effort_limits`, whichever is lower) and the clipped joints are reported.
+    /// Default: no limit beyond the URDF's effort limits.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub max_torque: Option<f64>,
+    pub max_torque: Option<TorqueLimit>,
     /// Also clip torques to the URDF's effort limits.
     pub clip_to_effort_limits: bool,
-    /// Largest distance (m) a COM target may be from the current COM.
+    /// Largest distance (m) a COM target may be from the current COM (over the task's axes).
     pub max_com_step: f64,
+    /// The box (world axes, m) every COM target must be in, on the task's axes. Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub com_bounds: Option<ComBounds>,
     /// Gains of the pose-holding task added when a contact is removed.
     pub hold_kp: f64,
     /// Time (s) over which a force-controlled row that starts to support hands its force over
@@ -238,10 +248,49 @@ impl Default for ControllerSettings {
             max_torque: None,
             clip_to_effort_limits: true,
             max_com_step: 0.3,
+            com_bounds: None,
             hold_kp: 400.0,
             handover_time: 0.3,
         }
     }
+}
+
+/// A torque bound (N·m): one for every joint, or one per joint.
+///
+/// ```json
+/// 40.0
+/// [40.0, 40.0, 60.0, "… one per joint, in joint order"]
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a torque bound: a number (N·m, every joint) or a list of numbers (one per joint, in joint order)"
+)]
+pub enum TorqueLimit {
+    /// The same bound for every joint.
+    All(f64),
+    /// One bound per joint, in joint order (n values).
+    PerJoint(Vec<f64>),
+}
+
+impl TorqueLimit {
+    /// The bound of joint `k` (`None` if a per-joint list has no entry for it).
+    pub fn joint(&self, k: usize) -> Option<f64> {
+        match self {
+            TorqueLimit::All(x) => Some(*x),
+            TorqueLimit::PerJoint(v) => v.get(k).copied(),
+        }
+    }
+}
+
+/// An axis-aligned box in world axes, m: `min[k] ≤ x[k] ≤ max[k]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComBounds {
+    /// The lower corner, m.
+    pub min: [f64; 3],
+    /// The upper corner, m.
+    pub max: [f64; 3],
 }
 
 /// One run-time change of the stack. Every ramp is minimum-jerk over `duration` seconds.

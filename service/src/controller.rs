@@ -6,7 +6,8 @@ use pfc_dynamics::{
     com_from_kinematics, kinematics_for_control, rnea, update_com_jacobian, Data, Model,
 };
 use pfc_proto::config::{
-    ConfigChange, ContactConfig, ControlMode, ControllerSettings, StackConfig, TransitionMode,
+    ConfigChange, ContactConfig, ControlMode, ControllerSettings, StackConfig, TaskConfig,
+    TaskKind, TorqueLimit, TransitionMode,
 };
 use pfc_proto::ContactWrench;
 
@@ -62,6 +63,8 @@ pub struct ControlOutput {
     pub task_ranks: Vec<usize>,
     /// Joints whose torque was clipped to its limit in this step.
     pub clipped: usize,
+    /// Which joints were clipped (indices in joint order, `clipped` of them).
+    pub clipped_joints: Vec<usize>,
 }
 
 /// A contact waiting to touch before it is added.
@@ -86,6 +89,9 @@ pub struct Controller {
     model: Model,
     data: Data,
     settings: ControllerSettings,
+    /// The settings the controller was built with: their safety limits are the loosest a
+    /// later stack may ask.
+    ceiling: ControllerSettings,
     contacts: Vec<Contact>,
     pending: Vec<Pending>,
     tasks: Vec<Task>,
@@ -133,6 +139,7 @@ impl Controller {
         let mut c = Self {
             data,
             settings: stack.settings.clone(),
+            ceiling: stack.settings.clone(),
             contacts: Vec::with_capacity(MAX_CONTACTS),
             pending: Vec::with_capacity(MAX_CONTACTS),
             tasks: Vec::with_capacity(MAX_TASKS),
@@ -162,6 +169,7 @@ impl Controller {
                 task_errors: Vec::with_capacity(MAX_TASKS),
                 task_ranks: Vec::with_capacity(MAX_TASKS),
                 clipped: 0,
+                clipped_joints: Vec::with_capacity(n),
             },
             model,
         };
@@ -179,6 +187,18 @@ impl Controller {
     /// The current settings.
     pub fn settings(&self) -> &ControllerSettings {
         &self.settings
+    }
+
+    /// The settings the controller was built with: a later stack may tighten their safety
+    /// limits, not loosen them.
+    pub fn ceiling(&self) -> &ControllerSettings {
+        &self.ceiling
+    }
+
+    /// The torque bound of each joint in force (N·m, joint order; infinite when unbounded):
+    /// the lower of `max_torque` and, with `clip_to_effort_limits`, the URDF's effort limit.
+    pub fn torque_limits(&self) -> &[f64] {
+        &self.tau_limit
     }
 
     /// The contacts, in row order.
@@ -251,7 +271,9 @@ impl Controller {
 
     /// Replaces the whole stack (validated as a whole; on error nothing changes).
     pub fn set_stack(&mut self, stack: &StackConfig) -> Result<(), ControlError> {
-        check_settings(&stack.settings)?;
+        let n = self.model.nv - 6;
+        check_settings(&stack.settings, n)?;
+        check_limits_within(&stack.settings, &self.ceiling, n)?;
         if stack.contacts.len() > MAX_CONTACTS {
             return Err(ControlError::Capacity {
                 what: "contacts".into(),
@@ -277,6 +299,7 @@ impl Controller {
             if tasks.iter().any(|x: &Task| x.name == t.name) {
                 return Err(ControlError::DuplicateName(t.name.clone()));
             }
+            self.check_com_task(&stack.settings, t)?;
             tasks.push(Task::from_config(
                 &self.model,
                 &self.data,
@@ -287,11 +310,13 @@ impl Controller {
         }
         self.transaction(|c| {
             c.settings = stack.settings.clone();
-            let cap = c.settings.max_torque.unwrap_or(f64::INFINITY);
             let effort = c.settings.clip_to_effort_limits;
+            let max_torque = c.settings.max_torque.as_ref();
             c.tau_limit = c.model.joints[2..]
                 .iter()
-                .map(|j| {
+                .enumerate()
+                .map(|(k, j)| {
+                    let cap = max_torque.and_then(|m| m.joint(k)).unwrap_or(f64::INFINITY);
                     if effort {
                         j.limits.effort.min(cap)
                     } else {
@@ -355,23 +380,11 @@ impl Controller {
                         .position(|x| matches!(x.spec, TaskSpec::Com { .. }))
                         .ok_or_else(|| ControlError::UnknownTask("(a COM task)".into()))?,
                 };
-                let com = self.data.com;
                 let axes = match &self.tasks[ti].spec {
                     TaskSpec::Com { axes, .. } => *axes,
                     _ => [true; 3],
                 };
-                let step = (0..3)
-                    .filter(|&k| axes[k])
-                    .map(|k| (target[k] - com[k]).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                if step > self.settings.max_com_step {
-                    return Err(ControlError::AboveLimit {
-                        what: "COM target distance (m)".into(),
-                        value: step,
-                        limit: self.settings.max_com_step,
-                    });
-                }
+                self.check_com_target(&self.settings, &axes, target)?;
                 self.transaction(|c| match &mut c.tasks[ti].spec {
                     TaskSpec::Com { axes, reference } => {
                         let mut goal = reference.target();
@@ -530,6 +543,7 @@ impl Controller {
                         got: at,
                     });
                 }
+                self.check_com_task(&self.settings, task)?;
                 let new = Task::from_config(
                     &self.model,
                     &self.data,
@@ -664,7 +678,75 @@ impl Controller {
                 what: format!("{what} (N)"),
                 value: x,
                 limit: self.settings.max_force,
+                setting: "max_force",
             });
+        }
+        Ok(())
+    }
+
+    /// Checks a COM target on `axes` against `settings`: within `max_com_step` of the COM now
+    /// and inside `com_bounds`.
+    fn check_com_target(
+        &self,
+        settings: &ControllerSettings,
+        axes: &[bool; 3],
+        target: &[f64; 3],
+    ) -> Result<(), ControlError> {
+        finite(target, "the COM target")?;
+        let com = self.data.com;
+        let step = (0..3)
+            .filter(|&k| axes[k])
+            .map(|k| (target[k] - com[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if step > settings.max_com_step {
+            return Err(ControlError::AboveLimit {
+                what: "COM target distance from the COM (m)".into(),
+                value: step,
+                limit: settings.max_com_step,
+                setting: "max_com_step",
+            });
+        }
+        if let Some(b) = &settings.com_bounds {
+            for k in (0..3).filter(|&k| axes[k]) {
+                let axis = ["x", "y", "z"][k];
+                if target[k] < b.min[k] {
+                    return Err(ControlError::AboveLimit {
+                        what: format!("COM target {axis} (m), below the box's min"),
+                        value: target[k],
+                        limit: b.min[k],
+                        setting: "com_bounds",
+                    });
+                }
+                if target[k] > b.max[k] {
+                    return Err(ControlError::AboveLimit {
+                        what: format!("COM target {axis} (m), above the box's max"),
+                        value: target[k],
+                        limit: b.max[k],
+                        setting: "com_bounds",
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks the explicit target of a COM task (none: the COM where it is).
+    fn check_com_task(
+        &self,
+        settings: &ControllerSettings,
+        t: &TaskConfig,
+    ) -> Result<(), ControlError> {
+        if let TaskKind::Com {
+            axes,
+            target: Some(target),
+        } = &t.kind
+        {
+            let mut on = [false; 3];
+            for (k, a) in ['x', 'y', 'z'].iter().enumerate() {
+                on[k] = axes.contains(*a);
+            }
+            self.check_com_target(settings, &on, target)?;
         }
         Ok(())
     }
@@ -934,6 +1016,7 @@ impl Controller {
         }
         // Safety: clip to the limits, never return a non-finite torque.
         self.out.clipped = 0;
+        self.out.clipped_joints.clear();
         for (k, tau) in self.out.tau.iter_mut().enumerate() {
             if !tau.is_finite() {
                 return Err(ControlError::Numerical(format!(
@@ -944,6 +1027,7 @@ impl Controller {
             if tau.abs() > limit {
                 *tau = tau.clamp(-limit, limit);
                 self.out.clipped += 1;
+                self.out.clipped_joints.push(k);
             }
         }
         Ok(&self.out)
@@ -1108,7 +1192,10 @@ impl Controller {
     }
 }
 
-fn check_settings(s: &ControllerSettings) -> Result<(), ControlError> {
+/// Checks settings on their own: positive tolerances and limits, `max_torque` with one
+/// positive value per joint (`n` of them) or one for all, `com_bounds` finite with
+/// `min ≤ max`.
+pub fn check_settings(s: &ControllerSettings, n: usize) -> Result<(), ControlError> {
     let positive = [
         ("pinv_rtol", s.pinv_rtol),
         ("contact_threshold", s.contact_threshold),
@@ -1136,13 +1223,34 @@ fn check_settings(s: &ControllerSettings) -> Result<(), ControlError> {
             why: "must be finite and not negative".into(),
         });
     }
-    if let Some(m) = s.max_torque {
-        if !(m.is_finite() && m > 0.0) {
-            return Err(ControlError::InvalidValue {
-                what: "max_torque".into(),
-                value: m,
-                why: "must be positive".into(),
-            });
+    match &s.max_torque {
+        None => {}
+        Some(TorqueLimit::All(m)) => check_torque_bound("max_torque", *m)?,
+        Some(TorqueLimit::PerJoint(v)) => {
+            if v.len() != n {
+                return Err(ControlError::WrongDimension {
+                    what: "settings.max_torque (one bound per joint, in joint order)".into(),
+                    expected: n,
+                    got: v.len(),
+                });
+            }
+            for (k, m) in v.iter().enumerate() {
+                check_torque_bound(&format!("max_torque[{k}]"), *m)?;
+            }
+        }
+    }
+    if let Some(b) = &s.com_bounds {
+        for k in 0..3 {
+            if !(b.min[k].is_finite() && b.max[k].is_finite()) {
+                return Err(ControlError::NonFinite("setting 'com_bounds'".into()));
+            }
+            if b.min[k] > b.max[k] {
+                return Err(ControlError::InvalidValue {
+                    what: format!("com_bounds.min[{k}]"),
+                    value: b.min[k],
+                    why: format!("must not be above com_bounds.max[{k}] = {}", b.max[k]),
+                });
+            }
         }
     }
     if s.pinv_rtol >= 1e-2 {
@@ -1151,6 +1259,94 @@ fn check_settings(s: &ControllerSettings) -> Result<(), ControlError> {
             value: s.pinv_rtol,
             why: "must be below 1e-2".into(),
         });
+    }
+    Ok(())
+}
+
+fn check_torque_bound(what: &str, m: f64) -> Result<(), ControlError> {
+    if !m.is_finite() {
+        return Err(ControlError::NonFinite(format!("setting '{what}'")));
+    }
+    if m <= 0.0 {
+        return Err(ControlError::InvalidValue {
+            what: what.into(),
+            value: m,
+            why: "must be positive".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Checks that the safety limits of `new` are not looser than those of `ceiling` (the
+/// settings a controller was built with), for a robot of `n` joints: `max_force`, `max_kp`,
+/// `max_com_step` not above, `max_torque` not above on any joint nor removed,
+/// `clip_to_effort_limits` not switched off, `com_bounds` not larger nor removed. Both must
+/// have passed [`check_settings`].
+pub fn check_limits_within(
+    new: &ControllerSettings,
+    ceiling: &ControllerSettings,
+    n: usize,
+) -> Result<(), ControlError> {
+    let above = |setting: &'static str, value: f64, limit: f64| {
+        if value > limit {
+            Err(ControlError::LimitLoosened {
+                setting,
+                why: format!("{value} is above the starting limit {limit}"),
+            })
+        } else {
+            Ok(())
+        }
+    };
+    above("max_force", new.max_force, ceiling.max_force)?;
+    above("max_kp", new.max_kp, ceiling.max_kp)?;
+    above("max_com_step", new.max_com_step, ceiling.max_com_step)?;
+    if ceiling.clip_to_effort_limits && !new.clip_to_effort_limits {
+        return Err(ControlError::LimitLoosened {
+            setting: "clip_to_effort_limits",
+            why: "false, while the controller started clipping to the URDF's effort limits".into(),
+        });
+    }
+    if let Some(limit) = &ceiling.max_torque {
+        let Some(asked) = &new.max_torque else {
+            return Err(ControlError::LimitLoosened {
+                setting: "max_torque",
+                why: "removed, while the controller started with a torque bound".into(),
+            });
+        };
+        for k in 0..n {
+            let (a, l) = (asked.joint(k), limit.joint(k));
+            if let (Some(a), Some(l)) = (a, l) {
+                if a > l {
+                    return Err(ControlError::LimitLoosened {
+                        setting: "max_torque",
+                        why: format!("{a} N·m on joint {k} is above the starting limit {l} N·m"),
+                    });
+                }
+            }
+        }
+    }
+    if let Some(limit) = &ceiling.com_bounds {
+        let Some(asked) = &new.com_bounds else {
+            return Err(ControlError::LimitLoosened {
+                setting: "com_bounds",
+                why: "removed, while the controller started with a COM box".into(),
+            });
+        };
+        for k in 0..3 {
+            if asked.min[k] < limit.min[k] || asked.max[k] > limit.max[k] {
+                return Err(ControlError::LimitLoosened {
+                    setting: "com_bounds",
+                    why: format!(
+                        "[{}, {}] on axis {} is not inside the starting box [{}, {}]",
+                        asked.min[k],
+                        asked.max[k],
+                        ["x", "y", "z"][k],
+                        limit.min[k],
+                        limit.max[k]
+                    ),
+                });
+            }
+        }
     }
     Ok(())
 }

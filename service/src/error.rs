@@ -41,7 +41,7 @@ pub enum ControlError {
         why: String,
     },
     /// A target beyond the configured safety limits.
-    #[error("{what} = {value} is beyond the limit {limit}")]
+    #[error("{what} = {value} is beyond the limit {limit} (settings.{setting})")]
     AboveLimit {
         /// Which target.
         what: String,
@@ -49,6 +49,16 @@ pub enum ControlError {
         value: f64,
         /// The configured limit.
         limit: f64,
+        /// The setting that holds the limit (`max_force`, `com_bounds`, ...).
+        setting: &'static str,
+    },
+    /// A new stack whose safety limits are looser than the ones the controller was built with.
+    #[error("settings.{setting}: {why}; safety limits may be tightened at run time, not loosened")]
+    LimitLoosened {
+        /// The setting.
+        setting: &'static str,
+        /// What the new stack asks and what the limit is.
+        why: String,
     },
     /// A malformed task or contact description.
     #[error("invalid {what}: {why}")]

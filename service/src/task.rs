@@ -67,7 +67,10 @@ pub fn check_gains(
     max_kp: f64,
 ) -> Result<(f64, f64), ControlError> {
     let kd = kd.unwrap_or(2.0 * kp.max(0.0).sqrt());
-    for (what, value, limit) in [("kp", kp, max_kp), ("kd", kd, 2.0 * max_kp.sqrt())] {
+    for (what, value, limit, setting) in [
+        ("kp", kp, max_kp, "max_kp"),
+        ("kd", kd, 2.0 * max_kp.sqrt(), "max_kp (Kd ≤ 2·√max_kp)"),
+    ] {
         let what = format!("{what} of task '{task}'");
         if !value.is_finite() {
             return Err(ControlError::NonFinite(what));
@@ -80,7 +83,12 @@ pub fn check_gains(
             });
         }
         if value > limit {
-            return Err(ControlError::AboveLimit { what, value, limit });
+            return Err(ControlError::AboveLimit {
+                what,
+                value,
+                limit,
+                setting,
+            });
         }
     }
     Ok((kp, kd))
