@@ -4,3 +4,5 @@
 pub mod commands;
 pub mod input;
 pub mod net;
+#[cfg(feature = "rerun")]
+pub mod record;

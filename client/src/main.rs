@@ -51,6 +51,9 @@ enum Command {
     Watch(commands::watch::WatchArgs),
     /// A Zenoh router, for service, sim and clients on different machines.
     Router(commands::router::RouterArgs),
+    /// Record the run (scene, traces, diagnostics, events) into Rerun: a saved .rrd or live.
+    #[cfg(feature = "rerun")]
+    Record(commands::record::RecordArgs),
 }
 
 fn main() -> ExitCode {
@@ -95,5 +98,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Status(args) => done(commands::status::run(args)),
         Command::Watch(args) => done(commands::watch::run(args)),
         Command::Router(args) => done(commands::router::run(args)),
+        #[cfg(feature = "rerun")]
+        Command::Record(args) => done(commands::record::run(args)),
     }
 }

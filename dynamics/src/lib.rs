@@ -40,6 +40,7 @@ pub mod models;
 mod rnea;
 pub mod spatial;
 pub mod urdf;
+pub mod visual;
 
 pub use aba::aba;
 pub use com::{center_of_mass, com_from_kinematics, jacobian_center_of_mass, update_com_jacobian};

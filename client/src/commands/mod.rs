@@ -7,6 +7,8 @@ pub mod demo;
 pub mod dynamics;
 pub mod force;
 pub mod gains;
+#[cfg(feature = "rerun")]
+pub mod record;
 pub mod router;
 pub mod status;
 pub mod watch;
