@@ -709,6 +709,9 @@ pub mod service_to_client {
         pub compute_us: f64,
         /// Joints whose torque was clipped.
         pub clipped: u32,
+        /// The joints whose torque was clipped (indices in joint order); absent when none.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        pub clipped_joints: Vec<u32>,
     }
     message!(Diagnostics, "Diagnostics");
 }

@@ -509,3 +509,108 @@ async fn a_stale_state_is_flagged_in_status() {
     assert_eq!(st.health, Health::Ok);
     rig.close().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn run_requests_restart_the_controller_or_say_why_not() {
+    let mut rig = Rig::new(27431, CoreSettings::default()).await;
+    for _ in 0..20 {
+        rig.good_step().await;
+    }
+    let q = serde_json::to_string(&rig.q).unwrap();
+    let v = serde_json::to_string(&rig.v).unwrap();
+    let refused = [
+        ("{not json".to_string(), "malformed RunRequest"),
+        (
+            r#"{"version":2,"sim":"s","robot":"coman23","nq":30,"nv":29}"#.into(),
+            "unsupported protocol version 2",
+        ),
+        (
+            r#"{"version":1,"sim":"s","robot":"talos","nq":39,"nv":38}"#.into(),
+            "robot 'talos' (nq 39, nv 38) is not this service's 'coman23' (nq 30, nv 29)",
+        ),
+        (
+            r#"{"version":1,"sim":"s","robot":"coman23","nq":30,"nv":29,"stack":{"contacts":[{"name":"f","frame":"no_such_frame","kind":"surface"}]}}"#.into(),
+            "the stack is refused",
+        ),
+        (
+            format!(r#"{{"version":1,"sim":"s","robot":"coman23","nq":30,"nv":29,"q":{q}}}"#),
+            "give both 'q' and 'v'",
+        ),
+        (
+            format!(r#"{{"version":1,"sim":"s","robot":"coman23","nq":30,"nv":29,"q":[0.0],"v":{v}}}"#),
+            "initial state: q: expected 30 values, got 1",
+        ),
+        (
+            r#"{"version":1,"sim":"","robot":"coman23","nq":30,"nv":29}"#.into(),
+            "'sim' must be 1 to 128 characters",
+        ),
+    ];
+    for (payload, why) in &refused {
+        let r = run(&rig.sim, payload.clone()).await;
+        assert!(!r.accepted, "{payload}");
+        let error = r.error.unwrap();
+        assert!(error.contains(why), "{payload}: {error}");
+        assert!(error.ends_with("the current run goes on"), "{error}");
+        assert_eq!(r.run, 0);
+    }
+    // The current run went on.
+    rig.good_step().await;
+    let status = rig.sim.status().await;
+    assert_eq!(status.rejected.run_refused, refused.len() as u64);
+    assert!(status.last_error.unwrap().starts_with("run refused:"));
+
+    // A new run from the standing state: seq starts again at 0 and is answered, the stack is
+    // the request's (a COM task only), diagnostics come at every step.
+    let diagnostics = rig
+        .sim
+        .session
+        .declare_subscriber(format!("{PREFIX}/diagnostics"))
+        .await
+        .unwrap();
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    let r = run(
+        &rig.sim,
+        format!(
+        r#"{{"version":1,"sim":"s","robot":"coman23","nq":30,"nv":29,"stack":{{"contacts":[{{"name":"l_foot","frame":"l_sole","kind":"surface"}},{{"name":"r_foot","frame":"r_sole","kind":"surface"}}],"tasks":[{{"name":"only_com","type":"com","axes":"xy","kp":50.0}}]}},"diagnostics_every":1,"t":0.0,"q":{q},"v":{v}}}"#
+        ),
+    )
+    .await;
+    assert!(r.accepted, "{:?}", r.error);
+    assert_eq!(r.run, 1);
+    assert!(r.subscribed, "the fake sim subscribes to the torque");
+    // The controller exists before the first state: a change is accepted at t = 0.
+    let reply = rig
+        .sim
+        .config(request(
+            "c",
+            1,
+            r#"{"op":"set_gains","task":"only_com","kp":60.0,"duration":0.0}"#,
+        ))
+        .await;
+    assert!(reply.accepted, "{reply:?}");
+    rig.seq = 0;
+    for k in 0..5 {
+        let s = state(k, &rig.q, &rig.v, &rig.w);
+        let t = rig.sim.step(&s).await;
+        assert_eq!(t.status, TorqueStatus::Ok);
+    }
+    let mut seqs = Vec::new();
+    while let Ok(Ok(s)) =
+        tokio::time::timeout(Duration::from_millis(300), diagnostics.recv_async()).await
+    {
+        let d: Diagnostics = decode(&s.payload().to_bytes()).unwrap();
+        assert_eq!(d.tasks.len(), 1);
+        assert_eq!(d.tasks[0].name, "only_com");
+        seqs.push(d.seq);
+    }
+    assert_eq!(seqs, [0, 1, 2, 3, 4]);
+    let status = rig.sim.status().await;
+    assert_eq!(status.counters.runs, 1);
+    assert_eq!(status.last_state.unwrap().seq, 4);
+    rig.close().await;
+}
+
+async fn run(sim: &FakeSim, payload: String) -> RunReply {
+    let text = sim.query("run", payload).await;
+    decode::<RunReply>(text.as_bytes()).unwrap_or_else(|e| panic!("{e}: {text}"))
+}

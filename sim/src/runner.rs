@@ -89,6 +89,10 @@ pub struct LinkSummary {
     /// Real-time: steps that applied the safe fallback (joint damping) because no valid
     /// torque was recent enough.
     pub fallback_steps: u64,
+    /// Real-time: steps that blended the service's torque in after a fallback.
+    pub blended_steps: u64,
+    /// Real-time: runs restarted on a service that came back.
+    pub resumes: u64,
     /// Steps without a matching diagnostics report (metrics skip them).
     pub missing_reports: u64,
     /// State published → its torque received, µs.

@@ -131,6 +131,21 @@ pub mod procs {
             .port()
     }
 
+    /// Waits (up to 10 s) until something accepts tcp connections on 127.0.0.1:`port`.
+    ///
+    /// # Panics
+    /// If nothing does.
+    pub fn wait_listening(port: u16) {
+        let start = Instant::now();
+        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(
+                start.elapsed() < Duration::from_secs(10),
+                "nothing listens on 127.0.0.1:{port}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
     /// `tcp/127.0.0.1:<port>`.
     pub fn endpoint(port: u16) -> String {
         format!("tcp/127.0.0.1:{port}")
@@ -181,7 +196,11 @@ pub mod procs {
                 }
                 if start.elapsed() > timeout {
                     let _ = self.child.kill();
-                    panic!("{} did not exit within {timeout:?}:\n{}", self.name, self.log());
+                    panic!(
+                        "{} did not exit within {timeout:?}:\n{}",
+                        self.name,
+                        self.log()
+                    );
                 }
                 std::thread::sleep(Duration::from_millis(20));
             }

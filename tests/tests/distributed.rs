@@ -3,12 +3,15 @@
 
 use std::time::Duration;
 
-use pfc_tests::procs::{endpoint, free_port, run, Proc};
+use pfc_tests::procs::{endpoint, free_port, run, wait_listening, Proc};
 
 #[test]
 fn service_sim_and_client_through_a_router() {
-    let router_ep = endpoint(free_port());
+    let port = free_port();
+    let router_ep = endpoint(port);
     let _router = Proc::spawn("pfc", &["router", "--listen", &router_ep]);
+    // Client-mode sessions give up at once when no router is there yet.
+    wait_listening(port);
     let client = ["--mode", "client", "--connect", router_ep.as_str()];
     let service = Proc::spawn("pfc-service", &client);
 

@@ -34,7 +34,8 @@ struct Recording<'a> {
 impl ControlLink for Recording<'_> {
     fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), String> {
         let r = self.inner.apply(change, t);
-        self.applied.push((t.to_bits(), r.as_ref().map(|_| ()).map_err(|_| ())));
+        self.applied
+            .push((t.to_bits(), r.as_ref().map(|_| ()).map_err(|_| ())));
         r
     }
 

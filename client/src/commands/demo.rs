@@ -45,15 +45,20 @@ pub struct DemoService {
 }
 
 impl DemoService {
-    /// Starts the service for `sim`'s robot with `scenario`'s stack.
+    /// Starts the service for `sim`'s robot with `scenario`'s stack on a free port.
     pub fn start(scenario: &Scenario, sim: &Simulator) -> anyhow::Result<Self> {
+        // A port the OS says is free now; a race with another program is reported by zenoh.
+        let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+        Self::start_on(scenario, sim, port)
+    }
+
+    /// The same on 127.0.0.1:`port`.
+    pub fn start_on(scenario: &Scenario, sim: &Simulator, port: u16) -> anyhow::Result<Self> {
         let rt = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(2)
             .enable_all()
             .build()
             .context("starting the tokio runtime")?;
-        // A port the OS says is free now; a race with another program is reported by zenoh.
-        let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
         let address = format!("127.0.0.1:{port}");
         let mut config = NodeConfig::new(sim.model().clone(), scenario.stack.clone());
         config.zenoh = ZenohArgs::tcp(&[&address], &[]);
@@ -68,6 +73,15 @@ impl DemoService {
             endpoint,
             keys,
         })
+    }
+
+    /// The port the service listens on.
+    pub fn port(&self) -> u16 {
+        self.endpoint
+            .rsplit(':')
+            .next()
+            .and_then(|p| p.parse().ok())
+            .unwrap_or(0)
     }
 
     /// The endpoint the service listens on.
@@ -152,7 +166,11 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
         scenario.name,
         scenario.duration,
         scenario.control_hz,
-        if args.real_time { "real-time" } else { "lock-step" }
+        if args.real_time {
+            "real-time"
+        } else {
+            "lock-step"
+        }
     );
     let summary = run_scenario(&scenario, pacing, |p| {
         if show {

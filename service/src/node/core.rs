@@ -137,6 +137,8 @@ pub struct Core {
     robot: String,
     prefix: String,
     initial_stack: StackConfig,
+    /// The initial stack's limits: no run request may loosen them.
+    ceiling: pfc_proto::config::ControllerSettings,
     settings: CoreSettings,
     controller: Option<Controller>,
     q: DVector<f64>,
@@ -186,6 +188,7 @@ impl Core {
             model,
             robot,
             prefix,
+            ceiling: stack.settings.clone(),
             initial_stack: stack,
             limiter: RateLimiter::new(settings.config_rate, settings.config_burst, now),
             diagnostics_every: settings.diagnostics_every,
@@ -434,6 +437,7 @@ impl Core {
             tasks,
             compute_us: us,
             clipped: out.clipped as u32,
+            clipped_joints: out.clipped_joints.iter().map(|&k| k as u32).collect(),
         }
     }
 
@@ -479,6 +483,12 @@ impl Core {
         }
         let stack = req.stack.as_ref().unwrap_or(&self.initial_stack);
         if let Err(e) = check_stack(&self.model, stack) {
+            return refuse(self, reply, format!("the stack is refused: {e}"));
+        }
+        let joints = self.model.nv.saturating_sub(6);
+        if let Err(e) =
+            crate::controller::check_limits_within(&stack.settings, &self.ceiling, joints)
+        {
             return refuse(self, reply, format!("the stack is refused: {e}"));
         }
         let t0 = req.t.unwrap_or(0.0);

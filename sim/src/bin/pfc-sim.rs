@@ -36,6 +36,9 @@ struct Args {
     /// Real-time: the safe fallback's joint damping, N·m·s/rad.
     #[arg(long, default_value_t = RealTime::default().damping)]
     damping: f64,
+    /// Real-time: after a fallback, blend the service's torque in over this many steps.
+    #[arg(long, default_value_t = RealTime::default().blend_steps)]
+    blend_steps: usize,
     /// Key prefix of the service (default `pfc/<robot name>`).
     #[arg(long)]
     prefix: Option<String>,
@@ -113,6 +116,7 @@ fn real_main() -> anyhow::Result<bool> {
             deadline: args.deadline,
             max_age: args.max_age,
             damping: args.damping,
+            blend_steps: args.blend_steps,
         });
     }
     eprintln!(

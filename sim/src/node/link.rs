@@ -83,6 +83,16 @@ pub struct ZenohLink {
     trace: Trace,
     progress: Progress,
     books: Books,
+    robot: String,
+    stack: pfc_proto::config::StackConfig,
+    /// The scenario changes accepted so far (replayed on a resumed run).
+    applied: Vec<ConfigChange>,
+    /// Bumped by each new service liveliness token.
+    service_epoch: Arc<AtomicU64>,
+    /// The epoch our current run was started in.
+    run_epoch: u64,
+    /// Real-time: the step of the blend from the fallback to the service's torque.
+    blend: Option<usize>,
 }
 
 fn zerr(what: &'static str) -> impl Fn(zenoh::Error) -> LinkError {
@@ -180,6 +190,22 @@ impl ZenohLink {
                 .wait()
                 .map_err(zerr("declaring the scene queryable"))?;
         }
+        // A service token that appears after we started is a service (re)started.
+        let service_epoch = Arc::new(AtomicU64::new(0));
+        {
+            let epoch = service_epoch.clone();
+            session
+                .liveliness()
+                .declare_subscriber(keys.alive_service())
+                .callback(move |sample| {
+                    if sample.kind() == zenoh::sample::SampleKind::Put {
+                        epoch.fetch_add(1, Ordering::Relaxed);
+                    }
+                })
+                .background()
+                .wait()
+                .map_err(zerr("subscribing to the service's liveliness"))?;
+        }
         let token = session
             .liveliness()
             .declare_token(keys.alive_sim())
@@ -257,9 +283,16 @@ impl ZenohLink {
             last_round_trip: None,
             last_fallback: false,
             progress: Progress::default(),
+            robot: sim.model().name.clone(),
+            stack: scenario.stack.clone(),
+            applied: Vec::new(),
+            service_epoch,
+            run_epoch: 0,
+            blend: None,
         };
         link.wait_for_service()?;
-        link.start_run(scenario, &sim.model().name, q0, v0)?;
+        link.start_run(q0, v0)?;
+        link.run_epoch = link.service_epoch.load(Ordering::Relaxed);
         let _ = link.session.put(link.cfg.keys.scene(), scene).wait();
         Ok(link)
     }
@@ -267,6 +300,11 @@ impl ZenohLink {
     /// The run's progress, to show while it runs.
     pub fn progress(&self) -> Progress {
         self.progress.clone()
+    }
+
+    /// Whether the last step applied the safe fallback.
+    pub fn last_step_fell_back(&self) -> bool {
+        self.last_fallback
     }
 
     /// Closes the session.
@@ -303,55 +341,92 @@ impl ZenohLink {
 
     /// Starts the run, repeating the request until the service sees our subscribers and we
     /// see its state subscriber.
-    fn start_run(
-        &mut self,
-        scenario: &Scenario,
-        robot: &str,
-        q0: &DVector<f64>,
-        v0: &DVector<f64>,
-    ) -> Result<(), LinkError> {
-        let request = encode(&RunRequest {
-            version: PROTOCOL_VERSION,
-            sim: self.cfg.name.clone(),
-            robot: robot.to_string(),
-            nq: q0.len(),
-            nv: v0.len(),
-            stack: Some(scenario.stack.clone()),
-            diagnostics_every: Some(1),
-            t: Some(0.0),
-            q: Some(q0.as_slice().to_vec()),
-            v: Some(v0.as_slice().to_vec()),
-        });
+    fn start_run(&mut self, q0: &DVector<f64>, v0: &DVector<f64>) -> Result<(), LinkError> {
         let start = Instant::now();
         while start.elapsed() < self.cfg.connect_timeout {
-            let replies = self
-                .session
-                .get(self.cfg.keys.run())
-                .payload(request.clone())
-                .timeout(self.cfg.request_timeout)
-                .wait()
-                .map_err(zerr("querying the run"))?;
-            if let Ok(reply) = replies.recv() {
-                let sample = reply.result().map_err(|e| {
-                    LinkError::Refused(String::from_utf8_lossy(&e.payload().to_bytes()).into())
-                })?;
-                let r = decode::<RunReply>(&sample.payload().to_bytes())
-                    .map_err(|e| LinkError::Refused(e.to_string()))?;
-                if !r.accepted {
-                    return Err(LinkError::Refused(r.error.unwrap_or_default()));
-                }
-                let seen = self
-                    .state_pub
-                    .matching_status()
-                    .wait()
-                    .is_ok_and(|m| m.matching());
-                if r.subscribed && seen {
-                    return Ok(());
-                }
+            if self.try_run(0.0, q0, v0, self.cfg.request_timeout)? {
+                return Ok(());
             }
             std::thread::sleep(Duration::from_millis(10));
         }
         Err(self.no_service("the run was not accepted with our subscribers seen"))
+    }
+
+    /// One run request from the state `(t, q, v)` with the scenario's stack: `Ok(true)` when
+    /// accepted with the subscribers seen both ways, `Ok(false)` when not yet (no reply, or
+    /// not subscribed yet), an error when refused.
+    fn try_run(
+        &mut self,
+        t: f64,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+        timeout: Duration,
+    ) -> Result<bool, LinkError> {
+        let request = encode(&RunRequest {
+            version: PROTOCOL_VERSION,
+            sim: self.cfg.name.clone(),
+            robot: self.robot.clone(),
+            nq: q.len(),
+            nv: v.len(),
+            stack: Some(self.stack.clone()),
+            diagnostics_every: Some(1),
+            t: Some(t),
+            q: Some(q.as_slice().to_vec()),
+            v: Some(v.as_slice().to_vec()),
+        });
+        let replies = self
+            .session
+            .get(self.cfg.keys.run())
+            .payload(request)
+            .timeout(timeout)
+            .wait()
+            .map_err(zerr("querying the run"))?;
+        let Ok(reply) = replies.recv() else {
+            return Ok(false);
+        };
+        let sample = reply.result().map_err(|e| {
+            LinkError::Refused(String::from_utf8_lossy(&e.payload().to_bytes()).into())
+        })?;
+        let r = decode::<RunReply>(&sample.payload().to_bytes())
+            .map_err(|e| LinkError::Refused(e.to_string()))?;
+        if !r.accepted {
+            return Err(LinkError::Refused(r.error.unwrap_or_default()));
+        }
+        let seen = self
+            .state_pub
+            .matching_status()
+            .wait()
+            .is_ok_and(|m| m.matching());
+        Ok(r.subscribed && seen)
+    }
+
+    /// Real-time: a service that (re)appeared gets a new run from this state, and the
+    /// scenario changes applied so far, in order, at `t`.
+    fn resume(&mut self, t: f64, q: &DVector<f64>, v: &DVector<f64>) {
+        let epoch = self.service_epoch.load(Ordering::Relaxed);
+        if epoch == self.run_epoch {
+            return;
+        }
+        let timeout = Duration::from_secs_f64(self.period * 20.0);
+        match self.try_run(t, q, v, timeout) {
+            Ok(true) => {
+                self.run_epoch = epoch;
+                self.books.summary.resumes += 1;
+                for change in std::mem::take(&mut self.applied) {
+                    // `apply` records it again when accepted.
+                    let _ = self.apply(&change, t);
+                }
+                self.event(
+                    t,
+                    "the service is back: new run from the current state".into(),
+                );
+            }
+            Ok(false) => {} // Not ready yet: try again at the next step.
+            Err(e) => {
+                self.run_epoch = epoch;
+                self.event(t, format!("the service is back but refused the run: {e}"));
+            }
+        }
     }
 
     fn publish_state(
@@ -474,7 +549,26 @@ impl ZenohLink {
             *tau = -damping * qd;
         }
         self.last_fallback = true;
+        self.blend = Some(0);
         self.books.summary.fallback_steps += 1;
+    }
+
+    /// After a fallback, the service's torque (in the report) comes in over
+    /// [`RealTime::blend_steps`]: `τ = τ_fallback + (k/N)·(τ_service − τ_fallback)`.
+    fn blend_from_fallback(&mut self, v: &DVector<f64>, rt: super::RealTime) {
+        let Some(k) = self.blend else { return };
+        let k = k + 1;
+        if k >= rt.blend_steps {
+            self.blend = None;
+            return;
+        }
+        let a = k as f64 / rt.blend_steps as f64;
+        for (tau, qd) in self.report.tau.iter_mut().zip(v.iter().skip(6)) {
+            let fallback = -rt.damping * qd;
+            *tau = fallback + a * (*tau - fallback);
+        }
+        self.blend = Some(k);
+        self.books.summary.blended_steps += 1;
     }
 
     fn event(&self, t: f64, text: String) {
@@ -526,7 +620,10 @@ impl ControlLink for ZenohLink {
             }
         })();
         match &result {
-            Ok(()) => self.event(t, format!("{what}: accepted")),
+            Ok(()) => {
+                self.applied.push(change.clone());
+                self.event(t, format!("{what}: accepted"));
+            }
             Err(e) => self.event(t, format!("{what}: refused: {e}")),
         }
         result
@@ -568,6 +665,7 @@ impl ControlLink for ZenohLink {
                 if let Some(wait) = start.checked_duration_since(Instant::now()) {
                     std::thread::sleep(wait);
                 }
+                self.resume(t, q, v);
                 let sent = self.publish_state(t, q, v, wrenches)?;
                 self.seq += 1;
                 let deadline = start + Duration::from_secs_f64(rt.deadline * self.period);
@@ -575,6 +673,7 @@ impl ControlLink for ZenohLink {
                     Some(torque) if torque.status == TorqueStatus::Ok => {
                         self.books.summary.torques += 1;
                         self.report.tau.copy_from_slice(&torque.tau);
+                        self.blend_from_fallback(v, rt);
                     }
                     Some(_) => {
                         self.books.summary.holds += 1;
@@ -584,6 +683,7 @@ impl ControlLink for ZenohLink {
                         Some(l) if l.seq + rt.max_age >= seq => {
                             self.books.summary.stale_torque_steps += 1;
                             self.report.tau.copy_from_slice(&l.tau);
+                            self.blend_from_fallback(v, rt);
                         }
                         _ => self.fallback(v, rt.damping),
                     },
@@ -593,13 +693,10 @@ impl ControlLink for ZenohLink {
                 while let Ok(d) = self.diagnostics.try_recv() {
                     latest = Some(d);
                 }
+                // The step's own diagnostics usually come after its torque: a report of the
+                // previous step is on time; none at all is missing.
                 match latest {
-                    Some(d) => {
-                        if d.seq != seq {
-                            self.books.summary.missing_reports += 1;
-                        }
-                        self.fill_report(&d);
-                    }
+                    Some(d) => self.fill_report(&d),
                     None => self.books.summary.missing_reports += 1,
                 }
             }

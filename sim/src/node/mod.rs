@@ -24,7 +24,10 @@
 //!   does not answer the state by the step's deadline is replaced by the latest valid one if
 //!   it answers a state at most [`RealTime::max_age`] periods old; otherwise the sim applies
 //!   its **safe fallback, joint damping** `τ = −D·q̇_j` ([`RealTime::damping`]), and counts it.
-//!   A hold from the service gets the fallback too.
+//!   A hold from the service gets the fallback too. When torques come again, they are
+//!   blended in from the fallback over [`RealTime::blend_steps`]; and when the service's
+//!   liveliness token reappears (the service restarted), the sim starts a new run from its
+//!   current state and replays the scenario changes applied so far.
 //!
 //! The link uses Zenoh's blocking API: run it on a plain thread, not inside a tokio task.
 
@@ -55,6 +58,9 @@ pub struct RealTime {
     pub max_age: u64,
     /// The fallback's joint damping `D`, N·m·s/rad.
     pub damping: f64,
+    /// After a fallback, the service's torque is blended in over this many steps, so
+    /// that the torque changes by at most `|τ_service − τ_fallback| / blend_steps` a step.
+    pub blend_steps: usize,
 }
 
 impl Default for RealTime {
@@ -63,6 +69,7 @@ impl Default for RealTime {
             deadline: 0.8,
             max_age: 3,
             damping: 5.0,
+            blend_steps: 100,
         }
     }
 }
@@ -89,8 +96,13 @@ pub struct LinkConfig {
 }
 
 impl LinkConfig {
-    /// Lock-step under `keys` with the given Zenoh layers and default timeouts.
-    pub fn new(keys: Keys, zenoh: ZenohArgs) -> Self {
+    /// Lock-step under `keys` with the given Zenoh layers and default timeouts. A lost
+    /// connection is retried every 50 ms at first (at most every 500 ms) rather than zenoh's
+    /// 1 s (4 s), so a real-time run resumes soon after a restarted service; `--cfg`
+    /// overrides in `zenoh` still win, being applied after these.
+    pub fn new(keys: Keys, mut zenoh: ZenohArgs) -> Self {
+        let retry = "connect/retry:{period_init_ms:50,period_max_ms:500,period_increase_factor:2}";
+        zenoh.cfg.insert(0, retry.to_string());
         Self {
             keys,
             zenoh,
