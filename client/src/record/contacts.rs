@@ -4,11 +4,14 @@
 
 use pfc_proto::messages::{ContactTrace, RowDiagnostics};
 
+/// A contact's rows, as (row, supporting), by contact name in `J_c` order.
+type Layout = Vec<(String, Vec<(usize, bool)>)>;
+
 /// What the controller's contacts looked like at the last diagnostics.
 #[derive(Debug, Default)]
 pub struct ContactTracker {
-    /// Per contact, in order: its rows as (row, supporting).
-    rows: Option<Vec<(String, Vec<(usize, bool)>)>>,
+    /// The row layout at the last diagnostics (none before the first).
+    rows: Option<Layout>,
     /// Per sim sensor: touching.
     touching: Vec<(String, bool)>,
 }
@@ -16,7 +19,7 @@ pub struct ContactTracker {
 impl ContactTracker {
     /// The changes between the last diagnostics rows and `rows`, in words.
     pub fn rows(&mut self, rows: &[RowDiagnostics]) -> Vec<String> {
-        let mut now: Vec<(String, Vec<(usize, bool)>)> = Vec::new();
+        let mut now: Layout = Vec::new();
         for r in rows {
             match now.iter_mut().find(|(c, _)| *c == r.contact) {
                 Some((_, list)) => list.push((r.row, r.supporting)),

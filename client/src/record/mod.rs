@@ -60,6 +60,21 @@
 //! # Ok(()) }
 //! ```
 //!
+//! A synchronous caller takes a [`Recording`]: a bridge on a session and a runtime of its own,
+//! connected to the service and listening for the sim (which must connect to
+//! [`Recording::endpoint`], as Zenoh peers do not forward for one another):
+//!
+//! ```no_run
+//! # fn f(service_endpoint: &str, mut link: pfc_sim::node::LinkConfig) -> Result<(), Box<dyn std::error::Error>> {
+//! use pfc_client::record::{RecordOptions, Recording, Sink};
+//! let keys = pfc_proto::keys::Keys::for_robot("coman23")?;
+//! let recording = Recording::start(&[service_endpoint], &keys, Sink::Rrd("wall.rrd".into()), RecordOptions::default())?;
+//! link.zenoh.connect.push(recording.endpoint().to_string());
+//! // ... ZenohLink::connect(link, ...), run_with(...), link.close() ...
+//! let summary = recording.finish()?;
+//! # Ok(()) }
+//! ```
+//!
 //! [`Sink::Connect`] streams to a running viewer (`rerun`, default URL
 //! [`DEFAULT_CONNECT_URL`]); [`Sink::Spawn`] starts one (the `rerun` binary on `PATH`, from
 //! `pip install rerun-sdk==0.36.3`). Without Zenoh, a [`Recorder`] takes payloads or
@@ -69,6 +84,7 @@ pub mod blueprint;
 mod bridge;
 pub mod contacts;
 mod recorder;
+mod recording;
 pub mod robot;
 
 use std::path::PathBuf;
@@ -76,6 +92,7 @@ use std::time::Duration;
 
 pub use self::bridge::{Bridge, Progress};
 pub use self::recorder::{Kind, Recorder};
+pub use self::recording::Recording;
 
 /// The URL a live recording connects to by default (a viewer on this machine).
 pub const DEFAULT_CONNECT_URL: &str = rerun::DEFAULT_CONNECT_URL;

@@ -562,7 +562,7 @@ impl Recorder {
     /// Reports a problem on stderr (the first few, then one in 1000) and in the recording.
     fn warn(&mut self, text: String) {
         self.warnings += 1;
-        if self.warnings <= STDERR_WARNINGS || self.warnings % 1000 == 0 {
+        if self.warnings <= STDERR_WARNINGS || self.warnings.is_multiple_of(1000) {
             eprintln!("pfc record: warning {}: {text}", self.warnings);
         }
         if self.summary.first_problem.is_none() {

@@ -1,0 +1,76 @@
+//! What `pfc demo --rrd FILE` does: the real service node and the real sim node
+//! (`pfc_sim::node::ZenohLink`) as separate Zenoh sessions on loopback, and a
+//! `pfc_client::record::Recording` on a third, which the sim connects to. The `.rrd` is read
+//! back: the scene and traces came from the sim, the diagnostics from the service.
+
+mod record_support;
+
+use std::time::Duration;
+
+use pfc_client::commands::demo::DemoService;
+use pfc_client::record::{RecordOptions, Recording, Sink};
+use pfc_sim::node::ZenohLink;
+use pfc_sim::runner::{run_with, Series};
+use pfc_sim::scenario::Scenario;
+use record_support::read_rrd;
+
+#[test]
+fn the_demo_run_of_the_switch_scenario_is_recorded_from_the_real_nodes() {
+    let mut scenario = Scenario::load("switch").unwrap();
+    scenario.duration = 1.0;
+    let (sim, q0, v0) = scenario.build().unwrap();
+    let service = DemoService::start(&scenario, &sim).unwrap();
+    let dir = std::env::temp_dir().join(format!("pfc-record-demo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rrd = dir.join("switch.rrd");
+    let mut cfg = service.link_config();
+    let recording = Recording::start(
+        &[service.endpoint()],
+        &cfg.keys,
+        Sink::Rrd(rrd.clone()),
+        RecordOptions {
+            scene_timeout: Duration::from_millis(100),
+            ..RecordOptions::default()
+        },
+    )
+    .unwrap();
+    cfg.zenoh.connect.push(recording.endpoint().to_string());
+    // Let the recording's session meet the service's before the run starts.
+    std::thread::sleep(Duration::from_millis(300));
+    let mut link = ZenohLink::connect(cfg, &scenario, &sim, &q0, &v0).unwrap();
+    let summary = run_with(&scenario, sim, &mut link, Series(None)).unwrap();
+    link.close();
+    let steps = (scenario.duration * scenario.control_hz).round() as u64;
+    // Scene, a trace per step, diagnostics every 10th step, an event per scenario change
+    // applied by then.
+    let at_least = 1 + steps + steps / 10;
+    assert!(
+        recording.wait_for(at_least, Duration::from_secs(10)),
+        "received {} of at least {at_least}",
+        recording.progress().received()
+    );
+    let rec = recording.finish().unwrap();
+    service.stop();
+    assert!(summary.refused_events.is_empty());
+    assert_eq!(rec.malformed, 0, "{rec:?}");
+    assert_eq!(rec.invalid, 0, "{rec:?}");
+    assert_eq!(rec.scenes, 1, "{rec:?}");
+    assert_eq!(rec.traces, steps, "{rec:?}");
+    assert!(rec.diagnostics >= steps / 10, "{rec:?}");
+
+    let file = read_rrd(&rrd);
+    let e = |p: &str| {
+        file.entities
+            .get(p)
+            .unwrap_or_else(|| panic!("no {p} in {:?}", file.entities.keys()))
+    };
+    assert!(e("events/run").texts[0].starts_with("scene: scenario switch, robot coman23"));
+    assert_eq!(e("world/robot/pelvis").temporal as u64, steps / 10);
+    assert!(e("world/planes/ground").statics >= 1);
+    // A torque per trace (and one from the first diagnostics, which comes before it).
+    let tau = e("plots/torque").scalars.len() as u64;
+    assert!((steps..=steps + 1).contains(&tau), "{tau} torques");
+    assert!(e("plots/timing/latency_us").scalars.len() as u64 >= steps - 1);
+    assert!(e("plots/timing/compute_us").scalars.len() as u64 >= steps / 10);
+    let _ = std::fs::remove_dir_all(&dir);
+}
