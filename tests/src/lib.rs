@@ -2,6 +2,8 @@
 //!
 //! [`alloc`] is the counting allocator the no-allocation tests of every crate install.
 
+pub mod relay;
+
 pub mod alloc {
     //! A counting global allocator: a test binary installs it with
     //!
