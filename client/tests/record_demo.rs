@@ -74,3 +74,39 @@ fn the_demo_run_of_the_switch_scenario_is_recorded_from_the_real_nodes() {
     assert!(e("plots/timing/compute_us").scalars.len() as u64 >= steps / 10);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn pfc_demo_with_rrd_writes_a_recording() {
+    let dir = std::env::temp_dir().join(format!("pfc-record-demo-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The wall scenario cut at 0.5 s.
+    let mut scenario: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../sim/scenarios/wall.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    scenario["duration"] = 0.5.into();
+    let file = dir.join("wall.json");
+    std::fs::write(&file, scenario.to_string()).unwrap();
+    let rrd = dir.join("wall.rrd");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_pfc"))
+        .args(["demo", file.to_str().unwrap(), "--quiet", "--rrd"])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // Too short to pass the scenario's checks (exit 1), but no error (exit 2).
+    assert!(matches!(out.status.code(), Some(0 | 1)), "{stderr}");
+    assert!(
+        stderr.contains("recorded ") && stderr.contains(" 0 malformed"),
+        "{stderr}"
+    );
+    let file = read_rrd(&rrd);
+    assert_eq!(file.entities["plots/torque"].scalars.len(), 501);
+    assert_eq!(file.entities["world/robot/pelvis"].temporal, 50);
+    assert!(file.blueprint_chunks > 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -33,6 +33,17 @@ pub struct DemoArgs {
     /// No progress display.
     #[arg(long)]
     pub quiet: bool,
+    // --- Rerun (issue 6, `crate::record`): record the run.
+    /// Save the run as a Rerun recording (open it with `rerun FILE`).
+    #[cfg(feature = "rerun")]
+    #[arg(long)]
+    pub rrd: Option<PathBuf>,
+    /// Stream the run live to a Rerun viewer: the one listening on this machine, or a new one
+    /// (the `rerun` binary on PATH, from `pip install rerun-sdk==0.36.3`).
+    #[cfg(feature = "rerun")]
+    #[arg(long)]
+    pub viewer: bool,
+    // --- end Rerun.
 }
 
 /// A service node serving a scenario's robot on a free loopback port, in this process but in
@@ -118,12 +129,53 @@ impl DemoService {
 pub fn run_scenario(
     scenario: &Scenario,
     pacing: Pacing,
-    mut on_progress: impl FnMut(&Progress),
+    on_progress: impl FnMut(&Progress),
 ) -> anyhow::Result<Summary> {
+    run_scenario_recorded(scenario, pacing, None, on_progress).map(|(s, _)| s)
+}
+
+// --- Rerun (issue 6, `crate::record`): a recording on a session of its own, connected to the
+// service (diagnostics) and listened to by the sim (scene, traces, events).
+/// Where to record a demo run, and how.
+#[cfg(feature = "rerun")]
+pub type DemoRecord = (crate::record::Sink, crate::record::RecordOptions);
+/// Recording needs the `rerun` feature.
+#[cfg(not(feature = "rerun"))]
+pub type DemoRecord = std::convert::Infallible;
+/// What a recording took in.
+#[cfg(feature = "rerun")]
+pub type DemoRecordSummary = crate::record::RecordSummary;
+/// Recording needs the `rerun` feature.
+#[cfg(not(feature = "rerun"))]
+pub type DemoRecordSummary = std::convert::Infallible;
+// --- end Rerun.
+
+/// [`run_scenario`], recorded into Rerun when `record` is given; returns the recording's
+/// summary too.
+pub fn run_scenario_recorded(
+    scenario: &Scenario,
+    pacing: Pacing,
+    record: Option<DemoRecord>,
+    mut on_progress: impl FnMut(&Progress),
+) -> anyhow::Result<(Summary, Option<DemoRecordSummary>)> {
     let (sim, q0, v0) = scenario.build()?;
     let service = DemoService::start(scenario, &sim)?;
     let mut cfg = service.link_config();
     cfg.pacing = pacing;
+    // --- Rerun (issue 6).
+    #[cfg(feature = "rerun")]
+    let recording = match record {
+        Some((sink, opts)) => {
+            let r = crate::record::Recording::start(&[service.endpoint()], &cfg.keys, sink, opts)
+                .context("starting the recording")?;
+            cfg.zenoh.connect.push(r.endpoint().to_string());
+            Some(r)
+        }
+        None => None,
+    };
+    #[cfg(not(feature = "rerun"))]
+    let _ = record;
+    // --- end Rerun.
     let (tx, rx) = std::sync::mpsc::channel();
     let sim_thread = {
         let scenario = scenario.clone();
@@ -147,8 +199,20 @@ pub fn run_scenario(
     let summary = sim_thread
         .join()
         .map_err(|_| anyhow::anyhow!("the sim thread panicked"))?;
+    // --- Rerun (issue 6): the last messages in, then the sink flushed.
+    #[cfg(feature = "rerun")]
+    let recorded = match recording {
+        Some(r) => {
+            r.settle(Duration::from_millis(300), Duration::from_secs(5));
+            Some(r.finish().context("finishing the recording")?)
+        }
+        None => None,
+    };
+    #[cfg(not(feature = "rerun"))]
+    let recorded = None;
+    // --- end Rerun.
     service.stop();
-    summary
+    Ok((summary?, recorded))
 }
 
 /// Runs `pfc demo`; the exit status says whether the scenario passed.
@@ -172,7 +236,25 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
             "lock-step"
         }
     );
-    let summary = run_scenario(&scenario, pacing, |p| {
+    // --- Rerun (issue 6): --rrd FILE, --viewer.
+    #[cfg(feature = "rerun")]
+    let record = {
+        use crate::record::{RecordOptions, Sink};
+        let opts = RecordOptions {
+            robot: Some(scenario.robot.clone()),
+            ..RecordOptions::default()
+        };
+        match (&args.rrd, args.viewer) {
+            (Some(_), true) => anyhow::bail!("give --rrd FILE or --viewer, not both"),
+            (Some(path), false) => Some((Sink::Rrd(path.clone()), opts)),
+            (None, true) => Some((Sink::Spawn, opts)),
+            (None, false) => None,
+        }
+    };
+    #[cfg(not(feature = "rerun"))]
+    let record = None;
+    // --- end Rerun.
+    let (summary, recorded) = run_scenario_recorded(&scenario, pacing, record, |p| {
         if show {
             draw_progress(p, &scenario, started);
         }
@@ -180,6 +262,24 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
     if show {
         eprintln!();
     }
+    // --- Rerun (issue 6).
+    #[cfg(feature = "rerun")]
+    if let Some(r) = &recorded {
+        eprintln!(
+            "recorded {} messages ({} traces, {} diagnostics, {} events){}; {} malformed",
+            r.messages(),
+            r.traces,
+            r.diagnostics,
+            r.events,
+            args.rrd
+                .as_ref()
+                .map_or(String::new(), |p| format!(" to {}", p.display())),
+            r.malformed
+        );
+    }
+    #[cfg(not(feature = "rerun"))]
+    let _ = recorded;
+    // --- end Rerun.
     print!("{}", table(&scenario, &summary));
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&summary)?;

@@ -1,13 +1,15 @@
 //! The layout the viewer opens on: the robot in 3D (with the event log under it) beside the
 //! contact-force and COM plots; torques, timing and task errors in tabs below them.
 
+use rerun::blueprint::components::PlayState;
 use rerun::blueprint::{
     Blueprint, Horizontal, Spatial3DView, Tabs, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
 use super::paths;
 
-/// The blueprint of a pfc recording (the sim-time timeline selected).
+/// The blueprint of a pfc recording (the sim-time timeline selected, following the latest
+/// data).
 pub fn blueprint() -> Blueprint {
     let left = Vertical::new([
         Spatial3DView::new("Robot").with_origin(paths::WORLD).into(),
@@ -36,5 +38,10 @@ pub fn blueprint() -> Blueprint {
     ])
     .with_row_shares([1.0, 1.0, 1.0]);
     Blueprint::new(Horizontal::new([left.into(), right.into()]).with_column_shares([1.2, 1.0]))
-        .with_time_panel(TimePanel::new().with_timeline(paths::SIM_TIME))
+        // Following: a live recording shows the latest data; a saved one opens on its end.
+        .with_time_panel(
+            TimePanel::new()
+                .with_timeline(paths::SIM_TIME)
+                .with_play_state(PlayState::Following),
+        )
 }

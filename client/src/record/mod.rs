@@ -21,7 +21,7 @@
 //! | `world/contacts/<contact>/target` | target force arrow of the force-controlled rows | diagnostics |
 //! | `world/com`, `world/com/target`, `world/com/ground` | COM, its target, its ground projection | diagnostics |
 //! | `plots/force/<contact>/row<k>/target`, `…/measured` | scalars, N (force-controlled rows) | diagnostics |
-//! | `plots/com/x`, `y`, `z`, `x_target`, `y_target` | scalars, m | diagnostics |
+//! | `plots/com/x`, `y`, `x_target`, `y_target` | scalars, m | diagnostics |
 //! | `plots/task_error/<task>` | scalars (norm of the task's error) | diagnostics |
 //! | `plots/torque` | scalars, one series per joint (named), N·m | trace (applied), else diagnostics |
 //! | `plots/timing/compute_us`, `plots/timing/latency_us` | scalars, µs | diagnostics, trace |

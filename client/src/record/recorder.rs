@@ -38,6 +38,8 @@ impl Kind {
 
 /// Warnings printed on stderr before they are only counted (then one in every 1000).
 const STDERR_WARNINGS: u64 = 20;
+/// Radius of the force arrows' shafts, m.
+const ARROW_RADIUS: f32 = 0.006;
 /// Largest sim time accepted, s (larger ones, and negative ones, are refused).
 const MAX_T: f64 = 1e9;
 
@@ -88,9 +90,11 @@ impl Recorder {
             joint_series: 0,
             last_t: 0.0,
         };
+        // z up, and "forward" along −x: the viewer's default eye looks along it, so it
+        // faces the robot (which faces +x), a wall on its right seen at the side.
         let axes = r
             .rec
-            .log_static(paths::WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP());
+            .log_static(paths::WORLD, &rerun::ViewCoordinates::BRU());
         r.logged(axes);
         if let Some(name) = r.opts.robot.clone() {
             r.load_robot(&name);
@@ -215,6 +219,7 @@ impl Recorder {
                 base.join(&part("measured")),
                 &rerun::Arrows3D::from_vectors([f32x3(arrow)])
                     .with_origins([f32x3(c.point)])
+                    .with_radii([ARROW_RADIUS])
                     .with_colors([rerun::Color::from_rgb(230, 60, 40)]),
             );
             self.logged(r);
@@ -287,6 +292,7 @@ impl Recorder {
                 contact_path(c).join(&part("target")),
                 &rerun::Arrows3D::from_vectors([[v.x as f32, v.y as f32, v.z as f32]])
                     .with_origins([f32x3(p)])
+                    .with_radii([ARROW_RADIUS])
                     .with_colors([rerun::Color::from_rgb(40, 120, 240)]),
             );
             self.logged(r);
@@ -320,11 +326,11 @@ impl Recorder {
                 EntityPathPart::new(axis),
             ])
         };
-        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-            self.scalar(com(axis), d.com[k]);
-        }
+        // x and y only: the COM tasks are in the ground plane, and the height (ten times
+        // larger) would flatten the plot; the 3D view shows it.
+        self.scalar(com("x"), d.com[0]);
+        self.scalar(com("y"), d.com[1]);
         if let Some(target) = d.com_target {
-            // A COM task in x and y has z = 0 in its target: draw it on the ground.
             let r = self.rec.log(
                 paths::WORLD_COM_TARGET,
                 &rerun::Points3D::new([f32x3(target)])
@@ -332,7 +338,8 @@ impl Recorder {
                     .with_colors([rerun::Color::from_rgb(40, 120, 240)]),
             );
             self.logged(r);
-            let ground = [d.com[0], d.com[1], 0.0];
+            // Just above the ground, which it would otherwise flicker with.
+            let ground = [d.com[0], d.com[1], 0.003];
             let r = self.rec.log(
                 paths::WORLD_COM_GROUND,
                 &rerun::Points3D::new([f32x3(ground)])
@@ -342,9 +349,6 @@ impl Recorder {
             self.logged(r);
             self.scalar(com("x_target"), target[0]);
             self.scalar(com("y_target"), target[1]);
-            if target[2] != 0.0 {
-                self.scalar(com("z_target"), target[2]);
-            }
         }
         for t in &d.tasks {
             let p = EntityPath::from(vec![
@@ -487,17 +491,18 @@ impl Recorder {
         }
         let n = n.normalize();
         // Axes of the drawn slab: `u` up the plane (world z projected on it, or x for the
-        // ground), `w = u × n`... the slab lies in (w, u) with its top face on the plane.
+        // ground) and `w = u × n` (so that (w, u, n) is right-handed); the slab lies in
+        // (w, u) with its top face on the plane.
         let ground = n.z.abs() > 0.9;
         let up = if ground { Vector3::x() } else { Vector3::z() };
         let u = (up - n * n.dot(&up)).normalize();
         let w = u.cross(&n);
         let (half, centre) = if ground {
-            ([1.5f32, 1.5, 0.005], p - n * 0.005)
+            ([0.6f32, 0.6, 0.005], p - n * 0.005)
         } else {
-            // A wall from the ground up, 2 m wide and 1.2 m high around the point.
-            let lift = 0.6 - p.dot(&u);
-            ([1.0f32, 0.6, 0.005], p + u * lift - n * 0.005)
+            // A wall from the ground up, 1 m wide and 0.9 m high around the point.
+            let lift = 0.45 - p.dot(&u);
+            ([0.5f32, 0.45, 0.005], p + u * lift - n * 0.005)
         };
         let pose = Se3::new(Matrix3::from_columns(&[w, u, n]), centre);
         let path = EntityPath::from(vec![
@@ -508,7 +513,7 @@ impl Recorder {
         let color = if ground {
             rerun::Color::from_unmultiplied_rgba(190, 185, 170, 255)
         } else {
-            rerun::Color::from_unmultiplied_rgba(150, 180, 220, 140)
+            rerun::Color::from_unmultiplied_rgba(150, 180, 220, 90)
         };
         let r: RecordingStreamResult<()> = (|| {
             self.rec.log_static(path.clone(), &transform(&pose))?;

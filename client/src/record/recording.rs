@@ -48,7 +48,7 @@ impl Recording {
             ..ZenohArgs::default()
         }
         .build()
-            .map_err(|e| RecordError::Zenoh(e.to_string()))?;
+        .map_err(|e| RecordError::Zenoh(e.to_string()))?;
         let (session, bridge) = rt.block_on(async {
             let session = zenoh::open(config)
                 .await
@@ -71,7 +71,10 @@ impl Recording {
 
     /// Live counters.
     pub fn progress(&self) -> Progress {
-        self.bridge.as_ref().map(Bridge::progress).unwrap_or_default()
+        self.bridge
+            .as_ref()
+            .map(Bridge::progress)
+            .unwrap_or_default()
     }
 
     /// Waits up to `timeout` for `n` payloads in all to have arrived (the last ones of a run
@@ -86,6 +89,21 @@ impl Recording {
             std::thread::sleep(std::time::Duration::from_millis(10));
         }
         true
+    }
+
+    /// Waits until nothing has arrived for `quiet`, for at most `max` (the last messages of a
+    /// run may still be on their way when it returns).
+    pub fn settle(&self, quiet: std::time::Duration, max: std::time::Duration) {
+        let progress = self.progress();
+        let end = std::time::Instant::now() + max;
+        let (mut seen, mut since) = (progress.received(), std::time::Instant::now());
+        while std::time::Instant::now() < end && since.elapsed() < quiet {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+            let n = progress.received();
+            if n != seen {
+                (seen, since) = (n, std::time::Instant::now());
+            }
+        }
     }
 
     /// Records everything received, flushes the sink, closes the session.

@@ -15,6 +15,8 @@ use super::RecordError;
 
 /// Colour of links whose material gives none (and of inertia boxes).
 const DEFAULT_COLOR: [u8; 4] = [160, 160, 170, 255];
+/// Opacity the links are drawn with (times the material's).
+const LINK_ALPHA: f32 = 0.7;
 
 /// A robot model, its visuals and the buffers to pose them.
 pub struct RobotView {
@@ -101,9 +103,11 @@ impl RobotView {
                 format!("visual_{k}"),
             )]));
             rec.log_static(path.clone(), &transform(&v.origin))?;
-            let color = v.color.map_or(DEFAULT_COLOR, |c| {
+            let mut color = v.color.map_or(DEFAULT_COLOR, |c| {
                 c.map(|x| (x * 255.0).round().clamp(0.0, 255.0) as u8)
             });
+            // Slightly see-through, so that the contact arrows and the COM inside show.
+            color[3] = (f32::from(color[3]) * LINK_ALPHA).round() as u8;
             let color =
                 rerun::Color::from_unmultiplied_rgba(color[0], color[1], color[2], color[3]);
             log_shape(rec, &path, &v.shape, color)?;
