@@ -617,10 +617,20 @@ impl Controller {
             self.contacts.clone(),
             self.pending.clone(),
             self.tasks.clone(),
+            self.tau_limit.clone(),
         );
         let result = f(self).and_then(|()| self.check_support());
         if result.is_err() {
-            (self.settings, self.contacts, self.pending, self.tasks) = saved;
+            (
+                self.settings,
+                self.contacts,
+                self.pending,
+                self.tasks,
+                self.tau_limit,
+            ) = saved;
+            let tol = self.tolerance();
+            self.hierarchy.set_tolerance(tol);
+            self.torque.set_tolerance(tol);
             // The clones are only as large as their contents: give back the room a step may
             // use (a contact made, a pose-holding task added), so that it never allocates.
             self.contacts

@@ -24,11 +24,14 @@ fn bits(x: &[f64]) -> Vec<u64> {
     x.iter().map(|x| x.to_bits()).collect()
 }
 
+/// A change's time (bits) and whether it was accepted.
+type Applied = (u64, Result<(), ()>);
+
 /// A link that records what passes through it.
 struct Recording<'a> {
     inner: &'a mut dyn ControlLink,
     steps: Vec<StepBits>,
-    applied: Vec<(u64, Result<(), ()>)>,
+    applied: Vec<Applied>,
 }
 
 impl ControlLink for Recording<'_> {
@@ -70,7 +73,7 @@ impl ControlLink for Recording<'_> {
     }
 }
 
-fn recorded(scenario: &Scenario, zenoh: bool) -> (Vec<StepBits>, Vec<(u64, Result<(), ()>)>) {
+fn recorded(scenario: &Scenario, zenoh: bool) -> (Vec<StepBits>, Vec<Applied>) {
     let (sim, q0, v0) = scenario.build().unwrap();
     let mut service = None;
     let mut link: Box<dyn ControlLink> = if zenoh {

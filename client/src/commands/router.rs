@@ -1,10 +1,9 @@
 //! `pfc router`: a Zenoh router, for runs whose service, sim and clients reach each other only
 //! through it (other machines, other networks). Any Zenoh router works as well (`zenohd`).
 
-use std::path::PathBuf;
-
 use anyhow::Context;
-use pfc_service::node::{Mode, ZenohArgs};
+use pfc_service::node::zenoh_config::{DefaultEndpoint, ZenohCli};
+use pfc_service::node::Mode;
 
 /// Where the router listens when no endpoint and no Zenoh file is given.
 pub const DEFAULT_LISTEN: &str = "tcp/127.0.0.1:7447";
@@ -12,34 +11,21 @@ pub const DEFAULT_LISTEN: &str = "tcp/127.0.0.1:7447";
 /// Arguments of `pfc router`.
 #[derive(clap::Args, Debug)]
 pub struct RouterArgs {
-    /// Endpoints to listen on (default tcp/127.0.0.1:7447; tcp/0.0.0.0:7447 for every
-    /// interface).
-    #[arg(long, value_delimiter = ',')]
-    pub listen: Vec<String>,
-    /// Other routers to connect to.
-    #[arg(long, value_delimiter = ',')]
-    pub connect: Vec<String>,
-    /// A Zenoh JSON5 configuration file (e.g. with access-control rules).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Zenoh configuration override KEY:VALUE (VALUE in JSON5), applied last (repeatable).
-    #[arg(long)]
-    pub cfg: Vec<String>,
+    /// Endpoints (default: listen on tcp/127.0.0.1:7447; tcp/0.0.0.0:7447 for every
+    /// interface). `--mode` is always router.
+    #[command(flatten)]
+    pub zenoh: ZenohCli,
 }
 
 /// Runs the router until Ctrl-C or SIGTERM.
 pub fn run(args: RouterArgs) -> anyhow::Result<()> {
-    let mut listen = args.listen;
-    if listen.is_empty() && args.config.is_none() {
-        listen.push(DEFAULT_LISTEN.to_string());
+    let mut zenoh = args.zenoh;
+    zenoh.mode = Some(Mode::Router);
+    if zenoh.listen.is_empty() && zenoh.config.is_none() {
+        zenoh.listen.push(DEFAULT_LISTEN.to_string());
     }
-    let zenoh = ZenohArgs {
-        config_file: args.config,
-        mode: Some(Mode::Router),
-        connect: args.connect,
-        listen: listen.clone(),
-        cfg: args.cfg,
-    };
+    let listen = zenoh.listen.clone();
+    let zenoh = zenoh.layers(DefaultEndpoint::Listen(DEFAULT_LISTEN));
     let config = zenoh.build()?;
     crate::net::args::block_on(async move {
         let session = zenoh::open(config)

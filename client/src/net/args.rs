@@ -1,11 +1,12 @@
 //! The network arguments every `pfc` network command takes.
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use pfc_proto::keys::Keys;
 
-use super::{ClientConfig, Mode, ZenohArgs};
+use pfc_service::node::zenoh_config::{DefaultEndpoint, ZenohCli};
+
+use super::ClientConfig;
 
 /// The endpoint the service listens on, and clients connect to, when no endpoint and no Zenoh
 /// configuration file is given (zenoh's usual port, loopback only).
@@ -20,22 +21,9 @@ pub struct NetArgs {
     /// Key prefix of the service (default `pfc/<robot>`).
     #[arg(long)]
     pub prefix: Option<String>,
-    /// Zenoh endpoints to connect to (default tcp/127.0.0.1:7447 when neither --connect,
-    /// --listen nor --config is given).
-    #[arg(long, value_delimiter = ',')]
-    pub connect: Vec<String>,
-    /// Zenoh endpoints to listen on.
-    #[arg(long, value_delimiter = ',')]
-    pub listen: Vec<String>,
-    /// Zenoh mode: peer, client or router.
-    #[arg(long)]
-    pub mode: Option<Mode>,
-    /// A Zenoh JSON5 configuration file.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Zenoh configuration override KEY:VALUE (VALUE in JSON5), applied last (repeatable).
-    #[arg(long)]
-    pub cfg: Vec<String>,
+    /// How to reach the service (default: connect to tcp/127.0.0.1:7447).
+    #[command(flatten)]
+    pub zenoh: ZenohCli,
     /// How long to wait for a reply (and for the service at start), ms.
     #[arg(long, default_value_t = 3000)]
     pub timeout_ms: u64,
@@ -48,19 +36,12 @@ impl NetArgs {
             Some(p) => Keys::new(p)?,
             None => Keys::for_robot(&self.robot)?,
         };
-        let mut connect = self.connect.clone();
-        if connect.is_empty() && self.listen.is_empty() && self.config.is_none() {
-            connect.push(DEFAULT_ENDPOINT.to_string());
-        }
         let timeout = Duration::from_millis(self.timeout_ms);
         Ok(ClientConfig {
-            zenoh: ZenohArgs {
-                config_file: self.config.clone(),
-                mode: self.mode,
-                connect,
-                listen: self.listen.clone(),
-                cfg: self.cfg.clone(),
-            },
+            zenoh: self
+                .zenoh
+                .clone()
+                .layers(DefaultEndpoint::Connect(DEFAULT_ENDPOINT)),
             keys,
             timeout,
             wait_for_service: timeout,

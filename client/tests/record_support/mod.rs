@@ -137,7 +137,12 @@ impl PublishingLink {
     }
 
     fn put(&self, key: String, bytes: Vec<u8>) {
-        self.session.put(key, bytes).wait().expect("put");
+        // Blocking congestion control: a loaded machine must not drop what the test counts.
+        self.session
+            .put(key, bytes)
+            .congestion_control(zenoh::qos::CongestionControl::Block)
+            .wait()
+            .expect("put");
     }
 }
 

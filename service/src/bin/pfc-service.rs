@@ -9,7 +9,8 @@ use anyhow::Context;
 use clap::Parser;
 use pfc_proto::config::StackConfig;
 use pfc_proto::keys::Keys;
-use pfc_service::node::{self, CoreSettings, Mode, NodeConfig, ZenohArgs};
+use pfc_service::node::zenoh_config::{DefaultEndpoint, ZenohCli};
+use pfc_service::node::{self, CoreSettings, NodeConfig};
 
 /// Where the service listens when no endpoint and no Zenoh file is given (loopback only).
 const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
@@ -39,22 +40,9 @@ struct Args {
     /// Configuration requests accepted in a burst.
     #[arg(long, default_value_t = 200.0)]
     config_burst: f64,
-    /// A Zenoh JSON5 configuration file (layered over the default: peer, no multicast scouting).
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Zenoh mode: peer, client or router.
-    #[arg(long)]
-    mode: Option<Mode>,
-    /// Endpoints to connect to, e.g. tcp/127.0.0.1:7447 (repeatable or comma-separated).
-    #[arg(long, value_delimiter = ',')]
-    connect: Vec<String>,
-    /// Endpoints to listen on (repeatable or comma-separated); default tcp/127.0.0.1:7447 when
-    /// neither --listen, --connect nor --config is given.
-    #[arg(long, value_delimiter = ',')]
-    listen: Vec<String>,
-    /// Zenoh configuration override KEY:VALUE (VALUE in JSON5), applied last (repeatable).
-    #[arg(long)]
-    cfg: Vec<String>,
+    /// How to reach the network (default: listen on tcp/127.0.0.1:7447).
+    #[command(flatten)]
+    zenoh: ZenohCli,
 }
 
 fn config(args: Args) -> anyhow::Result<NodeConfig> {
@@ -83,22 +71,12 @@ fn config(args: Args) -> anyhow::Result<NodeConfig> {
         "--max-config-rate must be positive and --config-burst at least 1"
     );
     anyhow::ensure!(args.stale_ms > 0, "--stale-ms must be positive");
-    let mut listen = args.listen;
-    if listen.is_empty() && args.connect.is_empty() && args.config.is_none() {
-        listen.push(DEFAULT_ENDPOINT.to_string());
-    }
     Ok(NodeConfig {
         robot: model.name.clone(),
         model,
         stack,
         keys,
-        zenoh: ZenohArgs {
-            config_file: args.config,
-            mode: args.mode,
-            connect: args.connect,
-            listen,
-            cfg: args.cfg,
-        },
+        zenoh: args.zenoh.layers(DefaultEndpoint::Listen(DEFAULT_ENDPOINT)),
         settings: CoreSettings {
             stale_after: Duration::from_millis(args.stale_ms),
             diagnostics_every: args.diagnostics_every,

@@ -62,6 +62,58 @@ pub struct ZenohArgs {
     pub cfg: Vec<String>,
 }
 
+/// The Zenoh options of every pfc program's command line (`#[command(flatten)]` it).
+#[derive(clap::Args, Clone, Debug, Default, PartialEq)]
+pub struct ZenohCli {
+    /// A Zenoh JSON5 configuration file (layered over the default: peer, no multicast
+    /// scouting).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Zenoh mode: peer, client or router.
+    #[arg(long)]
+    pub mode: Option<Mode>,
+    /// Endpoints to connect to, e.g. tcp/127.0.0.1:7447 (repeatable or comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub connect: Vec<String>,
+    /// Endpoints to listen on (repeatable or comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub listen: Vec<String>,
+    /// Zenoh configuration override KEY:VALUE (VALUE in JSON5), applied last (repeatable).
+    #[arg(long)]
+    pub cfg: Vec<String>,
+}
+
+/// Where a program goes when its command line names no endpoint and no file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DefaultEndpoint<'a> {
+    /// Listen here (the service, a router).
+    Listen(&'a str),
+    /// Connect here (the sim, clients).
+    Connect(&'a str),
+}
+
+impl ZenohCli {
+    /// The configuration layers, with `default` added when neither `--connect`, `--listen`
+    /// nor `--config` is given.
+    pub fn layers(self, default: DefaultEndpoint<'_>) -> ZenohArgs {
+        let unset = self.connect.is_empty() && self.listen.is_empty() && self.config.is_none();
+        let mut args = ZenohArgs {
+            config_file: self.config,
+            mode: self.mode,
+            connect: self.connect,
+            listen: self.listen,
+            cfg: self.cfg,
+        };
+        if unset {
+            match default {
+                DefaultEndpoint::Listen(ep) => args.listen.push(ep.to_string()),
+                DefaultEndpoint::Connect(ep) => args.connect.push(ep.to_string()),
+            }
+        }
+        args
+    }
+}
+
 /// A configuration layer that zenoh refused.
 #[derive(Debug, thiserror::Error)]
 #[error("zenoh configuration: {0}")]

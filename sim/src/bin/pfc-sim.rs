@@ -8,7 +8,7 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Parser;
 use pfc_proto::keys::Keys;
-use pfc_sim::node::{LinkConfig, Mode, Pacing, RealTime, ZenohArgs, ZenohLink};
+use pfc_sim::node::{DefaultEndpoint, LinkConfig, Pacing, RealTime, ZenohCli, ZenohLink};
 use pfc_sim::runner::{run_with, Series};
 use pfc_sim::scenario::Scenario;
 
@@ -48,22 +48,9 @@ struct Args {
     /// How long to wait for the service, s.
     #[arg(long, default_value_t = 10.0)]
     wait: f64,
-    /// A Zenoh JSON5 configuration file.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Zenoh mode: peer, client or router.
-    #[arg(long)]
-    mode: Option<Mode>,
-    /// Endpoints to connect to (default tcp/127.0.0.1:7447 when neither --connect, --listen
-    /// nor --config is given).
-    #[arg(long, value_delimiter = ',')]
-    connect: Vec<String>,
-    /// Endpoints to listen on.
-    #[arg(long, value_delimiter = ',')]
-    listen: Vec<String>,
-    /// Zenoh configuration override KEY:VALUE (VALUE in JSON5), applied last (repeatable).
-    #[arg(long)]
-    cfg: Vec<String>,
+    /// How to reach the service (default: connect to tcp/127.0.0.1:7447).
+    #[command(flatten)]
+    zenoh: ZenohCli,
 }
 
 fn main() -> ExitCode {
@@ -90,20 +77,10 @@ fn real_main() -> anyhow::Result<bool> {
             )
         })?,
     };
-    let mut connect = args.connect;
-    if connect.is_empty() && args.listen.is_empty() && args.config.is_none() {
-        connect.push(DEFAULT_ENDPOINT.to_string());
-    }
-    let mut cfg = LinkConfig::new(
-        keys,
-        ZenohArgs {
-            config_file: args.config,
-            mode: args.mode,
-            connect,
-            listen: args.listen,
-            cfg: args.cfg,
-        },
-    );
+    let zenoh = args
+        .zenoh
+        .layers(DefaultEndpoint::Connect(DEFAULT_ENDPOINT));
+    let mut cfg = LinkConfig::new(keys, zenoh);
     anyhow::ensure!(args.wait > 0.0, "--wait must be positive");
     cfg.connect_timeout = Duration::from_secs_f64(args.wait);
     if args.real_time {

@@ -93,6 +93,27 @@ pub struct ZenohLink {
     run_epoch: u64,
     /// Real-time: the step of the blend from the fallback to the service's torque.
     blend: Option<usize>,
+    /// The fallback's damping of each joint, N·m·s/rad (see [`fallback_damping`]).
+    damping: Vec<f64>,
+}
+
+/// The fallback's damping of each joint: `D_j = min(D, M_jj(q₀) / (2T))`.
+///
+/// A damping torque computed at a control step and held for the period `T` is explicit: a
+/// joint of inertia `M_jj` is stable only for `D·T / M_jj < 2`, and light joints (wrists,
+/// ankles) have `M_jj` of a few 1e-3 kg·m², so a uniform `D` that damps the legs would make
+/// them diverge. The cap keeps each joint's velocity decay per period at most one half.
+pub fn fallback_damping(
+    model: &pfc_dynamics::Model,
+    q0: &DVector<f64>,
+    damping: f64,
+    period: f64,
+) -> Vec<f64> {
+    let mut data = pfc_dynamics::Data::new(model);
+    let m = pfc_dynamics::crba(model, &mut data, q0);
+    (6..model.nv)
+        .map(|j| damping.min(m[(j, j)] / (2.0 * period)))
+        .collect()
 }
 
 fn zerr(what: &'static str) -> impl Fn(zenoh::Error) -> LinkError {
@@ -221,6 +242,7 @@ impl ZenohLink {
                 .map(|t| t.name.clone())
         });
         let n = sim.model().nv - 6;
+        let cfg_pacing = cfg.pacing;
         let mut link = Self {
             state: State {
                 version: PROTOCOL_VERSION,
@@ -289,6 +311,12 @@ impl ZenohLink {
             service_epoch,
             run_epoch: 0,
             blend: None,
+            damping: match cfg_pacing {
+                Pacing::RealTime(rt) => {
+                    fallback_damping(sim.model(), q0, rt.damping, 1.0 / scenario.control_hz)
+                }
+                Pacing::LockStep => Vec::new(),
+            },
         };
         link.wait_for_service()?;
         link.start_run(q0, v0)?;
@@ -544,9 +572,15 @@ impl ZenohLink {
             .map(|t| t.error);
     }
 
-    fn fallback(&mut self, v: &DVector<f64>, damping: f64) {
-        for (tau, qd) in self.report.tau.iter_mut().zip(v.iter().skip(6)) {
-            *tau = -damping * qd;
+    fn fallback(&mut self, v: &DVector<f64>) {
+        for ((tau, qd), d) in self
+            .report
+            .tau
+            .iter_mut()
+            .zip(v.iter().skip(6))
+            .zip(&self.damping)
+        {
+            *tau = -d * qd;
         }
         self.last_fallback = true;
         self.blend = Some(0);
@@ -563,8 +597,14 @@ impl ZenohLink {
             return;
         }
         let a = k as f64 / rt.blend_steps as f64;
-        for (tau, qd) in self.report.tau.iter_mut().zip(v.iter().skip(6)) {
-            let fallback = -rt.damping * qd;
+        for ((tau, qd), d) in self
+            .report
+            .tau
+            .iter_mut()
+            .zip(v.iter().skip(6))
+            .zip(&self.damping)
+        {
+            let fallback = -d * qd;
             *tau = fallback + a * (*tau - fallback);
         }
         self.blend = Some(k);
@@ -677,7 +717,7 @@ impl ControlLink for ZenohLink {
                     }
                     Some(_) => {
                         self.books.summary.holds += 1;
-                        self.fallback(v, rt.damping);
+                        self.fallback(v);
                     }
                     None => match &self.latest {
                         Some(l) if l.seq + rt.max_age >= seq => {
@@ -685,7 +725,7 @@ impl ControlLink for ZenohLink {
                             self.report.tau.copy_from_slice(&l.tau);
                             self.blend_from_fallback(v, rt);
                         }
-                        _ => self.fallback(v, rt.damping),
+                        _ => self.fallback(v),
                     },
                 }
                 // Metrics from the latest diagnostics that came, without waiting.
@@ -708,7 +748,7 @@ impl ControlLink for ZenohLink {
     fn observe(&mut self, sim: &Simulator, k: usize, n: usize, t: f64, tau: &[f64]) {
         self.progress.set(k + 1, n);
         let every = self.cfg.trace_every;
-        if every == 0 || k % every != 0 {
+        if every == 0 || !k.is_multiple_of(every) {
             return;
         }
         let tr = &mut self.trace;

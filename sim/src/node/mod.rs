@@ -23,7 +23,8 @@
 //! - **real-time**: steps start on the wall clock, one control period apart. A torque that
 //!   does not answer the state by the step's deadline is replaced by the latest valid one if
 //!   it answers a state at most [`RealTime::max_age`] periods old; otherwise the sim applies
-//!   its **safe fallback, joint damping** `τ = −D·q̇_j` ([`RealTime::damping`]), and counts it.
+//!   its **safe fallback, joint damping** `τ = −D_j·q̇_j` ([`RealTime::damping`], capped per
+//!   joint by [`fallback_damping`]), and counts it.
 //!   A hold from the service gets the fallback too. When torques come again, they are
 //!   blended in from the fallback over [`RealTime::blend_steps`]; and when the service's
 //!   liveliness token reappears (the service restarted), the sim starts a new run from its
@@ -35,8 +36,9 @@ mod link;
 
 use std::time::Duration;
 
-pub use link::{Progress, ZenohLink};
+pub use link::{fallback_damping, Progress, ZenohLink};
 use pfc_proto::keys::Keys;
+pub use pfc_service::node::zenoh_config::{DefaultEndpoint, ZenohCli};
 pub use pfc_service::node::{Mode, ZenohArgs};
 
 /// How the sim paces its steps.
@@ -56,7 +58,8 @@ pub struct RealTime {
     /// The latest valid torque may stand in for a late one if it answers a state at most
     /// this many periods older.
     pub max_age: u64,
-    /// The fallback's joint damping `D`, N·m·s/rad.
+    /// The fallback's joint damping `D`, N·m·s/rad, capped per joint by
+    /// [`fallback_damping`] so that the held damping torque is stable on light joints.
     pub damping: f64,
     /// After a fallback, the service's torque is blended in over this many steps, so
     /// that the torque changes by at most `|τ_service − τ_fallback| / blend_steps` a step.
