@@ -404,9 +404,16 @@ impl Simulator {
             }
         }
         if !tree_cholesky::factor(&mut self.a, &self.model.parent_dof) {
-            return Err(SimError::Numerical(
-                "the step's system matrix is not positive definite".into(),
-            ));
+            let finite = |x: &DVector<f64>| x.iter().all(|v| v.is_finite());
+            return Err(SimError::Numerical(format!(
+                "the step's system matrix is not positive definite (t = {:.4} s, q finite: {}, \
+                 |v|∞ = {:.3e}, τ finite: {}, |τ|∞ = {:.3e})",
+                self.t,
+                finite(&self.q),
+                self.v.amax(),
+                finite(&self.tau),
+                self.tau.amax()
+            )));
         }
         self.v_next.copy_from(&self.rhs);
         tree_cholesky::solve(&self.a, &self.model.parent_dof, &mut self.v_next);

@@ -93,26 +93,38 @@ pub struct ZenohLink {
     run_epoch: u64,
     /// Real-time: the step of the blend from the fallback to the service's torque.
     blend: Option<usize>,
-    /// The fallback's damping of each joint, N·m·s/rad (see [`fallback_damping`]).
-    damping: Vec<f64>,
+    /// The fallback's damping of each joint, N·m·s/rad, and its torque bound, N·m (see
+    /// [`fallback_damping`]).
+    damping: Vec<(f64, f64)>,
 }
 
-/// The fallback's damping of each joint: `D_j = min(D, M_jj(q₀) / (2T))`.
+/// The fallback's damping of each joint, `D_j = min(D, 1 / (4T·(M⁻¹)_jj))` at `q₀`, and
+/// its torque bound (the joint's effort limit, infinite without one).
 ///
 /// A damping torque computed at a control step and held for the period `T` is explicit: a
-/// joint of inertia `M_jj` is stable only for `D·T / M_jj < 2`, and light joints (wrists,
-/// ankles) have `M_jj` of a few 1e-3 kg·m², so a uniform `D` that damps the legs would make
-/// them diverge. The cap keeps each joint's velocity decay per period at most one half.
+/// joint whose effective inertia is `1/(M⁻¹)_jj` (the inertia it sees with the rest of the
+/// robot free, much smaller than `M_jj` for wrists and ankles) is stable only for
+/// `D·T·(M⁻¹)_jj < 2`; a uniform `D` that damps the legs makes the light joints diverge.
 pub fn fallback_damping(
     model: &pfc_dynamics::Model,
     q0: &DVector<f64>,
     damping: f64,
     period: f64,
-) -> Vec<f64> {
+) -> Vec<(f64, f64)> {
     let mut data = pfc_dynamics::Data::new(model);
-    let m = pfc_dynamics::crba(model, &mut data, q0);
-    (6..model.nv)
-        .map(|j| damping.min(m[(j, j)] / (2.0 * period)))
+    let m = pfc_dynamics::crba(model, &mut data, q0).clone();
+    let m_inv = m
+        .cholesky()
+        .map(|c| c.inverse())
+        .expect("the mass matrix is positive definite");
+    let n = model.nv - 6;
+    model.joints[model.joints.len() - n..]
+        .iter()
+        .enumerate()
+        .map(|(k, j)| {
+            let inv = m_inv[(6 + k, 6 + k)];
+            (damping.min(1.0 / (4.0 * period * inv)), j.limits.effort)
+        })
         .collect()
 }
 
@@ -573,14 +585,14 @@ impl ZenohLink {
     }
 
     fn fallback(&mut self, v: &DVector<f64>) {
-        for ((tau, qd), d) in self
+        for ((tau, qd), (d, limit)) in self
             .report
             .tau
             .iter_mut()
             .zip(v.iter().skip(6))
             .zip(&self.damping)
         {
-            *tau = -d * qd;
+            *tau = (-d * qd).clamp(-limit, *limit);
         }
         self.last_fallback = true;
         self.blend = Some(0);
@@ -597,14 +609,14 @@ impl ZenohLink {
             return;
         }
         let a = k as f64 / rt.blend_steps as f64;
-        for ((tau, qd), d) in self
+        for ((tau, qd), (d, limit)) in self
             .report
             .tau
             .iter_mut()
             .zip(v.iter().skip(6))
             .zip(&self.damping)
         {
-            let fallback = -d * qd;
+            let fallback = (-d * qd).clamp(-limit, *limit);
             *tau = fallback + a * (*tau - fallback);
         }
         self.blend = Some(k);
