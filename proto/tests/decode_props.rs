@@ -15,7 +15,7 @@ use std::fmt::Debug;
 use pfc_proto::config::*;
 use pfc_proto::messages::*;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use serde_json::Value;
 
 /// Valid examples of each message, the seeds of the mutations.
@@ -374,12 +374,21 @@ fn scale() -> u32 {
         .unwrap_or(1)
 }
 
+/// A runner with a fixed seed, so that a CI run is repeatable; `PFC_PROPTEST_SEED=N` tries
+/// other inputs.
 fn runner(cases: u32) -> TestRunner {
-    TestRunner::new(Config {
+    let seed: u64 = std::env::var("PFC_PROPTEST_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2026);
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    let config = Config {
         cases: cases * scale(),
         failure_persistence: None,
         ..Config::default()
-    })
+    };
+    TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes))
 }
 
 /// Runs the three families of inputs on `decode::<M>`; returns the number of inputs tried.

@@ -1226,12 +1226,17 @@ pub fn check_settings(s: &ControllerSettings, n: usize) -> Result<(), ControlErr
             });
         }
     }
-    if !(s.constraint_damping.is_finite() && s.constraint_damping >= 0.0) {
-        return Err(ControlError::InvalidValue {
-            what: "constraint_damping".into(),
-            value: s.constraint_damping,
-            why: "must be finite and not negative".into(),
-        });
+    for (what, x) in [
+        ("constraint_damping", s.constraint_damping),
+        ("handover_time", s.handover_time),
+    ] {
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(ControlError::InvalidValue {
+                what: what.into(),
+                value: x,
+                why: "must be finite and not negative".into(),
+            });
+        }
     }
     match &s.max_torque {
         None => {}

@@ -26,7 +26,7 @@ use pfc_proto::messages::*;
 use pfc_service::node::{default_stack, Core, CoreSettings, StateOutcome};
 use pfc_service::Controller;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 // ------------------------------------------------------------------------------------------
 // Strategies.
@@ -273,12 +273,21 @@ fn scale() -> u32 {
         .unwrap_or(1)
 }
 
+/// A runner with a fixed seed, so that a CI run is repeatable; `PFC_PROPTEST_SEED=N` tries
+/// other inputs.
 fn runner(cases: u32) -> TestRunner {
-    TestRunner::new(Config {
+    let seed: u64 = std::env::var("PFC_PROPTEST_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2026);
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    let config = Config {
         cases: cases * scale(),
         failure_persistence: None,
         ..Config::default()
-    })
+    };
+    TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes))
 }
 
 /// What a refusal must leave unchanged.

@@ -123,6 +123,31 @@ fn lock(core: &Mutex<Core>) -> MutexGuard<'_, Core> {
     core.lock().unwrap_or_else(|p| p.into_inner())
 }
 
+/// Declares a queryable on `key` answering each query's payload with `answer(payload)`.
+async fn serve(
+    session: &zenoh::Session,
+    key: String,
+    what: &'static str,
+    answer: impl Fn(&[u8]) -> Vec<u8> + Send + Sync + 'static,
+) -> Result<(), NodeError> {
+    let reply_key = key.clone();
+    session
+        .declare_queryable(key)
+        .callback(move |query| {
+            let payload = query
+                .payload()
+                .map(|p| p.to_bytes().into_owned())
+                .unwrap_or_default();
+            let reply = answer(&payload);
+            if let Err(e) = query.reply(reply_key.as_str(), reply).wait() {
+                eprintln!("pfc-service: replying to {what}: {e}");
+            }
+        })
+        .background()
+        .await
+        .map_err(|e| NodeError::Zenoh(format!("declaring the queryable for {what}: {e}")))
+}
+
 /// Opens the Zenoh session and serves the keys until [`Node::close`].
 pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
     self::core::check_stack(&config.model, &config.stack)?;
@@ -204,66 +229,33 @@ pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
 
     {
         let core = core.clone();
-        let key = keys.config();
-        let reply_key = key.clone();
-        session
-            .declare_queryable(key)
-            .callback(move |query| {
-                let payload = query
-                    .payload()
-                    .map(|p| p.to_bytes().into_owned())
-                    .unwrap_or_default();
-                let reply = lock(&core).on_config(&payload, Instant::now());
-                if let Err(e) = query.reply(reply_key.as_str(), encode(&reply)).wait() {
-                    eprintln!("pfc-service: replying to a config request: {e}");
-                }
-            })
-            .background()
-            .await
-            .map_err(zerr("declaring the config queryable"))?;
+        serve(
+            &session,
+            keys.config(),
+            "a config request",
+            move |payload| encode(&lock(&core).on_config(payload, Instant::now())),
+        )
+        .await?;
     }
-
     {
         let core = core.clone();
-        let key = keys.run();
-        let reply_key = key.clone();
-        session
-            .declare_queryable(key)
-            .callback(move |query| {
-                let payload = query
-                    .payload()
-                    .map(|p| p.to_bytes().into_owned())
-                    .unwrap_or_default();
-                let matched = |p: &zenoh::pubsub::Publisher<'_>| {
-                    p.matching_status().wait().is_ok_and(|m| m.matching())
-                };
-                let reply = lock(&core).on_run(&payload, |every_step| {
-                    matched(&torque_pub) && (!every_step || matched(&diag_pub))
-                });
-                if let Err(e) = query.reply(reply_key.as_str(), encode(&reply)).wait() {
-                    eprintln!("pfc-service: replying to a run request: {e}");
-                }
-            })
-            .background()
-            .await
-            .map_err(zerr("declaring the run queryable"))?;
+        let matched = |p: &zenoh::pubsub::Publisher<'_>| {
+            p.matching_status().wait().is_ok_and(|m| m.matching())
+        };
+        serve(&session, keys.run(), "a run request", move |payload| {
+            let reply = lock(&core).on_run(payload, |every_step| {
+                matched(&torque_pub) && (!every_step || matched(&diag_pub))
+            });
+            encode(&reply)
+        })
+        .await?;
     }
-
     {
         let core = core.clone();
-        let key = keys.status();
-        let reply_key = key.clone();
-        session
-            .declare_queryable(key)
-            .callback(move |query| {
-                let status = lock(&core).status(Instant::now());
-                if let Err(e) = query.reply(reply_key.as_str(), encode(&status)).wait() {
-                    eprintln!("pfc-service: replying to a status request: {e}");
-                }
-            })
-            .background()
-            .await
-            .map_err(zerr("declaring the status queryable"))?;
+        serve(&session, keys.status(), "a status request", move |_| {
+            encode(&lock(&core).status(Instant::now()))
+        })
+        .await?;
     }
 
     let token = session
