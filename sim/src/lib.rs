@@ -15,6 +15,7 @@ pub mod node;
 pub mod runner;
 pub mod scenario;
 mod simulator;
+pub mod trace;
 mod tree_cholesky;
 
 pub use contact::{ContactParams, ContactPoint, PairState, Plane, SensorGroup};

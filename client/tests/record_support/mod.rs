@@ -50,25 +50,7 @@ pub struct Published {
 
 /// The scene of `scenario`, as the sim node publishes it.
 pub fn scene(scenario: &Scenario, sim: &Simulator) -> Scene {
-    Scene {
-        version: PROTOCOL_VERSION,
-        scenario: scenario.name.clone(),
-        robot: scenario.robot.clone(),
-        nq: sim.model().nq,
-        nv: sim.model().nv,
-        control_hz: scenario.control_hz,
-        duration: scenario.duration,
-        lock_step: true,
-        planes: sim
-            .planes()
-            .iter()
-            .map(|p| PlaneView {
-                name: p.name.clone(),
-                point: p.point.into(),
-                normal: p.normal.into(),
-            })
-            .collect(),
-    }
+    pfc_sim::trace::scene(scenario, sim, true)
 }
 
 /// A control link whose controller is the service node's logic, publishing diagnostics
@@ -111,26 +93,7 @@ impl PublishingLink {
                 tau: vec![0.0; n],
                 ..StepReport::default()
             },
-            trace: Trace {
-                version: PROTOCOL_VERSION,
-                seq: 0,
-                t: 0.0,
-                q: vec![],
-                tau: vec![],
-                fallback: false,
-                contacts: sim
-                    .groups()
-                    .iter()
-                    .map(|g| ContactTrace {
-                        name: g.name.clone(),
-                        point: [0.0; 3],
-                        force: [0.0; 3],
-                        moment: [0.0; 3],
-                        touching: false,
-                    })
-                    .collect(),
-                latency_us: None,
-            },
+            trace: pfc_sim::trace::new_trace(sim),
             last_latency: None,
             published: Published::default(),
         }
@@ -231,22 +194,8 @@ impl ControlLink for PublishingLink {
         let tr = &mut self.trace;
         tr.seq = self.seq;
         tr.t = t;
-        tr.q = sim.q().iter().copied().collect();
-        tr.tau = tau.to_vec();
         tr.latency_us = self.last_latency;
-        let npl = sim.planes().len();
-        for (g, c) in tr.contacts.iter_mut().enumerate() {
-            let w = sim.wrench(g);
-            c.point = sim.point_position(&sim.groups()[g].reference).into();
-            c.force = [w[0], w[1], w[2]];
-            c.moment = [w[3], w[4], w[5]];
-            c.touching = sim
-                .points()
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| p.group == g)
-                .any(|(i, _)| (0..npl).any(|j| sim.pairs()[i * npl + j].touching));
-        }
+        pfc_sim::trace::fill_trace(tr, sim, tau);
         let bytes = encode(&*tr);
         self.put(self.keys.trace(), bytes);
         self.published.traces += 1;

@@ -184,7 +184,11 @@ impl ZenohLink {
             .map_err(zerr("declaring the state publisher"))?;
         let trace_pub = session
             .declare_publisher(keys.trace())
-            .congestion_control(CongestionControl::Drop)
+            // Lock-step waits anyway: lose no trace. Real time never waits for a watcher.
+            .congestion_control(match cfg.pacing {
+                Pacing::LockStep => CongestionControl::Block,
+                Pacing::RealTime(_) => CongestionControl::Drop,
+            })
             .priority(Priority::DataLow)
             .wait()
             .map_err(zerr("declaring the trace publisher"))?;
@@ -193,25 +197,11 @@ impl ZenohLink {
             .wait()
             .map_err(zerr("declaring the events publisher"))?;
 
-        let scene = encode(&Scene {
-            version: PROTOCOL_VERSION,
-            scenario: scenario.name.clone(),
-            robot: scenario.robot.clone(),
-            nq: sim.model().nq,
-            nv: sim.model().nv,
-            control_hz: scenario.control_hz,
-            duration: scenario.duration,
-            lock_step: cfg.pacing == Pacing::LockStep,
-            planes: sim
-                .planes()
-                .iter()
-                .map(|p| PlaneView {
-                    name: p.name.clone(),
-                    point: p.point.into(),
-                    normal: p.normal.into(),
-                })
-                .collect(),
-        });
+        let scene = encode(&crate::trace::scene(
+            scenario,
+            sim,
+            cfg.pacing == Pacing::LockStep,
+        ));
         {
             let (key, scene) = (keys.scene(), scene.clone());
             session
@@ -265,26 +255,7 @@ impl ZenohLink {
                 wrenches: Vec::new(),
                 stamp_us: None,
             },
-            trace: Trace {
-                version: PROTOCOL_VERSION,
-                seq: 0,
-                t: 0.0,
-                q: Vec::with_capacity(sim.model().nq),
-                tau: Vec::with_capacity(n),
-                fallback: false,
-                contacts: sim
-                    .groups()
-                    .iter()
-                    .map(|g| ContactTrace {
-                        name: g.name.clone(),
-                        point: [0.0; 3],
-                        force: [0.0; 3],
-                        moment: [0.0; 3],
-                        touching: false,
-                    })
-                    .collect(),
-                latency_us: None,
-            },
+            trace: crate::trace::new_trace(sim),
             report: StepReport {
                 tau: vec![0.0; n],
                 ..StepReport::default()
@@ -766,25 +737,9 @@ impl ControlLink for ZenohLink {
         let tr = &mut self.trace;
         tr.seq = self.seq.saturating_sub(1);
         tr.t = t;
-        tr.q.clear();
-        tr.q.extend_from_slice(sim.q().as_slice());
-        tr.tau.clear();
-        tr.tau.extend_from_slice(tau);
         tr.fallback = self.last_fallback;
         tr.latency_us = self.last_round_trip;
-        let npl = sim.planes().len();
-        for (g, c) in tr.contacts.iter_mut().enumerate() {
-            let w = sim.wrench(g);
-            c.point = sim.point_position(&sim.groups()[g].reference).into();
-            c.force = [w[0], w[1], w[2]];
-            c.moment = [w[3], w[4], w[5]];
-            c.touching = sim
-                .points()
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| p.group == g)
-                .any(|(i, _)| (0..npl).any(|j| sim.pairs()[i * npl + j].touching));
-        }
+        crate::trace::fill_trace(tr, sim, tau);
         encode_into(&*tr, &mut self.buf);
         let _ = self.trace_pub.put(self.buf.as_slice()).wait();
     }
