@@ -1,0 +1,1 @@
+//! Feature unification for the pfc workspace; see its `Cargo.toml`. No code.
