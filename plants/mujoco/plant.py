@@ -1,0 +1,388 @@
+"""The MuJoCo model of a pfc scenario: the robot from its URDF, the scenario's planes, its contact
+points as small spheres, its force/torque sensors, and the state in pfc's conventions.
+
+Conventions (those of pfc-service, i.e. Pinocchio's):
+- Joint order: depth-first from the URDF root, the children of a link in the alphabetical order
+  of their joint names (dynamics/src/urdf.rs); fixed joints are merged.
+- q = [base position (world), base quaternion x y z w, joint angles];
+  v = [base linear velocity, base angular velocity (both in the base frame), joint rates].
+  MuJoCo's free joint has the quaternion w x y z and the linear velocity in world axes.
+- A sensor's wrench is the force the environment applies on the robot through the sensor's
+  points, and its moment about the sensor frame's origin, both in world axes.
+"""
+
+import os
+import tempfile
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+COMAN23_URDF = os.path.join(REPO, "dynamics", "models", "coman23.urdf")
+
+# Radius of the sphere at each contact point, m. Its centre is raised by the radius along the
+# sensor's normal, so that the sphere's extreme point is the contact point.
+SPHERE_RADIUS = 0.002
+# The world body's sites and geoms are named with this prefix.
+PREFIX = "pfc_"
+
+
+def load_scenario(path):
+    """The scenario document, with `robot` resolved to a URDF path (as Scenario::load does: a
+    relative path is taken from the file's folder)."""
+    import json
+
+    with open(path) as f:
+        s = json.load(f)
+    robot = s["robot"]
+    if robot == "coman23":
+        s["urdf"] = COMAN23_URDF
+    elif os.path.isabs(robot):
+        s["urdf"] = robot
+    else:
+        s["urdf"] = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(path)), robot))
+    s.setdefault("control_hz", 1000.0)
+    s.setdefault("sim_dt", 0.0005)
+    s.setdefault("initial", {})
+    s.setdefault("events", [])
+    m = s.setdefault("metrics", {})
+    m.setdefault("settle_time", 0.5)
+    m.setdefault("force_settle", 0.0)
+    m.setdefault("com_task", None)
+    m.setdefault("jump_sensors", [])
+    m.setdefault("thresholds", {})
+    c = s.setdefault("contact", {})
+    c.setdefault("stiffness", 2e5)
+    c.setdefault("damping", 1e3)
+    return s
+
+
+def frame_ref(r):
+    """A scenario FrameRef (a name, or {"link", "offset"}) as (name, offset)."""
+    if isinstance(r, str):
+        return r, np.zeros(3)
+    return r["link"], np.asarray(r["offset"], dtype=float)
+
+
+def urdf_joint_order(urdf_path):
+    """The robot's name and its movable joints in pfc's order (see the module docs)."""
+    root = ET.parse(urdf_path).getroot()
+    joints = root.findall("joint")
+    parent_of = {j.find("child").get("link"): j for j in joints}
+    links = [link.get("name") for link in root.findall("link")]
+    roots = [name for name in links if name not in parent_of]
+    if len(roots) != 1:
+        raise SystemExit(f"{urdf_path}: the robot must have one root link, found {roots}")
+    children = {}
+    for j in joints:
+        children.setdefault(j.find("parent").get("link"), []).append(j)
+    order = []
+
+    def visit(link):
+        for j in sorted(children.get(link, []), key=lambda j: j.get("name")):
+            kind = j.get("type")
+            if kind in ("revolute", "continuous", "prismatic"):
+                order.append(j.get("name"))
+            elif kind != "fixed":
+                raise SystemExit(f"{urdf_path}: joint {j.get('name')} of type {kind} is not supported")
+            visit(j.find("child").get("link"))
+
+    visit(roots[0])
+    return root.get("name"), roots[0], order
+
+
+def prepared_urdf(path, tmpdir):
+    """A copy of the URDF that MuJoCo loads: mesh paths made absolute (IIT's
+    `package://coman_urdf/meshes/collada/simple/NAME` → `meshes/NAME` beside the URDF), visuals
+    and absent collision meshes dropped; static bodies kept apart until compile time."""
+    base = os.path.dirname(os.path.abspath(path))
+    meshes = os.path.join(base, "meshes") + os.sep
+    tree = ET.parse(path)
+    root = tree.getroot()
+    for link in root.findall("link"):
+        for el in link.findall("visual"):
+            link.remove(el)
+        for el in link.findall("collision"):
+            mesh = el.find("geometry/mesh")
+            if mesh is None:
+                continue
+            fn = mesh.get("filename").replace("package://coman_urdf/meshes/collada/simple/", meshes)
+            if fn.startswith("package://") or not os.path.exists(fn):
+                link.remove(el)
+                continue
+            mesh.set("filename", fn)
+    mj = ET.SubElement(root, "mujoco")
+    ET.SubElement(mj, "compiler", strippath="false", fusestatic="false", discardvisual="false")
+    out = os.path.join(tmpdir, os.path.basename(path))
+    tree.write(out)
+    return out
+
+
+@dataclass
+class ContactSettings:
+    """How MuJoCo's soft contacts are set (see README.md, "Contact settings").
+
+    - `mode = "default"`: MuJoCo's defaults (solref 0.02 1, solimp 0.9 0.95 0.001 0.5 2).
+    - `mode = "paper"`: a direct stiffness and damping per sphere, solref = (−K/m, −B/m) with K,
+      B the scenario's contact stiffness and damping (2e5 N/m, 1e3 N·s/m) and m = 1/invweight0
+      of the sphere's body: MuJoCo's reference acceleration is mass-normalised, so N/m divide by
+      the effective mass that MuJoCo's own regulariser uses.
+    - `solimp`: the impedance (dmin, dmax, width, midpoint, power).
+    """
+
+    mode: str = "paper"
+    solimp: tuple = (0.9, 0.95, 0.001, 0.5, 2.0)
+    cone: str = "pyramidal"
+
+
+@dataclass
+class Plant:
+    """The compiled model and what the loop needs to read and drive it."""
+
+    scenario: dict
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    robot: str  # the URDF's robot name (what pfc-service calls its model)
+    joints: list  # pfc's joint order
+    qadr: np.ndarray  # qpos address of each joint, in pfc's order
+    dadr: np.ndarray  # dof address of each joint, in pfc's order
+    root_body: int
+    sensors: list  # sensor dicts of the scenario
+    sensor_site: list  # site id of each sensor's reference point
+    sphere_geom: list  # geom id of each contact point's sphere
+    sphere_sensor: list  # sensor index of each contact point
+    plane_geom: list
+    steps_per_control: int
+    geom_point: dict = field(default_factory=dict)  # geom id → contact point index
+
+    @property
+    def nq(self):
+        return 7 + len(self.joints)
+
+    @property
+    def nv(self):
+        return 6 + len(self.joints)
+
+    def q(self):
+        """q in pfc's convention."""
+        d = self.data
+        w, x, y, z = d.qpos[3:7]
+        return np.concatenate([d.qpos[0:3], [x, y, z, w], d.qpos[self.qadr]])
+
+    def v(self):
+        """v in pfc's convention (base twist in the base frame)."""
+        d = self.data
+        r = d.xmat[self.root_body].reshape(3, 3)
+        return np.concatenate([r.T @ d.qvel[0:3], d.qvel[3:6], d.qvel[self.dadr]])
+
+    def set_torque(self, tau):
+        self.data.qfrc_applied[:] = 0.0
+        self.data.qfrc_applied[self.dadr] = tau
+
+    def point_forces(self):
+        """The force on the robot at each contact point (world axes, N) and where it acts."""
+        m, d = self.model, self.data
+        n = len(self.sphere_geom)
+        forces = np.zeros((n, 3))
+        moments = np.zeros((n, 3))  # about the world origin
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.efc_address < 0:
+                continue
+            if c.geom1 in self.geom_point:
+                p, sign = self.geom_point[c.geom1], -1.0
+            elif c.geom2 in self.geom_point:
+                p, sign = self.geom_point[c.geom2], 1.0
+            else:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            # f6 is in the contact frame (rows of c.frame), the force geom1 exerts on geom2.
+            frame = c.frame.reshape(3, 3)
+            f = sign * (frame.T @ f6[:3])
+            forces[p] += f
+            moments[p] += np.cross(c.pos, f)
+        return forces, moments
+
+    def wrenches(self, forces=None, moments=None):
+        """Each sensor's wrench: force, and moment about its reference point (world axes)."""
+        if forces is None:
+            forces, moments = self.point_forces()
+        out = []
+        for s, sensor in enumerate(self.sensors):
+            idx = [p for p, g in enumerate(self.sphere_sensor) if g == s]
+            f = forces[idx].sum(axis=0)
+            m0 = moments[idx].sum(axis=0)
+            ref = self.data.site_xpos[self.sensor_site[s]]
+            out.append((sensor["name"], f, m0 - np.cross(ref, f)))
+        return out
+
+    def sensor_position(self, s):
+        return self.data.site_xpos[self.sensor_site[s]].copy()
+
+
+def build(scenario, settings=None, integrator="implicitfast"):
+    """The MuJoCo plant of a scenario (see the module docs and README.md)."""
+    settings = settings or ContactSettings()
+    urdf = scenario["urdf"]
+    robot, root_link, joints = urdf_joint_order(urdf)
+    sensors = scenario["sensors"]
+    points = scenario["contact_points"]
+    sensor_index = {s["name"]: k for k, s in enumerate(sensors)}
+
+    def make(spheres_local):
+        with tempfile.TemporaryDirectory() as tmp:
+            spec = mujoco.MjSpec.from_file(prepared_urdf(urdf, tmp))
+        for g in spec.geoms:
+            g.contype = 0
+            g.conaffinity = 0
+        for k, s in enumerate(sensors):
+            name, offset = frame_ref(s["frame"])
+            body = spec.body(name)
+            if body is None:
+                raise SystemExit(f"the robot has no frame '{name}' (sensor {s['name']})")
+            body.add_site(name=f"{PREFIX}sensor_{k}", pos=list(offset))
+        for k, p in enumerate(points):
+            name, offset = frame_ref(p["frame"])
+            body = spec.body(name)
+            if body is None:
+                raise SystemExit(f"the robot has no frame '{name}' (contact point)")
+            body.add_site(name=f"{PREFIX}point_{k}", pos=list(offset))
+            if spheres_local is not None:
+                body.add_geom(
+                    type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                    size=[SPHERE_RADIUS, 0, 0],
+                    pos=list(offset + SPHERE_RADIUS * spheres_local[k]),
+                    contype=0,
+                    conaffinity=0,
+                    mass=0.0,
+                    name=f"{PREFIX}sphere_{k}",
+                )
+        spec.body(root_link).add_freejoint(name="root")
+        for k, pl in enumerate(scenario["planes"]):
+            n = np.asarray(pl["normal"], dtype=float)
+            n /= np.linalg.norm(n)
+            # A box whose +z face is the plane: 10 m wide, 0.1 m thick.
+            quat = np.zeros(4)
+            mujoco.mju_quatZ2Vec(quat, n)
+            half = 0.05
+            spec.worldbody.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[5.0, 5.0, half],
+                pos=list(np.asarray(pl["point"], dtype=float) - half * n),
+                quat=list(quat),
+                contype=0,
+                conaffinity=0,
+                name=f"{PREFIX}plane_{k}",
+            )
+        # Only the explicit pairs collide: every sphere with every plane, with the plane's
+        # friction and the contact settings (set_contact_parameters).
+        if spheres_local is not None:
+            for k in range(len(points)):
+                for j, pl in enumerate(scenario["planes"]):
+                    spec.add_pair(
+                        name=f"{PREFIX}pair_{k}_{j}",
+                        geomname1=f"{PREFIX}plane_{j}",
+                        geomname2=f"{PREFIX}sphere_{k}",
+                        condim=3,
+                        friction=[pl["friction"], pl["friction"], 0.0, 0.0, 0.0],
+                        solimp=list(settings.solimp),
+                    )
+        spec.compiler.fusestatic = True
+        spec.option.timestep = scenario["sim_dt"]
+        spec.option.gravity = [0, 0, -9.81]
+        spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+        spec.option.cone = getattr(mujoco.mjtCone, f"mjCONE_{settings.cone.upper()}")
+        model = spec.compile()
+        # The controller's model has no joint damping, friction, armature or limits.
+        model.dof_damping[:] = 0.0
+        model.dof_frictionloss[:] = 0.0
+        model.dof_armature[:] = 0.0
+        model.jnt_limited[:] = 0
+        return model
+
+    # First pass: the sensor normals in each point's body frame at the initial posture.
+    model = make(None)
+    data = mujoco.MjData(model)
+    set_posture(scenario, model, data, joints)
+    mujoco.mj_forward(model, data)
+    local = []
+    for k, p in enumerate(points):
+        s = sensors[sensor_index[p["sensor"]]]
+        n = np.asarray(s.get("normal", [0.0, 0.0, 1.0]), dtype=float)
+        n /= np.linalg.norm(n)
+        site = model.site(f"{PREFIX}point_{k}").id
+        # The sphere is placed in the frame's own body (before fusion), like the site.
+        r = data.site_xmat[site].reshape(3, 3)
+        local.append(r.T @ n)
+    model = make(local)
+    data = mujoco.MjData(model)
+    plant = Plant(
+        scenario=scenario,
+        model=model,
+        data=data,
+        robot=robot,
+        joints=joints,
+        qadr=np.array([model.jnt_qposadr[model.joint(j).id] for j in joints], dtype=int),
+        dadr=np.array([model.jnt_dofadr[model.joint(j).id] for j in joints], dtype=int),
+        root_body=int(model.jnt_bodyid[model.joint("root").id]),
+        sensors=sensors,
+        sensor_site=[model.site(f"{PREFIX}sensor_{k}").id for k in range(len(sensors))],
+        sphere_geom=[model.geom(f"{PREFIX}sphere_{k}").id for k in range(len(points))],
+        sphere_sensor=[sensor_index[p["sensor"]] for p in points],
+        plane_geom=[model.geom(f"{PREFIX}plane_{k}").id for k in range(len(scenario["planes"]))],
+        steps_per_control=int(round(1.0 / (scenario["control_hz"] * scenario["sim_dt"]))),
+    )
+    plant.geom_point = {g: k for k, g in enumerate(plant.sphere_geom)}
+    set_contact_parameters(plant, settings)
+    set_posture(scenario, model, data, joints)
+    stand(plant)
+    return plant
+
+
+def set_contact_parameters(plant, settings):
+    m = plant.model
+    if settings.mode == "default":
+        return
+    if settings.mode != "paper":
+        raise SystemExit(f"unknown contact mode '{settings.mode}' (default, paper)")
+    k, b = plant.scenario["contact"]["stiffness"], plant.scenario["contact"]["damping"]
+    for p in range(m.npair):
+        body = m.geom_bodyid[m.pair_geom2[p]]
+        mass = 1.0 / m.body_invweight0[body, 0]
+        m.pair_solref[p] = [-k / mass, -b / mass]
+
+
+def set_posture(scenario, model, data, joints):
+    """The initial joint angles (others 0), base at the origin (x, y from `base_xy`), upright."""
+    mujoco.mj_resetData(model, data)
+    data.qpos[:] = 0.0
+    init = scenario["initial"]
+    xy = init.get("base_xy", [0.0, 0.0])
+    data.qpos[0:3] = [xy[0], xy[1], 1.0]
+    data.qpos[3:7] = [1.0, 0.0, 0.0, 0.0]
+    for name, value in init.get("joints", {}).items():
+        if name not in joints:
+            raise SystemExit(f"the robot has no joint '{name}'")
+        data.qpos[model.jnt_qposadr[model.joint(name).id]] = value
+
+
+def stand(plant):
+    """Lowers the base until the lowest point of the `stand` sensors' spheres is on the ground
+    (z = 0), as Scenario::build does (there at the static penetration of the paper's springs;
+    here MuJoCo's contact settles within the first steps)."""
+    m, d = plant.model, plant.data
+    mujoco.mj_forward(m, d)
+    names = plant.scenario["initial"].get("stand", [])
+    if not names:
+        return
+    sidx = {s["name"]: k for k, s in enumerate(plant.sensors)}
+    geoms = [g for g, s in zip(plant.sphere_geom, plant.sphere_sensor) if plant.sensors[s]["name"] in names]
+    if not geoms or any(n not in sidx for n in names):
+        raise SystemExit("initial.stand names no sensor with contact points")
+    lowest = min(d.geom_xpos[g][2] - SPHERE_RADIUS for g in geoms)
+    d.qpos[2] -= lowest
+    mujoco.mj_forward(m, d)
