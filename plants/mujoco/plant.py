@@ -347,13 +347,14 @@ def set_contact_parameters(plant, settings):
     m = plant.model
     if settings.mode == "default":
         return
-    if settings.mode != "paper":
-        raise SystemExit(f"unknown contact mode '{settings.mode}' (default, paper)")
     k, b = plant.scenario["contact"]["stiffness"], plant.scenario["contact"]["damping"]
     for p in range(m.npair):
         body = m.geom_bodyid[m.pair_geom2[p]]
         mass = 1.0 / m.body_invweight0[body, 0]
-        m.pair_solref[p] = [-k / mass, -b / mass]
+        if settings.mode == "paper":
+            m.pair_solref[p] = [-k / mass, -b / mass]
+        else:
+            raise SystemExit(f"unknown contact mode '{settings.mode}' (default, paper)")
 
 
 def set_posture(scenario, model, data, joints):
