@@ -55,6 +55,8 @@ class Link:
         self.events_pub = self.session.declare_publisher(self.key("events"))
         self.token = self.session.liveliness().declare_token(self.key("alive/sim"))
         self.next_id = 1
+        # The newest torque with status ok seen by `wait`, on time or not.
+        self.latest_ok = None
 
     def key(self, suffix):
         return f"{self.prefix}/{suffix}"
@@ -131,6 +133,8 @@ class Link:
                 m = json.loads(q.get(timeout=left))
             except queue.Empty:
                 return None
+            if m.get("status") == "ok" and (self.latest_ok is None or m["seq"] > self.latest_ok["seq"]):
+                self.latest_ok = m
             if m["seq"] >= seq:
                 return m
 

@@ -157,7 +157,6 @@ def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_ag
     prev_normal = [None] * ng
     prev_tau = None
     tau = np.zeros(n_joints)
-    latest_ok = None  # (seq, tau) of the newest ok torque
     step_us, sim_us = [], []
     held_since = {}
     supporting = [False] * ng
@@ -206,16 +205,16 @@ def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_ag
         else:
             torque = ln.wait(ln.torques, k, start + deadline * period)
             got = time.monotonic()
+            latest = ln.latest_ok
             if torque is not None and torque["seq"] == k and torque["status"] == "ok":
                 books["torques"] += 1
                 tau = np.asarray(torque["tau"], dtype=float)
-                latest_ok = (k, tau)
                 ok = True
             elif torque is not None and torque["seq"] == k:
                 books["holds"] += 1
-            elif latest_ok is not None and latest_ok[0] + max_age >= k:
+            elif latest is not None and latest["seq"] + max_age >= k:
                 books["stale_torque_steps"] += 1
-                tau = latest_ok[1]
+                tau = np.asarray(latest["tau"], dtype=float)
                 ok = True
             else:
                 # No torque recent enough: no torque (the robot falls; the run says why).
@@ -311,6 +310,8 @@ def main():
     ap.add_argument("--contact", default="paper", choices=["paper", "default"], help="contact settings (README.md)")
     ap.add_argument("--solimp", default="0.9,0.95,0.001,0.5,2", help="contact impedance: dmin,dmax,width,mid,power")
     ap.add_argument("--cone", default="pyramidal", choices=["pyramidal", "elliptic"])
+    ap.add_argument("--impratio", type=float, default=1.0, help="frictional-to-normal impedance ratio")
+    ap.add_argument("--noslip", type=int, default=10, help="noslip solver iterations (0: off)")
     ap.add_argument("--integrator", default="implicitfast", choices=["euler", "implicitfast", "implicit", "rk4"])
     ap.add_argument("--dt", type=float, help="MuJoCo timestep, s (default: the scenario's sim_dt)")
     ap.add_argument("--connect-timeout", type=float, default=20.0)
@@ -321,7 +322,11 @@ def main():
         if args.dt:
             scenario["sim_dt"] = args.dt
         settings = mplant.ContactSettings(
-            mode=args.contact, solimp=tuple(float(x) for x in args.solimp.split(",")), cone=args.cone
+            mode=args.contact,
+            solimp=tuple(float(x) for x in args.solimp.split(",")),
+            cone=args.cone,
+            impratio=args.impratio,
+            noslip_iterations=args.noslip,
         )
         p = mplant.build(scenario, settings, args.integrator)
         prefix = args.prefix or f"pfc/{p.robot}"
@@ -342,6 +347,8 @@ def main():
         "integrator": args.integrator,
         "timestep_s": float(p.model.opt.timestep),
         "cone": args.cone,
+        "impratio": args.impratio,
+        "noslip_iterations": args.noslip,
         "contact": args.contact,
         "solimp": list(settings.solimp),
         "solref_first_pair": p.model.pair_solref[0].tolist() if p.model.npair else None,

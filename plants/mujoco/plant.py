@@ -136,6 +136,8 @@ class ContactSettings:
     mode: str = "paper"
     solimp: tuple = (0.9, 0.95, 0.001, 0.5, 2.0)
     cone: str = "pyramidal"
+    impratio: float = 1.0
+    noslip_iterations: int = 10
 
 
 @dataclass
@@ -296,6 +298,8 @@ def build(scenario, settings=None, integrator="implicitfast"):
         spec.option.gravity = [0, 0, -9.81]
         spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
         spec.option.cone = getattr(mujoco.mjtCone, f"mjCONE_{settings.cone.upper()}")
+        spec.option.impratio = settings.impratio
+        spec.option.noslip_iterations = settings.noslip_iterations
         model = spec.compile()
         # The controller's model has no joint damping, friction, armature or limits.
         model.dof_damping[:] = 0.0
