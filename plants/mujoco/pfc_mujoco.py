@@ -100,7 +100,7 @@ def judge(scenario, s):
     s["passed"] = not fails
 
 
-def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_age=20):
+def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_age=20, series=None):
     """The closed loop; the summary of sim/src/runner.rs's `run_with` (plus `plant`)."""
     m, d = p.model, p.data
     period = 1.0 / scenario["control_hz"]
@@ -269,6 +269,14 @@ def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_ag
         # Sensor metrics after the step.
         forces, moments = p.point_forces()
         ws = p.wrenches(forces, moments)
+        if series is not None:
+            rec = {
+                "t": t,
+                "normal_forces": [[x["name"], float(normals[g] @ ws[g][1])] for g, x in enumerate(sensors)],
+                "rows": [[r["contact"], r["row"], r["supporting"], r["force"], r["measured"]] for r in report.rows],
+                "com_error": report.com_error,
+            }
+            series.write(json.dumps(rec) + "\n")
         for g in range(ng):
             normal = float(normals[g] @ ws[g][1])
             s["peak_normal_force_n"][g][1] = max(s["peak_normal_force_n"][g][1], normal)
@@ -307,18 +315,21 @@ def main():
     ap.add_argument("--prefix", help="key prefix (default pfc/<URDF robot name>)")
     ap.add_argument("--real-time", action="store_true", help="pace the loop at the control rate (default: lock-step)")
     ap.add_argument("--json", help="write the summary here")
+    ap.add_argument("--series", help="write the per-step normal forces and rows here (JSON lines)")
     ap.add_argument("--contact", default="paper", choices=["paper", "default"], help="contact settings (README.md)")
     ap.add_argument("--solimp", default="0.9,0.95,0.001,0.5,2", help="contact impedance: dmin,dmax,width,mid,power")
-    ap.add_argument("--cone", default="pyramidal", choices=["pyramidal", "elliptic"])
-    ap.add_argument("--impratio", type=float, default=1.0, help="frictional-to-normal impedance ratio")
-    ap.add_argument("--noslip", type=int, default=10, help="noslip solver iterations (0: off)")
+    ap.add_argument("--cone", default="elliptic", choices=["pyramidal", "elliptic"])
+    ap.add_argument("--impratio", type=float, default=10.0, help="frictional-to-normal impedance ratio")
+    ap.add_argument("--noslip", type=int, default=0, help="noslip solver iterations (0: off)")
     ap.add_argument("--integrator", default="implicitfast", choices=["euler", "implicitfast", "implicit", "rk4"])
     ap.add_argument("--dt", type=float, help="MuJoCo timestep, s (default: the scenario's sim_dt)")
+    ap.add_argument("--radius", type=float, default=mplant.SPHERE_RADIUS, help="contact sphere radius, m")
     ap.add_argument("--connect-timeout", type=float, default=20.0)
     args = ap.parse_args()
 
     try:
         scenario = mplant.load_scenario(args.scenario)
+        mplant.SPHERE_RADIUS = args.radius
         if args.dt:
             scenario["sim_dt"] = args.dt
         settings = mplant.ContactSettings(
@@ -335,7 +346,12 @@ def main():
         try:
             ln.wait_for_service(args.connect_timeout)
             ln.start_run(p.robot, p.q(), p.v(), scenario["stack"], args.connect_timeout)
-            summary = run(scenario, p, ln, real_time=args.real_time)
+            series = open(args.series, "w") if args.series else None
+            try:
+                summary = run(scenario, p, ln, real_time=args.real_time, series=series)
+            finally:
+                if series is not None:
+                    series.close()
         finally:
             ln.close()
     except (zlink.LinkError, OSError, KeyError, ValueError) as e:

@@ -25,7 +25,7 @@ COMAN23_URDF = os.path.join(REPO, "dynamics", "models", "coman23.urdf")
 
 # Radius of the sphere at each contact point, m. Its centre is raised by the radius along the
 # sensor's normal, so that the sphere's extreme point is the contact point.
-SPHERE_RADIUS = 0.002
+SPHERE_RADIUS = 0.0005
 # The world body's sites and geoms are named with this prefix.
 PREFIX = "pfc_"
 
@@ -135,9 +135,9 @@ class ContactSettings:
 
     mode: str = "paper"
     solimp: tuple = (0.9, 0.95, 0.001, 0.5, 2.0)
-    cone: str = "pyramidal"
-    impratio: float = 1.0
-    noslip_iterations: int = 10
+    cone: str = "elliptic"
+    impratio: float = 10.0
+    noslip_iterations: int = 0
 
 
 @dataclass
