@@ -127,10 +127,9 @@ class Link:
         None at `deadline` (monotonic s)."""
         while True:
             left = deadline - time.monotonic()
-            if left <= 0:
-                return None
             try:
-                m = json.loads(q.get(timeout=left))
+                # Past the deadline, still take what has arrived (a late loop must see it).
+                m = json.loads(q.get(timeout=left) if left > 0 else q.get_nowait())
             except queue.Empty:
                 return None
             if m.get("status") == "ok" and (self.latest_ok is None or m["seq"] > self.latest_ok["seq"]):

@@ -263,7 +263,8 @@ def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_ag
         for _ in range(sub):
             mujoco.mj_step(m, d)
         sim_us.append((time.perf_counter() - t0) * 1e6)
-        if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
+        # MuJoCo resets the state when its accelerations blow up, and counts it.
+        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not np.all(np.isfinite(d.qpos)):
             raise zlink.LinkError(f"MuJoCo diverged at t = {t + period:.3f} s")
 
         # Sensor metrics after the step.
