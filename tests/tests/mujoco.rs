@@ -66,10 +66,7 @@ fn run_mujoco(scenario: &str, robot: &str, args: &[&str]) -> Option<serde_json::
         ],
     );
     wait_listening(port);
-    let json = std::env::temp_dir().join(format!(
-        "pfc-mujoco-{}-{port}.json",
-        std::process::id()
-    ));
+    let json = std::env::temp_dir().join(format!("pfc-mujoco-{}-{port}.json", std::process::id()));
     let log = json.with_extension("log");
     let file = std::fs::File::create(&log).expect("a log file");
     let mut child = Command::new(&py)
@@ -126,11 +123,7 @@ fn run_mujoco(scenario: &str, robot: &str, args: &[&str]) -> Option<serde_json::
 }
 
 fn assert_passed(scenario: &str, s: &serde_json::Value) {
-    assert_eq!(
-        s["passed"], true,
-        "{scenario} in MuJoCo: {}",
-        s["failures"]
-    );
+    assert_eq!(s["passed"], true, "{scenario} in MuJoCo: {}", s["failures"]);
     let steps = s["steps"].as_u64().unwrap();
     assert_eq!(s["link"]["torques"].as_u64(), Some(steps));
 }
