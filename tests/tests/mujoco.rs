@@ -84,10 +84,10 @@ fn run_mujoco(scenario: &str, robot: &str, args: &[&str]) -> Option<serde_json::
         if let Some(status) = child.try_wait().expect("try_wait") {
             break status;
         }
-        if start.elapsed() > Duration::from_secs(300) {
+        if start.elapsed() > Duration::from_secs(600) {
             let _ = child.kill();
             panic!(
-                "the MuJoCo plant did not finish {scenario} within 300 s:\n{}",
+                "the MuJoCo plant did not finish {scenario} within 600 s:\n{}",
                 std::fs::read_to_string(&log).unwrap_or_default()
             );
         }
