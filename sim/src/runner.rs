@@ -52,8 +52,15 @@ pub struct Summary {
     pub min_corner_force_n: f64,
     /// Largest horizontal drift of a supporting foot's sensor frame, mm.
     pub max_foot_slip_mm: f64,
-    /// Control steps that failed to give a finite torque (the previous torque was held).
+    /// Control steps the controller failed (in process: no finite torque); the previous
+    /// torque was held.
     pub non_finite_torques: usize,
+    /// Control steps the service answered with a hold (the previous torque was held).
+    pub holds: usize,
+    /// Control steps whose torque did not come in time (the previous torque was held).
+    pub link_timeouts: usize,
+    /// Control steps lost to a broken link (the previous torque was held).
+    pub link_disconnects: usize,
     /// Controller step time, µs.
     pub controller_step_us: StepTimes,
     /// Simulator time per control period, µs (median).
@@ -161,11 +168,32 @@ pub struct StepReport {
     pub com_error: Option<f64>,
 }
 
+/// Why a [`ControlLink`] gave no torque for a step, or did not apply a change. Each kind is
+/// counted apart in the [`Summary`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LinkError {
+    /// No answer came in time (a torque, a configuration reply).
+    #[error("timeout: {0}")]
+    Timeout(String),
+    /// The service answered the state with a hold (it could not control it), with its reason.
+    #[error("hold: {0}")]
+    Hold(String),
+    /// The controller refused the change or failed the step (in process: its
+    /// `ControlError`; over the network: the service's reason).
+    #[error("controller: {0}")]
+    Control(String),
+    /// The link to the controller is broken (a publication or a request failed, a reply
+    /// could not be decoded).
+    #[error("disconnected: {0}")]
+    Disconnected(String),
+}
+
 /// A controller the runner closes the loop with: the in-process [`InProcess`], or a service
 /// reached over the network.
 pub trait ControlLink {
     /// Applies a configuration change at time `t`; an error says why it was refused.
-    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), String>;
+    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError>;
     /// One control step for the state `(q, v)` and the measured wrenches.
     fn step(
         &mut self,
@@ -173,7 +201,7 @@ pub trait ControlLink {
         q: &DVector<f64>,
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
-    ) -> Result<&StepReport, String>;
+    ) -> Result<&StepReport, LinkError>;
 
     /// Called after each control step `k` of `n`, with the torque about to be applied over
     /// the next period (before the sim advances): a networked link publishes its trace here.
@@ -227,8 +255,10 @@ impl InProcess {
 }
 
 impl ControlLink for InProcess {
-    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), String> {
-        self.ctrl.apply(change, t).map_err(|e| e.to_string())
+    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
+        self.ctrl
+            .apply(change, t)
+            .map_err(|e| LinkError::Control(e.to_string()))
     }
 
     fn step(
@@ -237,10 +267,10 @@ impl ControlLink for InProcess {
         q: &DVector<f64>,
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
-    ) -> Result<&StepReport, String> {
+    ) -> Result<&StepReport, LinkError> {
         self.ctrl
             .step(t, q, v, wrenches)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| LinkError::Control(e.to_string()))?;
         let (ctrl, r) = (&self.ctrl, &mut self.report);
         let out = ctrl.output();
         r.tau.copy_from_slice(out.tau.as_slice());
@@ -408,7 +438,10 @@ pub fn run_with(
                     last.clone_from(report);
                 }
             }
-            Err(_) => s.non_finite_torques += 1,
+            Err(LinkError::Control(_)) => s.non_finite_torques += 1,
+            Err(LinkError::Hold(_)) => s.holds += 1,
+            Err(LinkError::Timeout(_)) => s.link_timeouts += 1,
+            Err(LinkError::Disconnected(_)) => s.link_disconnects += 1,
         }
         if measuring {
             if let Some(prev) = &prev_tau {
@@ -595,7 +628,16 @@ fn judge(scenario: &Scenario, s: &mut Summary) {
         );
     }
     let (nf, refused) = (s.non_finite_torques, s.refused_events.len());
-    fail(nf == 0, format!("{nf} control steps failed"));
+    fail(
+        nf == 0,
+        format!("{nf} control steps failed in the controller"),
+    );
+    let h = s.holds;
+    fail(h == 0, format!("{h} control steps held by the service"));
+    let lt = s.link_timeouts;
+    fail(lt == 0, format!("{lt} control steps timed out"));
+    let ld = s.link_disconnects;
+    fail(ld == 0, format!("{ld} control steps lost to a broken link"));
     fail(refused == 0, format!("{refused} events refused"));
     s.passed = s.failures.is_empty();
 }

@@ -15,7 +15,7 @@ use pfc_proto::messages::{
 };
 use pfc_proto::ContactWrench;
 use pfc_sim::node::{LinkConfig, Mode, Pacing, RealTime, ZenohArgs, ZenohLink};
-use pfc_sim::runner::{run_with, ControlLink, LinkSummary, Series, StepReport, Summary};
+use pfc_sim::runner::{run_with, ControlLink, LinkError, LinkSummary, Series, StepReport, Summary};
 use pfc_sim::scenario::Scenario;
 use pfc_sim::Simulator;
 use pfc_tests::procs::{endpoint, free_port, run, wait_listening, Proc};
@@ -30,7 +30,7 @@ struct Steps<'a> {
 }
 
 impl ControlLink for Steps<'_> {
-    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), String> {
+    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
         self.link.apply(change, t)
     }
 
@@ -40,7 +40,7 @@ impl ControlLink for Steps<'_> {
         q: &DVector<f64>,
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
-    ) -> Result<&StepReport, String> {
+    ) -> Result<&StepReport, LinkError> {
         let result = match self.link.step(t, q, v, wrenches) {
             Ok(r) => {
                 self.report.clone_from(r);

@@ -6,7 +6,9 @@ use pfc_client::commands::demo::DemoService;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::ContactWrench;
 use pfc_sim::node::ZenohLink;
-use pfc_sim::runner::{run_with, ControlLink, InProcess, LinkSummary, Series, StepReport};
+use pfc_sim::runner::{
+    run_with, ControlLink, InProcess, LinkError, LinkSummary, Series, StepReport,
+};
 use pfc_sim::scenario::Scenario;
 use pfc_sim::Simulator;
 
@@ -35,7 +37,7 @@ struct Recording<'a> {
 }
 
 impl ControlLink for Recording<'_> {
-    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), String> {
+    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
         let r = self.inner.apply(change, t);
         self.applied
             .push((t.to_bits(), r.as_ref().map(|_| ()).map_err(|_| ())));
@@ -48,7 +50,7 @@ impl ControlLink for Recording<'_> {
         q: &DVector<f64>,
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
-    ) -> Result<&StepReport, String> {
+    ) -> Result<&StepReport, LinkError> {
         let r = self.inner.step(t, q, v, wrenches);
         self.steps.push(StepBits {
             t: t.to_bits(),

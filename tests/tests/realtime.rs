@@ -9,7 +9,7 @@ use pfc_client::commands::demo::DemoService;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::ContactWrench;
 use pfc_sim::node::{LinkConfig, Pacing, RealTime, ZenohLink};
-use pfc_sim::runner::{run_with, ControlLink, LinkSummary, Series, StepReport, Summary};
+use pfc_sim::runner::{run_with, ControlLink, LinkError, LinkSummary, Series, StepReport, Summary};
 use pfc_sim::scenario::Scenario;
 use pfc_sim::Simulator;
 
@@ -21,7 +21,7 @@ struct Taus<'a> {
 }
 
 impl ControlLink for Taus<'_> {
-    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), String> {
+    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
         self.link.apply(change, t)
     }
 
@@ -31,7 +31,7 @@ impl ControlLink for Taus<'_> {
         q: &DVector<f64>,
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
-    ) -> Result<&StepReport, String> {
+    ) -> Result<&StepReport, LinkError> {
         self.report.clone_from(self.link.step(t, q, v, wrenches)?);
         let fell_back = self.link.last_step_fell_back();
         self.taus.push((self.report.tau.clone(), fell_back));

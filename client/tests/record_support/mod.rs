@@ -14,7 +14,7 @@ use pfc_proto::keys::Keys;
 use pfc_proto::messages::*;
 use pfc_proto::ContactWrench;
 use pfc_service::node::{Core, CoreSettings, StateOutcome};
-use pfc_sim::runner::{run_with, ControlLink, RowReport, Series, StepReport, Summary};
+use pfc_sim::runner::{run_with, ControlLink, LinkError, RowReport, Series, StepReport, Summary};
 use pfc_sim::scenario::Scenario;
 use pfc_sim::Simulator;
 use zenoh::Wait;
@@ -110,7 +110,7 @@ impl PublishingLink {
 }
 
 impl ControlLink for PublishingLink {
-    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), String> {
+    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
         let request = ConfigRequest {
             version: PROTOCOL_VERSION,
             client: "record-test".into(),
@@ -138,7 +138,7 @@ impl ControlLink for PublishingLink {
         if reply.accepted {
             Ok(())
         } else {
-            Err(reply.error.unwrap_or_default())
+            Err(LinkError::Control(reply.error.unwrap_or_default()))
         }
     }
 
@@ -148,7 +148,7 @@ impl ControlLink for PublishingLink {
         q: &DVector<f64>,
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
-    ) -> Result<&StepReport, String> {
+    ) -> Result<&StepReport, LinkError> {
         self.seq += 1;
         let state = State {
             version: PROTOCOL_VERSION,
@@ -186,7 +186,9 @@ impl ControlLink for PublishingLink {
                 }
                 Ok(&self.report)
             }
-            StateOutcome::Ignored => Err("state ignored".into()),
+            StateOutcome::Ignored => {
+                Err(LinkError::Control("the service ignored the state".into()))
+            }
         }
     }
 

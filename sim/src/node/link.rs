@@ -15,7 +15,7 @@ use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
 use super::{LinkConfig, LinkError, Pacing};
-use crate::runner::{percentiles, ControlLink, LinkSummary, RowReport, StepReport};
+use crate::runner::{self, percentiles, ControlLink, LinkSummary, RowReport, StepReport};
 use crate::scenario::Scenario;
 use crate::Simulator;
 
@@ -446,7 +446,7 @@ impl ZenohLink {
         q: &DVector<f64>,
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
-    ) -> Result<Instant, String> {
+    ) -> Result<Instant, runner::LinkError> {
         let s = &mut self.state;
         s.seq = self.seq;
         s.t = t;
@@ -472,7 +472,9 @@ impl ZenohLink {
         self.state_pub
             .put(self.buf.as_slice())
             .wait()
-            .map_err(|e| format!("publishing state seq {}: {e}", self.seq))?;
+            .map_err(|e| {
+                runner::LinkError::Disconnected(format!("publishing state seq {}: {e}", self.seq))
+            })?;
         self.books.summary.states += 1;
         Ok(sent)
     }
@@ -606,7 +608,8 @@ impl ZenohLink {
 }
 
 impl ControlLink for ZenohLink {
-    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), String> {
+    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), runner::LinkError> {
+        use runner::LinkError as E;
         let id = self.next_id;
         self.next_id += 1;
         let request = ConfigRequest {
@@ -624,22 +627,22 @@ impl ControlLink for ZenohLink {
                 .payload(encode(&request))
                 .timeout(self.cfg.request_timeout)
                 .wait()
-                .map_err(|e| format!("sending the request: {e}"))?;
+                .map_err(|e| E::Disconnected(format!("sending the request: {e}")))?;
             let reply = replies.recv().map_err(|_| {
-                format!(
+                E::Timeout(format!(
                     "no reply within {:.1} s",
                     self.cfg.request_timeout.as_secs_f64()
-                )
+                ))
             })?;
-            let sample = reply
-                .result()
-                .map_err(|e| String::from_utf8_lossy(&e.payload().to_bytes()).into_owned())?;
-            let r =
-                decode::<ConfigReply>(&sample.payload().to_bytes()).map_err(|e| e.to_string())?;
+            let sample = reply.result().map_err(|e| {
+                E::Control(String::from_utf8_lossy(&e.payload().to_bytes()).into_owned())
+            })?;
+            let r = decode::<ConfigReply>(&sample.payload().to_bytes())
+                .map_err(|e| E::Disconnected(format!("undecodable reply: {e}")))?;
             if r.accepted {
                 Ok(())
             } else {
-                Err(r.error.unwrap_or_else(|| "refused".into()))
+                Err(E::Control(r.error.unwrap_or_else(|| "refused".into())))
             }
         })();
         match &result {
@@ -658,7 +661,7 @@ impl ControlLink for ZenohLink {
         q: &DVector<f64>,
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
-    ) -> Result<&StepReport, String> {
+    ) -> Result<&StepReport, runner::LinkError> {
         let seq = self.seq;
         let now = Instant::now();
         let first = *self.books.first_step.get_or_insert(now);
@@ -670,14 +673,16 @@ impl ControlLink for ZenohLink {
                 self.seq += 1;
                 let deadline = sent + self.cfg.step_timeout;
                 let torque = self.wait_torque(seq, sent, deadline).ok_or_else(|| {
-                    format!(
+                    runner::LinkError::Timeout(format!(
                         "no torque for state seq {seq} within {:.1} s",
                         self.cfg.step_timeout.as_secs_f64()
-                    )
+                    ))
                 })?;
                 if torque.status == TorqueStatus::Hold {
                     self.books.summary.holds += 1;
-                    return Err(torque.reason.unwrap_or_else(|| "hold".into()));
+                    return Err(runner::LinkError::Hold(
+                        torque.reason.unwrap_or_else(|| "hold".into()),
+                    ));
                 }
                 self.books.summary.torques += 1;
                 self.report.tau.copy_from_slice(&torque.tau);
