@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use nalgebra::{DVector, Vector3};
 use pfc_dynamics::{forward_kinematics, Model};
-use pfc_proto::config::{ConfigChange, FrameRef, StackConfig};
+use pfc_proto::config::{ConfigChange, FrameRef, StackConfig, TaskKind};
 use serde::{Deserialize, Serialize};
 
 use crate::contact::{ContactParams, ContactPoint, Plane, SensorGroup};
@@ -274,6 +274,18 @@ impl Scenario {
             }
         }
         Ok(())
+    }
+
+    /// The COM task the COM RMSE is computed on: `metrics.com_task`, else the stack's first
+    /// COM task.
+    pub fn com_task(&self) -> Option<&str> {
+        self.metrics.com_task.as_deref().or_else(|| {
+            self.stack
+                .tasks
+                .iter()
+                .find(|t| matches!(t.kind, TaskKind::Com { .. }))
+                .map(|t| t.name.as_str())
+        })
     }
 
     /// Sim steps per control period.

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
-use pfc_proto::config::{ConfigChange, TaskKind};
+use pfc_proto::config::ConfigChange;
 use pfc_proto::messages::*;
 use pfc_proto::ContactWrench;
 use pfc_service::node::core::wall_clock_us;
@@ -235,14 +235,7 @@ impl ZenohLink {
             .wait()
             .map_err(zerr("declaring the liveliness token"))?;
 
-        let com_task = scenario.metrics.com_task.clone().or_else(|| {
-            scenario
-                .stack
-                .tasks
-                .iter()
-                .find(|t| matches!(t.kind, TaskKind::Com { .. }))
-                .map(|t| t.name.clone())
-        });
+        let com_task = scenario.com_task().map(str::to_owned);
         let n = sim.model().nv - 6;
         let cfg_pacing = cfg.pacing;
         let mut link = Self {

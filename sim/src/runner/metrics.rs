@@ -1,0 +1,266 @@
+//! [`Metrics`]: what a run is measured on, gathered after each control step, after each
+//! simulator period, and summed up at the finish.
+
+use nalgebra::Vector3;
+
+use super::link::{LinkError, StepReport};
+use super::summary::{judge, percentiles, LinkSummary, Summary};
+use crate::scenario::{MetricsConfig, Scenario};
+use crate::simulator::Simulator;
+
+/// How the runner reads the sensor groups: each one's normal (for its normal force) and
+/// whether its points are sole corners.
+pub(super) struct Sensors {
+    /// The unit normal of each group.
+    pub normals: Vec<Vector3<f64>>,
+    /// Whether each group is a sole.
+    pub sole: Vec<bool>,
+}
+
+impl Sensors {
+    pub fn new(scenario: &Scenario, sim: &Simulator) -> Self {
+        let config = |name: &str| scenario.sensors.iter().find(|s| s.name == name);
+        let groups = sim.groups();
+        Self {
+            normals: groups
+                .iter()
+                .map(|g| {
+                    let n = config(&g.name).map(|s| s.normal).unwrap_or([0.0, 0.0, 1.0]);
+                    Vector3::from(n).normalize()
+                })
+                .collect(),
+            sole: groups
+                .iter()
+                .map(|g| config(&g.name).is_some_and(|s| s.sole))
+                .collect(),
+        }
+    }
+
+    /// The normal force measured by group `g`, N.
+    pub fn normal_force(&self, sim: &Simulator, g: usize) -> f64 {
+        let w = sim.wrench(g);
+        self.normals[g].dot(&Vector3::new(w[0], w[1], w[2]))
+    }
+}
+
+/// The run's metrics as they accumulate.
+pub(super) struct Metrics<'a> {
+    cfg: &'a MetricsConfig,
+    sensors: Sensors,
+    /// Groups whose normal-force jumps count.
+    jump_group: Vec<bool>,
+    /// Where each group's reference point started (for the slip).
+    foot_start: Vec<Vector3<f64>>,
+    /// Whether each group's contact supports, as of the last control step.
+    supporting: Vec<bool>,
+    /// Past the settling time.
+    measuring: bool,
+    force_se: f64,
+    com_se: f64,
+    com_n: usize,
+    /// Force-controlled rows holding their target: (contact, row, since when).
+    held_since: Vec<(String, usize, f64)>,
+    prev_normal: Vec<Option<f64>>,
+    prev_tau: Option<Vec<f64>>,
+    step_us: Vec<f64>,
+    sim_us: Vec<f64>,
+    s: Summary,
+}
+
+impl<'a> Metrics<'a> {
+    /// Metrics of `scenario` run on `sim` for `n_steps` control steps.
+    pub fn new(scenario: &'a Scenario, sim: &Simulator, n_steps: usize) -> Self {
+        let cfg = &scenario.metrics;
+        let groups = sim.groups();
+        Self {
+            cfg,
+            sensors: Sensors::new(scenario, sim),
+            jump_group: groups
+                .iter()
+                .map(|g| cfg.jump_sensors.is_empty() || cfg.jump_sensors.contains(&g.name))
+                .collect(),
+            foot_start: (0..groups.len())
+                .map(|g| group_position(sim, g))
+                .collect(),
+            supporting: vec![false; groups.len()],
+            measuring: false,
+            force_se: 0.0,
+            com_se: 0.0,
+            com_n: 0,
+            held_since: Vec::new(),
+            prev_normal: vec![None; groups.len()],
+            prev_tau: None,
+            step_us: Vec::with_capacity(n_steps),
+            sim_us: Vec::with_capacity(n_steps),
+            s: Summary {
+                scenario: scenario.name.clone(),
+                duration_s: scenario.duration,
+                control_hz: scenario.control_hz,
+                sim_dt_s: scenario.sim_dt,
+                steps: n_steps,
+                min_corner_force_n: f64::INFINITY,
+                peak_normal_force_n: groups.iter().map(|g| (g.name.clone(), 0.0)).collect(),
+                ..Summary::default()
+            },
+        }
+    }
+
+    /// The sensor groups as the metrics read them.
+    pub fn sensors(&self) -> &Sensors {
+        &self.sensors
+    }
+
+    /// The controller refused the change scheduled at `t`.
+    pub fn refused(&mut self, t: f64, e: &LinkError) {
+        self.s.refused_events.push(format!("t = {t:.3} s: {e}"));
+    }
+
+    /// After the control step at `t`, which took `step_us`: its result, and the torque
+    /// that will be applied (the step's, or the previous one when the step failed).
+    pub fn after_control(
+        &mut self,
+        sim: &Simulator,
+        t: f64,
+        result: Result<&StepReport, &LinkError>,
+        tau: &[f64],
+        step_us: f64,
+    ) {
+        self.step_us.push(step_us);
+        self.measuring = t >= self.cfg.settle_time;
+        match result {
+            Ok(report) => self.report(sim, t, report),
+            Err(LinkError::Control(_)) => self.s.non_finite_torques += 1,
+            Err(LinkError::Hold(_)) => self.s.holds += 1,
+            Err(LinkError::Timeout(_)) => self.s.link_timeouts += 1,
+            Err(LinkError::Disconnected(_)) => self.s.link_disconnects += 1,
+        }
+        if self.measuring {
+            if let Some(prev) = &self.prev_tau {
+                let jump = prev
+                    .iter()
+                    .zip(tau)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                self.s.max_torque_jump_nm = self.s.max_torque_jump_nm.max(jump);
+            }
+            match &mut self.prev_tau {
+                Some(p) => p.copy_from_slice(tau),
+                None => self.prev_tau = Some(tau.to_vec()),
+            }
+        }
+    }
+
+    /// The rows and the COM error of a step's report.
+    fn report(&mut self, sim: &Simulator, t: f64, report: &StepReport) {
+        for (g, sup) in self.supporting.iter_mut().enumerate() {
+            let name = &sim.groups()[g].name;
+            *sup = report
+                .rows
+                .iter()
+                .any(|r| &r.contact == name && r.supporting);
+        }
+        if !self.measuring {
+            return;
+        }
+        // Force rows held after their ramp.
+        for info in report.rows.iter().filter(|r| !r.supporting) {
+            let name = &info.contact;
+            if !info.held {
+                self.held_since
+                    .retain(|(n, r, _)| !(n == name && *r == info.row));
+                continue;
+            }
+            let since = match self
+                .held_since
+                .iter()
+                .find(|(n, r, _)| n == name && *r == info.row)
+            {
+                Some(&(_, _, since)) => since,
+                None => {
+                    self.held_since.push((name.clone(), info.row, t));
+                    t
+                }
+            };
+            if let (Some(m), true) = (info.measured, t >= since + self.cfg.force_settle) {
+                self.force_se += (m - info.force).powi(2);
+                self.s.force_samples += 1;
+            }
+        }
+        if let Some(e) = report.com_error {
+            self.com_se += e * e;
+            self.com_n += 1;
+        }
+    }
+
+    /// After the simulator advanced one control period, which took `sim_us`: the sensors.
+    pub fn after_step(&mut self, sim: &Simulator, sim_us: f64) {
+        self.sim_us.push(sim_us);
+        let s = &mut self.s;
+        for g in 0..sim.groups().len() {
+            let normal = self.sensors.normal_force(sim, g);
+            s.peak_normal_force_n[g].1 = s.peak_normal_force_n[g].1.max(normal);
+            if self.measuring && self.jump_group[g] {
+                if let Some(p) = self.prev_normal[g] {
+                    s.max_force_jump_n = s.max_force_jump_n.max((normal - p).abs());
+                }
+            }
+            self.prev_normal[g] = Some(normal);
+            if self.measuring && self.sensors.sole[g] && self.supporting[g] {
+                s.min_corner_force_n = s.min_corner_force_n.min(min_corner_force(sim, g));
+                let drift = group_position(sim, g) - self.foot_start[g];
+                s.max_foot_slip_mm = s
+                    .max_foot_slip_mm
+                    .max(1e3 * (drift.x.powi(2) + drift.y.powi(2)).sqrt());
+            }
+        }
+    }
+
+    /// The summary of the run, which took `wall_s` of wall-clock time, judged against the
+    /// scenario's thresholds.
+    pub fn finish(
+        mut self,
+        scenario: &Scenario,
+        wall_s: f64,
+        link: Option<LinkSummary>,
+    ) -> Summary {
+        let mut s = self.s;
+        s.force_rmse_n = if s.force_samples > 0 {
+            (self.force_se / s.force_samples as f64).sqrt()
+        } else {
+            0.0
+        };
+        s.com_rmse_mm = if self.com_n > 0 {
+            1e3 * (self.com_se / self.com_n as f64).sqrt()
+        } else {
+            0.0
+        };
+        if s.min_corner_force_n == f64::INFINITY {
+            s.min_corner_force_n = 0.0;
+        }
+        s.controller_step_us = percentiles(&mut self.step_us);
+        s.sim_period_us = percentiles(&mut self.sim_us).p50;
+        s.realtime_factor = scenario.duration / wall_s;
+        s.link = link;
+        judge(scenario, &mut s);
+        s
+    }
+}
+
+/// The smallest force (magnitude) on the points of sensor group `g`, N.
+pub(super) fn min_corner_force(sim: &Simulator, g: usize) -> f64 {
+    let npl = sim.planes().len();
+    sim.points()
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.group == g)
+        .map(|(i, _)| {
+            (0..npl)
+                .map(|j| sim.pairs()[i * npl + j].force.norm())
+                .sum::<f64>()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn group_position(sim: &Simulator, g: usize) -> Vector3<f64> {
+    sim.point_position(&sim.groups()[g].reference)
+}

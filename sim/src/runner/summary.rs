@@ -1,0 +1,186 @@
+//! The run's [`Summary`] (what `--json` writes), what a networked link adds to it
+//! ([`LinkSummary`]), and the verdict against the scenario's thresholds.
+
+use serde::Serialize;
+
+use crate::scenario::Scenario;
+
+/// Percentiles of the controller's step time, µs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StepTimes {
+    /// Median.
+    pub p50: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+/// The summary of a run (the JSON `--json` writes).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Control rate, Hz.
+    pub control_hz: f64,
+    /// Integration step, s.
+    pub sim_dt_s: f64,
+    /// Control steps run.
+    pub steps: usize,
+    /// RMS error of the force-controlled rows' measured force against `f_f*`, while a target
+    /// is held after its ramp, N.
+    pub force_rmse_n: f64,
+    /// Samples in the force RMSE.
+    pub force_samples: usize,
+    /// RMS error of the COM task (its axes), mm.
+    pub com_rmse_mm: f64,
+    /// Largest change of a sensor's measured normal force between two control steps, N.
+    pub max_force_jump_n: f64,
+    /// Largest change of a joint torque between two control steps, N·m.
+    pub max_torque_jump_nm: f64,
+    /// Smallest force on a sole corner while its foot supports, N.
+    pub min_corner_force_n: f64,
+    /// Largest horizontal drift of a supporting foot's sensor frame, mm.
+    pub max_foot_slip_mm: f64,
+    /// Control steps the controller failed (in process: no finite torque); the previous
+    /// torque was held.
+    pub non_finite_torques: usize,
+    /// Control steps the service answered with a hold (the previous torque was held).
+    pub holds: usize,
+    /// Control steps whose torque did not come in time (the previous torque was held).
+    pub link_timeouts: usize,
+    /// Control steps lost to a broken link (the previous torque was held).
+    pub link_disconnects: usize,
+    /// Controller step time, µs.
+    pub controller_step_us: StepTimes,
+    /// Simulator time per control period, µs (median).
+    pub sim_period_us: f64,
+    /// Simulated time over wall-clock time of the whole loop.
+    pub realtime_factor: f64,
+    /// Largest normal force of each sensor, N (for the record).
+    pub peak_normal_force_n: Vec<(String, f64)>,
+    /// Events the controller refused, with its reasons.
+    pub refused_events: Vec<String>,
+    /// Whether every threshold of the scenario holds.
+    pub passed: bool,
+    /// The thresholds that failed.
+    pub failures: Vec<String>,
+    /// How the loop was closed over the network, when it was (see [`LinkSummary`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkSummary>,
+}
+
+/// What a networked [`ControlLink`] reports of a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LinkSummary {
+    /// `lock_step` or `real_time`.
+    pub mode: String,
+    /// States published.
+    pub states: u64,
+    /// Torques received that answered their state in time and were applied.
+    pub torques: u64,
+    /// Holds received (the service could not control that state).
+    pub holds: u64,
+    /// Real-time: steps that applied the latest, older torque (its own came too late).
+    pub stale_torque_steps: u64,
+    /// Real-time: steps that applied the safe fallback (joint damping) because no valid
+    /// torque was recent enough.
+    pub fallback_steps: u64,
+    /// Real-time: steps that blended the service's torque in after a fallback.
+    pub blended_steps: u64,
+    /// Real-time: runs restarted on a service that came back.
+    pub resumes: u64,
+    /// Steps without a matching diagnostics report (metrics skip them).
+    pub missing_reports: u64,
+    /// State published → its torque received, µs.
+    pub round_trip_us: StepTimes,
+    /// State published → received by the service (wall clocks; synchronised clocks only), µs.
+    pub up_us: StepTimes,
+    /// Torque published by the service → received (same caveat), µs.
+    pub down_us: StepTimes,
+    /// Control steps per second of wall-clock time over the whole loop.
+    pub loop_hz: f64,
+}
+
+/// The median, 99th percentile and largest of `x` (sorted in place).
+pub fn percentiles(x: &mut [f64]) -> StepTimes {
+    if x.is_empty() {
+        return StepTimes::default();
+    }
+    x.sort_by(f64::total_cmp);
+    let at = |p: f64| x[((x.len() - 1) as f64 * p).round() as usize];
+    StepTimes {
+        p50: at(0.5),
+        p99: at(0.99),
+        max: x[x.len() - 1],
+    }
+}
+
+pub(super) fn judge(scenario: &Scenario, s: &mut Summary) {
+    let th = &scenario.metrics.thresholds;
+    let mut fail = |ok: bool, what: String| {
+        if !ok {
+            s.failures.push(what);
+        }
+    };
+    if let Some(x) = th.force_rmse_n {
+        fail(
+            s.force_samples > 0 && s.force_rmse_n <= x,
+            format!("force RMSE {:.4} N > {x} N (or no samples)", s.force_rmse_n),
+        );
+    }
+    if let Some(x) = th.com_rmse_mm {
+        fail(
+            s.com_rmse_mm <= x,
+            format!("COM RMSE {:.4} mm > {x} mm", s.com_rmse_mm),
+        );
+    }
+    if let Some(x) = th.max_force_jump_n {
+        fail(
+            s.max_force_jump_n <= x,
+            format!("force jump {:.3} N > {x} N", s.max_force_jump_n),
+        );
+    }
+    if let Some(x) = th.min_force_jump_n {
+        fail(
+            s.max_force_jump_n >= x,
+            format!(
+                "force jump {:.3} N < {x} N (the hard switch should jump)",
+                s.max_force_jump_n
+            ),
+        );
+    }
+    if let Some(x) = th.min_corner_force_n {
+        fail(
+            s.min_corner_force_n >= x,
+            format!(
+                "a supporting sole corner carried {:.2} N < {x} N",
+                s.min_corner_force_n
+            ),
+        );
+    }
+    if let Some(x) = th.max_foot_slip_mm {
+        fail(
+            s.max_foot_slip_mm <= x,
+            format!(
+                "a supporting foot slipped {:.3} mm > {x} mm",
+                s.max_foot_slip_mm
+            ),
+        );
+    }
+    let (nf, refused) = (s.non_finite_torques, s.refused_events.len());
+    fail(
+        nf == 0,
+        format!("{nf} control steps failed in the controller"),
+    );
+    let h = s.holds;
+    fail(h == 0, format!("{h} control steps held by the service"));
+    let lt = s.link_timeouts;
+    fail(lt == 0, format!("{lt} control steps timed out"));
+    let ld = s.link_disconnects;
+    fail(ld == 0, format!("{ld} control steps lost to a broken link"));
+    fail(refused == 0, format!("{refused} events refused"));
+    s.passed = s.failures.is_empty();
+}
