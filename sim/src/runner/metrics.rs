@@ -79,9 +79,7 @@ impl<'a> Metrics<'a> {
                 .iter()
                 .map(|g| cfg.jump_sensors.is_empty() || cfg.jump_sensors.contains(&g.name))
                 .collect(),
-            foot_start: (0..groups.len())
-                .map(|g| group_position(sim, g))
-                .collect(),
+            foot_start: (0..groups.len()).map(|g| group_position(sim, g)).collect(),
             supporting: vec![false; groups.len()],
             measuring: false,
             force_se: 0.0,
