@@ -27,7 +27,12 @@ pub enum ControlError {
         /// Size given.
         got: usize,
     },
-    /// A NaN or infinite number in a request or a state.
+    /// A state the controller cannot step: wrong sizes, a non-finite number, a base
+    /// quaternion not of norm 1, a non-finite measured wrench (or, from the node, a time
+    /// before the last state's).
+    #[error("invalid state: {0}")]
+    InvalidState(String),
+    /// A NaN or infinite number in a request.
     #[error("non-finite number in {0}")]
     NonFinite(String),
     /// A negative (or otherwise invalid) gain or duration.

@@ -7,7 +7,7 @@ use pfc_proto::config::{TaskConfig, TaskKind};
 
 use crate::error::ControlError;
 use crate::frame_point::FramePoint;
-use crate::trajectory::{MinJerk, MinJerk3};
+use crate::trajectory::{MinJerk, MinJerk3, RotationRamp};
 
 /// What a task controls, with its reference trajectory.
 #[derive(Clone, Debug, PartialEq)]
@@ -27,12 +27,8 @@ pub enum TaskSpec {
         rows: [bool; 6],
         /// Reference position trajectory.
         position: MinJerk3,
-        /// Orientation at the start of the current orientation ramp.
-        rot_from: Matrix3<f64>,
-        /// `log3(R_fromᵀ·R_to)`: the rotation still to go, in the start frame.
-        rot_delta: Vector3<f64>,
-        /// Progress `s(t)` of the orientation ramp, from 0 to 1.
-        rot_ramp: MinJerk,
+        /// Reference orientation trajectory.
+        orientation: RotationRamp,
     },
     /// The joint posture (joints only), or the whole configuration (`nv` rows, the base pose
     /// included).
@@ -227,9 +223,7 @@ impl Task {
                     point,
                     rows,
                     position: MinJerk3::hold(p),
-                    rot_from: r,
-                    rot_delta: Vector3::zeros(),
-                    rot_ramp: MinJerk::hold(1.0),
+                    orientation: RotationRamp::hold(r),
                 }
             }
             TaskKind::Posture {
@@ -293,9 +287,7 @@ impl Task {
                 point,
                 rows,
                 position: MinJerk3::hold(pose.translation.into()),
-                rot_from: pose.rotation,
-                rot_delta: Vector3::zeros(),
-                rot_ramp: MinJerk::hold(1.0),
+                orientation: RotationRamp::hold(pose.rotation),
             },
             kp: MinJerk::hold(kp),
             kd: MinJerk::hold(2.0 * kp.sqrt()),
@@ -359,22 +351,14 @@ impl Task {
                 point,
                 rows,
                 position,
-                rot_from,
-                rot_delta,
-                rot_ramp,
+                orientation,
             } => {
                 point.jacobian(model, data, jac);
                 let pose = point.placement(model, data);
                 let vel = point.velocity(model, data);
                 let drift = point.drift(model, data);
                 let p = position.sample(t);
-                let s = rot_ramp.sample(t);
-                let r_ref = rot_from
-                    * UnitQuaternion::from_scaled_axis(rot_delta * s.x)
-                        .to_rotation_matrix()
-                        .matrix();
-                let w_ref = rot_from * rot_delta * s.dx;
-                let dw_ref = rot_from * rot_delta * s.ddx;
+                let (r_ref, w_ref, dw_ref) = orientation.sample(t);
                 let e_rot =
                     UnitQuaternion::from_matrix(&(r_ref * pose.rotation.transpose())).scaled_axis();
                 let mut row = 0;

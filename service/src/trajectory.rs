@@ -5,6 +5,8 @@
 //! velocity and acceleration are zero at both ends, so a new target never makes the reference
 //! (or its derivatives fed forward) jump. `T = 0` is a step.
 
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
 /// Position, velocity and acceleration of a reference at one instant.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Sample {
@@ -122,6 +124,55 @@ impl MinJerk3 {
     /// The final value.
     pub fn target(&self) -> [f64; 3] {
         self.axes.map(|a| a.to)
+    }
+}
+
+/// An orientation reference: `R(t) = R_from · exp(s(t)·δ)` with `δ = log₃(R_fromᵀ R_to)` and
+/// `s` a minimum-jerk ramp from 0 to 1, so `ω_ref = R_from δ ṡ` and `ω̇_ref = R_from δ s̈`
+/// (world axes) start and end at zero.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RotationRamp {
+    /// Orientation at the start of the ramp.
+    pub from: Matrix3<f64>,
+    /// `log₃(R_fromᵀ·R_to)`: the rotation still to go, in the start frame.
+    pub delta: Vector3<f64>,
+    /// Progress `s(t)`, from 0 to 1.
+    pub progress: MinJerk,
+}
+
+impl RotationRamp {
+    /// A reference that holds `r` forever.
+    pub fn hold(r: Matrix3<f64>) -> Self {
+        Self {
+            from: r,
+            delta: Vector3::zeros(),
+            progress: MinJerk::hold(1.0),
+        }
+    }
+
+    /// A new ramp from this one's orientation at `t` to `goal` over `duration`.
+    pub fn retarget(&self, t: f64, goal: Matrix3<f64>, duration: f64) -> Self {
+        let s = self.progress.sample(t).x;
+        let now = self.from * Rotation3::from_scaled_axis(self.delta * s).matrix();
+        Self {
+            from: now,
+            delta: Rotation3::from_matrix_unchecked(now.transpose() * goal).scaled_axis(),
+            progress: MinJerk::new(0.0, 1.0, t, duration),
+        }
+    }
+
+    /// The orientation, angular velocity and angular acceleration (world axes) at `t`.
+    pub fn sample(&self, t: f64) -> (Matrix3<f64>, Vector3<f64>, Vector3<f64>) {
+        let s = self.progress.sample(t);
+        let r = self.from
+            * UnitQuaternion::from_scaled_axis(self.delta * s.x)
+                .to_rotation_matrix()
+                .matrix();
+        (
+            r,
+            self.from * self.delta * s.dx,
+            self.from * self.delta * s.ddx,
+        )
     }
 }
 

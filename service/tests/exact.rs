@@ -534,6 +534,6 @@ fn refused_configurations_keep_the_previous_one() {
     bad[10] = f64::NAN;
     assert!(matches!(
         ctrl.step(0.0, &bad, &v, &[]),
-        Err(ControlError::NonFinite(_))
+        Err(ControlError::InvalidState(_))
     ));
 }

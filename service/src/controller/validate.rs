@@ -1,0 +1,398 @@
+//! Every check the controller makes: of a state, of settings and safety limits, of targets
+//! and names. A state is checked here and nowhere else; the node checks only what is its own
+//! (the sequence, the time, the sizes of its buffers, with [`check_sizes`]) and reports the
+//! [`ControlError`] of the rest.
+
+use nalgebra::DVector;
+use pfc_dynamics::Model;
+use pfc_proto::config::{
+    ContactConfig, ControllerSettings, StackConfig, TaskConfig, TaskKind, TorqueLimit,
+};
+use pfc_proto::ContactWrench;
+
+use super::Controller;
+use crate::error::ControlError;
+
+/// Checks the sizes of a state for `model`: `nq` values of `q`, `nv` of `v`.
+pub fn check_sizes(model: &Model, q: usize, v: usize) -> Result<(), ControlError> {
+    if q != model.nq {
+        return Err(ControlError::InvalidState(format!(
+            "q: expected {} values, got {q}",
+            model.nq
+        )));
+    }
+    if v != model.nv {
+        return Err(ControlError::InvalidState(format!(
+            "v: expected {} values, got {v}",
+            model.nv
+        )));
+    }
+    Ok(())
+}
+
+/// Checks a state `(t, q, v)` and its measured wrenches for `model`: the sizes, every
+/// number finite, the base quaternion `q[3..7]` of norm 1 (within 1e-6) when the model has a
+/// free flyer. Every failure is a [`ControlError::InvalidState`] saying what is wrong.
+pub fn check_state(
+    model: &Model,
+    t: f64,
+    q: &[f64],
+    v: &[f64],
+    wrenches: &[ContactWrench],
+) -> Result<(), ControlError> {
+    if !t.is_finite() {
+        return Err(ControlError::InvalidState("t is not finite".into()));
+    }
+    check_sizes(model, q.len(), v.len())?;
+    if let Some(i) = q.iter().position(|x| !x.is_finite()) {
+        return Err(ControlError::InvalidState(format!("q[{i}] is not finite")));
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(ControlError::InvalidState(format!("v[{i}] is not finite")));
+    }
+    if model.has_free_flyer() {
+        let norm = q[3..7].iter().map(|x| x * x).sum::<f64>().sqrt();
+        if (norm - 1.0).abs() > 1e-6 {
+            return Err(ControlError::InvalidState(format!(
+                "the base quaternion q[3..7] has norm {norm}, not 1"
+            )));
+        }
+    }
+    for w in wrenches {
+        if !w.force.iter().chain(&w.moment).all(|x| x.is_finite()) {
+            return Err(ControlError::InvalidState(format!(
+                "the measured wrench of '{}' is not finite",
+                w.name
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a stack that can never work with this model (unknown frames or tasks, bad
+/// settings), by building a controller at the model's neutral configuration. A stack refused
+/// only because the base cannot be held at that pose is let through: the real first state
+/// decides.
+pub fn check_stack(model: &Model, stack: &StackConfig) -> Result<(), ControlError> {
+    let mut q = model.neutral();
+    if model.has_free_flyer() {
+        q[2] = 1.0;
+    }
+    let v = DVector::zeros(model.nv);
+    match Controller::new(model.clone(), stack, &q, &v, 0.0) {
+        Ok(_) => Ok(()),
+        Err(ControlError::CannotHoldBase { .. }) | Err(ControlError::Numerical(_)) => Ok(()),
+        Err(e) => Err(e),
+    }
+}
+
+impl Controller {
+    pub(super) fn check_force(&self, what: &str, x: f64) -> Result<(), ControlError> {
+        if !x.is_finite() {
+            return Err(ControlError::NonFinite(what.to_string()));
+        }
+        if x.abs() > self.settings.max_force {
+            return Err(ControlError::AboveLimit {
+                what: format!("{what} (N)"),
+                value: x,
+                limit: self.settings.max_force,
+                setting: "max_force",
+            });
+        }
+        Ok(())
+    }
+
+    /// Checks a COM target on `axes` against `settings`: within `max_com_step` of the COM now
+    /// and inside `com_bounds`.
+    pub(super) fn check_com_target(
+        &self,
+        settings: &ControllerSettings,
+        axes: &[bool; 3],
+        target: &[f64; 3],
+    ) -> Result<(), ControlError> {
+        finite(target, "the COM target")?;
+        let com = self.data.com;
+        let step = (0..3)
+            .filter(|&k| axes[k])
+            .map(|k| (target[k] - com[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if step > settings.max_com_step {
+            return Err(ControlError::AboveLimit {
+                what: "COM target distance from the COM (m)".into(),
+                value: step,
+                limit: settings.max_com_step,
+                setting: "max_com_step",
+            });
+        }
+        if let Some(b) = &settings.com_bounds {
+            for k in (0..3).filter(|&k| axes[k]) {
+                let axis = ["x", "y", "z"][k];
+                if target[k] < b.min[k] {
+                    return Err(ControlError::AboveLimit {
+                        what: format!("COM target {axis} (m), below the box's min"),
+                        value: target[k],
+                        limit: b.min[k],
+                        setting: "com_bounds",
+                    });
+                }
+                if target[k] > b.max[k] {
+                    return Err(ControlError::AboveLimit {
+                        what: format!("COM target {axis} (m), above the box's max"),
+                        value: target[k],
+                        limit: b.max[k],
+                        setting: "com_bounds",
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks the explicit target of a COM task (none: the COM where it is).
+    pub(super) fn check_com_task(
+        &self,
+        settings: &ControllerSettings,
+        t: &TaskConfig,
+    ) -> Result<(), ControlError> {
+        if let TaskKind::Com {
+            axes,
+            target: Some(target),
+        } = &t.kind
+        {
+            let mut on = [false; 3];
+            for (k, a) in ['x', 'y', 'z'].iter().enumerate() {
+                on[k] = axes.contains(*a);
+            }
+            self.check_com_target(settings, &on, target)?;
+        }
+        Ok(())
+    }
+
+    pub(super) fn check_force_targets(&self, c: &ContactConfig) -> Result<(), ControlError> {
+        for fr in &c.force_control {
+            self.check_force(
+                &format!("force target of '{}' row {}", c.name, fr.row),
+                fr.target,
+            )?;
+        }
+        Ok(())
+    }
+
+    pub(super) fn find_row(
+        &self,
+        contact: &str,
+        row: usize,
+    ) -> Result<(usize, usize), ControlError> {
+        let ci = self.contact_index(contact)?;
+        let n = self.contacts[ci].nrows();
+        if row >= n {
+            return Err(ControlError::WrongDimension {
+                what: format!("row index of contact '{contact}'"),
+                expected: n,
+                got: row,
+            });
+        }
+        Ok((ci, row))
+    }
+
+    pub(super) fn contact_index(&self, name: &str) -> Result<usize, ControlError> {
+        self.contacts
+            .iter()
+            .position(|c| c.name == name)
+            .ok_or_else(|| ControlError::UnknownContact(name.to_string()))
+    }
+
+    pub(super) fn task_index(&self, name: &str) -> Result<usize, ControlError> {
+        self.tasks
+            .iter()
+            .position(|c| c.name == name)
+            .ok_or_else(|| ControlError::UnknownTask(name.to_string()))
+    }
+}
+
+/// Checks settings on their own: positive tolerances and limits, `max_torque` with one
+/// positive value per joint (`n` of them) or one for all, `com_bounds` finite with
+/// `min ≤ max`.
+pub fn check_settings(s: &ControllerSettings, n: usize) -> Result<(), ControlError> {
+    let positive = [
+        ("pinv_rtol", s.pinv_rtol),
+        ("contact_threshold", s.contact_threshold),
+        ("max_force", s.max_force),
+        ("max_kp", s.max_kp),
+        ("max_com_step", s.max_com_step),
+        ("hold_kp", s.hold_kp),
+    ];
+    for (what, x) in positive {
+        if !x.is_finite() {
+            return Err(ControlError::NonFinite(format!("setting '{what}'")));
+        }
+        if x <= 0.0 {
+            return Err(ControlError::InvalidValue {
+                what: what.into(),
+                value: x,
+                why: "must be positive".into(),
+            });
+        }
+    }
+    for (what, x) in [
+        ("constraint_damping", s.constraint_damping),
+        ("handover_time", s.handover_time),
+    ] {
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(ControlError::InvalidValue {
+                what: what.into(),
+                value: x,
+                why: "must be finite and not negative".into(),
+            });
+        }
+    }
+    match &s.max_torque {
+        None => {}
+        Some(TorqueLimit::All(m)) => check_torque_bound("max_torque", *m)?,
+        Some(TorqueLimit::PerJoint(v)) => {
+            if v.len() != n {
+                return Err(ControlError::WrongDimension {
+                    what: "settings.max_torque (one bound per joint, in joint order)".into(),
+                    expected: n,
+                    got: v.len(),
+                });
+            }
+            for (k, m) in v.iter().enumerate() {
+                check_torque_bound(&format!("max_torque[{k}]"), *m)?;
+            }
+        }
+    }
+    if let Some(b) = &s.com_bounds {
+        for k in 0..3 {
+            if !(b.min[k].is_finite() && b.max[k].is_finite()) {
+                return Err(ControlError::NonFinite("setting 'com_bounds'".into()));
+            }
+            if b.min[k] > b.max[k] {
+                return Err(ControlError::InvalidValue {
+                    what: format!("com_bounds.min[{k}]"),
+                    value: b.min[k],
+                    why: format!("must not be above com_bounds.max[{k}] = {}", b.max[k]),
+                });
+            }
+        }
+    }
+    if s.pinv_rtol >= 1e-2 {
+        return Err(ControlError::InvalidValue {
+            what: "pinv_rtol".into(),
+            value: s.pinv_rtol,
+            why: "must be below 1e-2".into(),
+        });
+    }
+    Ok(())
+}
+
+fn check_torque_bound(what: &str, m: f64) -> Result<(), ControlError> {
+    if !m.is_finite() {
+        return Err(ControlError::NonFinite(format!("setting '{what}'")));
+    }
+    if m <= 0.0 {
+        return Err(ControlError::InvalidValue {
+            what: what.into(),
+            value: m,
+            why: "must be positive".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Checks that the safety limits of `new` are not looser than those of `ceiling` (the
+/// settings a controller was built with), for a robot of `n` joints: `max_force`, `max_kp`,
+/// `max_com_step` not above, `max_torque` not above on any joint nor removed,
+/// `clip_to_effort_limits` not switched off, `com_bounds` not larger nor removed. Both must
+/// have passed [`check_settings`].
+pub fn check_limits_within(
+    new: &ControllerSettings,
+    ceiling: &ControllerSettings,
+    n: usize,
+) -> Result<(), ControlError> {
+    let above = |setting: &'static str, value: f64, limit: f64| {
+        if value > limit {
+            Err(ControlError::LimitLoosened {
+                setting,
+                why: format!("{value} is above the starting limit {limit}"),
+            })
+        } else {
+            Ok(())
+        }
+    };
+    above("max_force", new.max_force, ceiling.max_force)?;
+    above("max_kp", new.max_kp, ceiling.max_kp)?;
+    above("max_com_step", new.max_com_step, ceiling.max_com_step)?;
+    if ceiling.clip_to_effort_limits && !new.clip_to_effort_limits {
+        return Err(ControlError::LimitLoosened {
+            setting: "clip_to_effort_limits",
+            why: "false, while the controller started clipping to the URDF's effort limits".into(),
+        });
+    }
+    if let Some(limit) = &ceiling.max_torque {
+        let Some(asked) = &new.max_torque else {
+            return Err(ControlError::LimitLoosened {
+                setting: "max_torque",
+                why: "removed, while the controller started with a torque bound".into(),
+            });
+        };
+        for k in 0..n {
+            let (a, l) = (asked.joint(k), limit.joint(k));
+            if let (Some(a), Some(l)) = (a, l) {
+                if a > l {
+                    return Err(ControlError::LimitLoosened {
+                        setting: "max_torque",
+                        why: format!("{a} N·m on joint {k} is above the starting limit {l} N·m"),
+                    });
+                }
+            }
+        }
+    }
+    if let Some(limit) = &ceiling.com_bounds {
+        let Some(asked) = &new.com_bounds else {
+            return Err(ControlError::LimitLoosened {
+                setting: "com_bounds",
+                why: "removed, while the controller started with a COM box".into(),
+            });
+        };
+        for k in 0..3 {
+            if asked.min[k] < limit.min[k] || asked.max[k] > limit.max[k] {
+                return Err(ControlError::LimitLoosened {
+                    setting: "com_bounds",
+                    why: format!(
+                        "[{}, {}] on axis {} is not inside the starting box [{}, {}]",
+                        asked.min[k],
+                        asked.max[k],
+                        ["x", "y", "z"][k],
+                        limit.min[k],
+                        limit.max[k]
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+pub(super) fn check_duration(d: f64) -> Result<f64, ControlError> {
+    if !d.is_finite() {
+        return Err(ControlError::NonFinite("the duration".into()));
+    }
+    if d < 0.0 {
+        return Err(ControlError::InvalidValue {
+            what: "duration".into(),
+            value: d,
+            why: "must not be negative".into(),
+        });
+    }
+    Ok(d)
+}
+
+pub(super) fn finite(x: &[f64; 3], what: &str) -> Result<(), ControlError> {
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(ControlError::NonFinite(what.to_string()))
+    }
+}

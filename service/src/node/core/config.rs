@@ -1,0 +1,188 @@
+//! Configuration requests: size and rate limits, one increasing id per client, the changes
+//! applied at the last state's time as one transaction.
+
+use std::time::Instant;
+
+use pfc_proto::config::ConfigChange;
+use pfc_proto::messages::*;
+
+use super::{Core, MAX_CONFIG_BYTES};
+
+/// Largest number of clients whose last request id is remembered.
+const MAX_CLIENTS: usize = 4096;
+
+impl Core {
+    /// Handles one configuration request payload; the reply says what was applied or why
+    /// nothing was.
+    pub fn on_config(&mut self, payload: &[u8], now: Instant) -> ConfigReply {
+        self.counters.config_requests += 1;
+        let mut reply = ConfigReply {
+            version: PROTOCOL_VERSION,
+            client: None,
+            id: None,
+            accepted: false,
+            kind: None,
+            failed_change: None,
+            error: None,
+            t: None,
+            generation: self.generation,
+        };
+        if payload.len() > MAX_CONFIG_BYTES {
+            self.rejected.config_malformed += 1;
+            return self.refuse(
+                reply,
+                RejectKind::Malformed,
+                format!(
+                    "request of {} bytes is over the limit of {MAX_CONFIG_BYTES}",
+                    payload.len()
+                ),
+            );
+        }
+        let req = match decode::<ConfigRequest>(payload) {
+            Ok(r) => r,
+            Err(e) => {
+                let kind = match e {
+                    DecodeError::Version { .. } => {
+                        self.rejected.config_version += 1;
+                        RejectKind::Version
+                    }
+                    _ => {
+                        self.rejected.config_malformed += 1;
+                        RejectKind::Malformed
+                    }
+                };
+                return self.refuse(reply, kind, e.to_string());
+            }
+        };
+        reply.client = Some(req.client.clone());
+        reply.id = Some(req.id);
+        if req.client.is_empty() || req.client.len() > 128 {
+            self.rejected.config_malformed += 1;
+            return self.refuse(
+                reply,
+                RejectKind::Malformed,
+                "'client' must be 1 to 128 characters".into(),
+            );
+        }
+        if !self.limiter.allow(now) {
+            self.rejected.config_rate_limited += 1;
+            return self.refuse(
+                reply,
+                RejectKind::RateLimited,
+                format!(
+                    "more than {} requests per second (burst {}): retry later with the same id",
+                    self.settings.config_rate, self.settings.config_burst
+                ),
+            );
+        }
+        if let Some((last, _)) = self.clients.get(&req.client) {
+            if req.id <= *last {
+                let last = *last;
+                self.rejected.config_out_of_order += 1;
+                return self.refuse(
+                    reply,
+                    RejectKind::OutOfOrder,
+                    format!(
+                        "request id {} of client '{}' is not above its previous id {last} (out of order or repeated)",
+                        req.id, req.client
+                    ),
+                );
+            }
+        }
+        if self.controller.is_none() {
+            self.rejected.config_no_state += 1;
+            return self.refuse(
+                reply,
+                RejectKind::NoState,
+                "no state received yet: the controller starts with the first state".into(),
+            );
+        }
+        self.remember_client(&req.client, req.id, now);
+        if req.changes.is_empty() {
+            self.rejected.config_refused += 1;
+            return self.refuse(
+                reply,
+                RejectKind::Refused,
+                "the request has no changes".into(),
+            );
+        }
+        let t = match req.t {
+            Some(t) if !t.is_finite() || t < self.last_t => {
+                self.rejected.config_refused += 1;
+                return self.refuse(
+                    reply,
+                    RejectKind::Refused,
+                    format!(
+                        "t = {t} is before the last state's t = {} (or not finite)",
+                        self.last_t
+                    ),
+                );
+            }
+            Some(t) => t,
+            None => self.last_t,
+        };
+        reply.t = Some(t);
+        let controller = self.controller.as_mut().expect("checked above");
+        let backup = (req.changes.len() > 1).then(|| controller.clone());
+        for (i, change) in req.changes.iter().enumerate() {
+            if let Err(e) = controller.apply(change, t) {
+                if let Some(b) = backup {
+                    *controller = b;
+                }
+                self.rejected.config_refused += 1;
+                reply.failed_change = Some(i);
+                return self.refuse(
+                    reply,
+                    RejectKind::Refused,
+                    format!("change {i} ({}) refused: {e}", op_name(change)),
+                );
+            }
+        }
+        self.generation += 1;
+        self.counters.config_accepted += 1;
+        reply.accepted = true;
+        reply.generation = self.generation;
+        reply
+    }
+
+    fn refuse(&mut self, mut reply: ConfigReply, kind: RejectKind, why: String) -> ConfigReply {
+        let error = format!("{why}; the previous configuration is kept");
+        self.last_error = Some(format!("config request refused: {error}"));
+        reply.accepted = false;
+        reply.kind = Some(kind);
+        reply.error = Some(error);
+        reply.generation = self.generation;
+        reply
+    }
+
+    fn remember_client(&mut self, client: &str, id: u64, now: Instant) {
+        if !self.clients.contains_key(client) && self.clients.len() >= MAX_CLIENTS {
+            if let Some(oldest) = self
+                .clients
+                .iter()
+                .min_by_key(|(_, (_, at))| *at)
+                .map(|(k, _)| k.clone())
+            {
+                self.clients.remove(&oldest);
+            }
+        }
+        self.clients.insert(client.to_string(), (id, now));
+    }
+}
+
+/// The `op` of a change, as its JSON names it.
+pub fn op_name(c: &ConfigChange) -> &'static str {
+    match c {
+        ConfigChange::SetForce { .. } => "set_force",
+        ConfigChange::SupportRow { .. } => "support_row",
+        ConfigChange::SetCom { .. } => "set_com",
+        ConfigChange::SetFrame { .. } => "set_frame",
+        ConfigChange::SetPosture { .. } => "set_posture",
+        ConfigChange::SetGains { .. } => "set_gains",
+        ConfigChange::AddContact { .. } => "add_contact",
+        ConfigChange::RemoveContact { .. } => "remove_contact",
+        ConfigChange::RemoveTask { .. } => "remove_task",
+        ConfigChange::AddTask { .. } => "add_task",
+        ConfigChange::SetStack { .. } => "set_stack",
+    }
+}

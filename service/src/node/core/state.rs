@@ -1,0 +1,212 @@
+//! A state payload in, a torque out: decode, the node's own checks (seq, time, sizes), the
+//! controller's step (which checks the rest), and a hold with the reason when anything fails.
+
+use std::time::Instant;
+
+use pfc_proto::messages::*;
+
+use super::{wall_clock_us, Core, StateOutcome};
+use crate::controller::validate::check_sizes;
+use crate::{ControlError, Controller};
+
+impl Core {
+    /// Handles one state payload: decodes and checks it, runs the control step, and returns
+    /// the torque to publish (τ*, or a hold when the state is invalid or the step failed).
+    pub fn on_state(&mut self, payload: &[u8], now: Instant) -> StateOutcome {
+        self.counters.states += 1;
+        self.received_us = wall_clock_us();
+        let state = match decode::<State>(payload) {
+            Ok(s) => s,
+            Err(e) => {
+                match e {
+                    DecodeError::Version { .. } => self.rejected.state_version += 1,
+                    _ => self.rejected.state_malformed += 1,
+                }
+                self.last_error = Some(format!("state ignored: {e}"));
+                return StateOutcome::Ignored;
+            }
+        };
+        if let Some(last) = self.last_seq {
+            if state.seq <= last {
+                self.rejected.state_stale_seq += 1;
+                self.last_error = Some(format!(
+                    "state ignored: seq {} is not above the last accepted seq {last} (stale or repeated)",
+                    state.seq
+                ));
+                return StateOutcome::Ignored;
+            }
+        }
+        self.last_seq = Some(state.seq);
+        self.last_state_at = Some(now);
+
+        if let Err(e) = self.check_own(&state) {
+            self.rejected.state_invalid += 1;
+            return self.hold(&state, e.to_string());
+        }
+        let last_t = self.last_t;
+        self.last_t = state.t;
+        self.q.copy_from_slice(&state.q);
+        self.v.copy_from_slice(&state.v);
+
+        let fresh = self.controller.is_none();
+        if fresh {
+            match Controller::new(
+                self.model.clone(),
+                &self.initial_stack,
+                &self.q,
+                &self.v,
+                state.t,
+            ) {
+                Ok(c) => self.controller = Some(c),
+                Err(e) => return self.refused_state(&state, e, last_t, fresh),
+            }
+        }
+        let controller = self.controller.as_mut().expect("created above");
+        let start = Instant::now();
+        let result = controller.step(state.t, &self.q, &self.v, &state.wrenches);
+        let us = start.elapsed().as_secs_f64() * 1e6;
+        let out = match result {
+            Ok(out) => out,
+            Err(e) => return self.refused_state(&state, e, last_t, fresh),
+        };
+        self.timing.push(us);
+        self.last_tau.clear();
+        self.last_tau.extend(out.tau.iter());
+        let clipped = out.clipped as u32;
+        self.holding = false;
+        self.counters.torques += 1;
+        self.steps_ok += 1;
+        let every = self.diagnostics_every;
+        let diagnostics = (every > 0 && (self.steps_ok - 1).is_multiple_of(every))
+            .then(|| Box::new(self.diagnostics(&state, us)));
+        StateOutcome::Answer {
+            torque: Torque {
+                version: PROTOCOL_VERSION,
+                seq: state.seq,
+                t: state.t,
+                tau: self.last_tau.clone(),
+                status: TorqueStatus::Ok,
+                reason: None,
+                clipped,
+                received_us: Some(self.received_us),
+                stamp_us: Some(wall_clock_us()),
+            },
+            diagnostics,
+        }
+    }
+
+    /// What the node checks itself: the time (finite, not before the last state's once a
+    /// controller runs) and the sizes of its buffers. The rest of the state is the
+    /// controller's to check.
+    fn check_own(&self, s: &State) -> Result<(), ControlError> {
+        if !s.t.is_finite() {
+            return Err(ControlError::InvalidState("t is not finite".into()));
+        }
+        check_sizes(&self.model, s.q.len(), s.v.len())?;
+        if s.t < self.last_t && self.controller.is_some() {
+            return Err(ControlError::InvalidState(format!(
+                "t = {} is before the last state's t = {}",
+                s.t, self.last_t
+            )));
+        }
+        Ok(())
+    }
+
+    /// The hold answering a state the controller refused (`ControlError::InvalidState`: the
+    /// state is invalid, and is forgotten) or failed to step. `fresh`: the controller was
+    /// built from this state, and goes with it when the state is invalid.
+    fn refused_state(
+        &mut self,
+        state: &State,
+        e: ControlError,
+        last_t: f64,
+        fresh: bool,
+    ) -> StateOutcome {
+        let reason = match (&e, fresh) {
+            (ControlError::InvalidState(_), _) => {
+                self.rejected.state_invalid += 1;
+                self.last_t = last_t;
+                if fresh {
+                    self.controller = None;
+                }
+                return self.hold(state, e.to_string());
+            }
+            (_, true) if self.controller.is_none() => {
+                format!("the initial stack was refused at this state: {e}")
+            }
+            _ => format!("control step failed: {e}"),
+        };
+        self.rejected.step_failed += 1;
+        self.hold(state, reason)
+    }
+
+    /// A hold answering `state`: the last good torque (zeros before the first), flagged.
+    fn hold(&mut self, state: &State, reason: String) -> StateOutcome {
+        self.counters.holds += 1;
+        self.holding = true;
+        self.last_error = Some(format!("state seq {}: {reason}", state.seq));
+        StateOutcome::Answer {
+            torque: Torque {
+                version: PROTOCOL_VERSION,
+                seq: state.seq,
+                t: if state.t.is_finite() {
+                    state.t
+                } else {
+                    self.last_t
+                },
+                tau: self.last_tau.clone(),
+                status: TorqueStatus::Hold,
+                reason: Some(reason),
+                clipped: 0,
+                received_us: Some(self.received_us),
+                stamp_us: Some(wall_clock_us()),
+            },
+            diagnostics: None,
+        }
+    }
+
+    fn diagnostics(&self, state: &State, us: f64) -> Diagnostics {
+        let c = self.controller.as_ref().expect("a step ran");
+        let out = c.output();
+        let rows = out
+            .rows
+            .iter()
+            .map(|r| RowDiagnostics {
+                contact: c.contacts()[r.contact].name.clone(),
+                row: r.row,
+                supporting: r.supporting,
+                direction: r.direction,
+                target: (!r.supporting).then_some(r.force),
+                predicted: r.supporting.then_some(r.force),
+                measured: r.measured,
+                held: r.held,
+            })
+            .collect();
+        let com = c.data().com;
+        let com_target = c.com_reference(state.t);
+        let tasks = c
+            .tasks()
+            .iter()
+            .zip(out.task_errors.iter().zip(&out.task_ranks))
+            .map(|(t, (e, r))| TaskDiagnostics {
+                name: t.name.clone(),
+                error: *e,
+                rank: *r,
+            })
+            .collect();
+        Diagnostics {
+            version: PROTOCOL_VERSION,
+            seq: state.seq,
+            t: state.t,
+            q: state.q.clone(),
+            tau: self.last_tau.clone(),
+            rows,
+            com: [com.x, com.y, com.z],
+            com_target,
+            tasks,
+            compute_us: us,
+            clipped: out.clipped as u32,
+            clipped_joints: out.clipped_joints.iter().map(|&k| k as u32).collect(),
+        }
+    }
+}
