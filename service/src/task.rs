@@ -1,6 +1,6 @@
 //! Motion tasks: `J·q̈ = ẍ* − J̇·q̇` with `ẍ* = ẍ_ref + Kd·(ẋ_ref − ẋ) + Kp·(x_ref − x)`.
 
-use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use pfc_dynamics::spatial::rpy_to_matrix;
 use pfc_dynamics::{Data, Model};
 use pfc_proto::config::{TaskConfig, TaskKind};
