@@ -67,9 +67,10 @@ fn the_demo_run_of_the_switch_scenario_is_recorded_from_the_real_nodes() {
     assert!(e("events/run").texts[0].starts_with("scene: scenario switch, robot coman23"));
     assert_eq!(e("world/robot/pelvis").temporal as u64, steps / 10);
     assert!(e("world/planes/ground").statics >= 1);
-    // A torque per trace (and one from the first diagnostics, which comes before it).
+    // The applied torque of every step, from its trace, whatever the order in which the
+    // service's diagnostics and the sim's traces arrived.
     let tau = e("plots/torque").scalars.len() as u64;
-    assert!((steps..=steps + 1).contains(&tau), "{tau} torques");
+    assert_eq!(tau, steps, "torque samples");
     assert!(e("plots/timing/latency_us").scalars.len() as u64 >= steps - 1);
     assert!(e("plots/timing/compute_us").scalars.len() as u64 >= steps / 10);
     let _ = std::fs::remove_dir_all(&dir);
@@ -100,12 +101,23 @@ fn pfc_demo_with_rrd_writes_a_recording() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     // Too short to pass the scenario's checks (exit 1), but no error (exit 2).
     assert!(matches!(out.status.code(), Some(0 | 1)), "{stderr}");
+    // 0.5 s at 1 kHz: a trace and a diagnostics message per step, none lost at the end.
     assert!(
-        stderr.contains("recorded ") && stderr.contains(" 0 malformed"),
+        stderr.contains("recorded 1001 messages (500 traces, 500 diagnostics, 0 events)")
+            && stderr.contains(" 0 malformed"),
         "{stderr}"
     );
     let file = read_rrd(&rrd);
-    assert_eq!(file.entities["plots/torque"].scalars.len(), 501);
+    // One applied torque per step, the last step's included (it once read 500 or 502: the
+    // diagnostics' torque was plotted until the first trace came, so the count depended on
+    // which publisher's message arrived first).
+    let tau = &file.entities["plots/torque"].scalars;
+    assert_eq!(tau.len(), 500);
+    for (k, (t, values)) in tau.iter().enumerate() {
+        let t = t.expect("on the sim_time timeline");
+        assert!((t - k as f64 * 1e-3).abs() < 1e-6, "sample {k} at {t} s");
+        assert_eq!(values.len(), 23);
+    }
     assert_eq!(file.entities["world/robot/pelvis"].temporal, 50);
     assert!(file.blueprint_chunks > 0);
     let _ = std::fs::remove_dir_all(&dir);

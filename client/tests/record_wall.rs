@@ -152,10 +152,10 @@ async fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
     ] {
         assert_eq!(e(p).scalars.len() as u64, DIAGNOSTICS, "{p}");
     }
-    // Torques: one entity, 23 joints per sample, from every trace (and from the first
-    // diagnostics, published before the first trace).
+    // Torques: one entity, 23 joints per sample, the applied torque of every trace (not the
+    // diagnostics', though the first one is published before the first trace).
     let tau = e("plots/torque");
-    assert!((TRACES..=TRACES + 1).contains(&(tau.scalars.len() as u64)));
+    assert_eq!(tau.scalars.len() as u64, TRACES);
     assert!(tau.scalars.iter().all(|(_, v)| v.len() == 23));
     assert!(tau.components.iter().any(|c| c.starts_with("SeriesLines:")));
     assert_eq!(e("plots/timing/latency_us").scalars.len() as u64, TRACES);

@@ -42,7 +42,7 @@ pub struct Progress {
 impl Progress {
     /// Payloads received so far (every key, good or bad).
     pub fn received(&self) -> u64 {
-        self.received.load(Ordering::Relaxed)
+        self.received.load(Ordering::Acquire)
     }
 }
 
@@ -69,8 +69,11 @@ impl Bridge {
             let sub = session
                 .declare_subscriber(&key)
                 .callback(move |sample| {
-                    received.fetch_add(1, Ordering::Relaxed);
-                    let _ = tx.send(Msg::Payload(kind, sample.payload().to_bytes().into_owned()));
+                    let bytes = sample.payload().to_bytes().into_owned();
+                    let _ = tx.send(Msg::Payload(kind, bytes));
+                    // Counted once it is in the channel: a caller that saw the count and then
+                    // calls `finish` has it recorded (its `Stop` comes after it).
+                    received.fetch_add(1, Ordering::Release);
                 })
                 .await
                 .map_err(|e| RecordError::Zenoh(format!("subscribing to {key}: {e}")))?;
@@ -100,6 +103,14 @@ impl Bridge {
 
     /// Stops subscribing, records every message received until now, flushes the sink and
     /// returns what was recorded.
+    ///
+    /// What it guarantees: every payload whose subscriber callback ran before the
+    /// subscribers were undeclared is recorded, in arrival order. In particular every payload
+    /// counted by [`Progress::received`] before `finish` was called is recorded (the count is
+    /// taken after the payload is queued). Payloads still on their way through Zenoh when
+    /// `finish` is called are not waited for: a caller that knows what was published waits for
+    /// [`Progress::received`] to reach it first (as `pfc demo` and the recording tests do, or
+    /// [`Recording::settle`](super::Recording::settle) when it cannot know).
     pub async fn finish(mut self) -> Result<RecordSummary, RecordError> {
         for sub in self.subscribers.drain(..) {
             let _ = sub.undeclare().await;
@@ -152,7 +163,14 @@ fn run(mut recorder: Recorder, rx: mpsc::Receiver<Msg>, robot_given: bool) -> Re
                 }
             }
             Msg::Ready => ready = true,
-            Msg::Stop => break,
+            Msg::Stop => {
+                // A callback that ran while the subscribers were being undeclared queued its
+                // payload after `Stop`: record it too.
+                while let Ok(Msg::Payload(kind, bytes)) = rx.try_recv() {
+                    held.push((kind, bytes));
+                }
+                break;
+            }
         }
         if ready && !held.is_empty() {
             for (kind, bytes) in held.drain(..) {

@@ -23,7 +23,7 @@
 //! | `plots/force/<contact>/row<k>/target`, `…/measured` | scalars, N (force-controlled rows) | diagnostics |
 //! | `plots/com/x`, `y`, `x_target`, `y_target` | scalars, m | diagnostics |
 //! | `plots/task_error/<task>` | scalars (norm of the task's error) | diagnostics |
-//! | `plots/torque` | scalars, one series per joint (named), N·m | trace (applied), else diagnostics |
+//! | `plots/torque` | scalars, one series per joint (named), N·m | trace (the applied torque; a run without traces has no torque plot) |
 //! | `plots/timing/compute_us`, `plots/timing/latency_us` | scalars, µs | diagnostics, trace |
 //! | `plots/clipped` | scalars | diagnostics |
 //! | `events/run` | text log: the scene, scenario events, fallback changes | scene, events, trace |

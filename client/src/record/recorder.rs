@@ -258,9 +258,13 @@ impl Recorder {
         if !self.at(d.t, Some(d.seq), Kind::Diagnostics) {
             return;
         }
+        // The robot is posed from the diagnostics until a trace comes (a run without a sim's
+        // traces is still drawn). The torque plot is the applied torque, from the traces only:
+        // taking the diagnostics' τ until the first trace made its number of samples depend on
+        // which of the service's diagnostics and the sim's first trace arrived first (two
+        // publishers on two connections), 500 to 502 samples for 500 steps.
         if !self.seen_trace {
             self.pose(&d.q, d.t, Kind::Diagnostics);
-            self.torques(&d.tau);
         }
         // Force rows.
         let mut arrows: Vec<(String, Vector3<f64>)> = Vec::new();
