@@ -1,13 +1,12 @@
-//! The complete orthogonal decomposition ([`Cod`]) against nalgebra's SVD (Golub–Kahan, an
-//! independent algorithm) truncated by the same [`Tolerance`] rule, on the controller's shapes:
-//! same rank, same minimum-norm solutions, a complete orthonormal null space; and no allocation
-//! after construction.
+//! The complete orthogonal decomposition ([`Cod`]) against the Jacobi SVD on the controller's
+//! shapes: same rank, same minimum-norm solutions, a complete orthonormal null space; and no
+//! allocation after construction.
 //!
 //! A counting global allocator (per thread, so the test harness's other threads do not count)
 //! wraps the system one; every input is built before counting starts.
 
 use nalgebra::{DMatrix, DVector, Matrix3x4, SMatrix};
-use pfc_dynamics::linalg::{Cod, LinalgError, Tolerance};
+use pfc_dynamics::linalg::{Cod, JacobiSvd, LinalgError, Tolerance};
 use pfc_tests::alloc::{allocations_in, CountingAllocator};
 
 #[global_allocator]
@@ -47,94 +46,6 @@ impl Rng {
     }
 }
 
-/// The reference: nalgebra's SVD, singular values sorted in descending order, truncated by the
-/// rule of [`Tolerance`] (`σᵢ > max(rtol·σ_max, atol)` are kept). It allocates, which only the
-/// reference may.
-struct RefSvd {
-    tolerance: Tolerance,
-    /// The `min(m, n)` singular values, descending.
-    s: DVector<f64>,
-    /// `m×min(m, n)`: the left singular vectors, in the order of `s`.
-    u: DMatrix<f64>,
-    /// `n×n`: the right singular vectors in the order of `s`, completed to an orthonormal basis.
-    v: DMatrix<f64>,
-}
-
-impl RefSvd {
-    fn new() -> Self {
-        Self {
-            tolerance: Tolerance::DEFAULT,
-            s: DVector::zeros(0),
-            u: DMatrix::zeros(0, 0),
-            v: DMatrix::zeros(0, 0),
-        }
-    }
-
-    fn with_tolerance(mut self, tolerance: Tolerance) -> Self {
-        self.tolerance = tolerance;
-        self
-    }
-
-    fn set_tolerance(&mut self, tolerance: Tolerance) {
-        self.tolerance = tolerance;
-    }
-
-    /// With `m < n`, `A` is padded with zero rows to `n×n` so that `V` comes out complete (the
-    /// padding adds zero singular values and changes neither `V`'s range nor the others).
-    fn compute(&mut self, a: &DMatrix<f64>) {
-        let (m, n) = a.shape();
-        let p = m.max(n);
-        let mut padded = DMatrix::zeros(p, n);
-        padded.rows_mut(0, m).copy_from(a);
-        let svd = padded.svd(true, true);
-        let (u, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
-        let k = m.min(n);
-        self.s = DVector::from_fn(k, |i, _| svd.singular_values[order[i]]);
-        self.u = DMatrix::from_fn(m, k, |i, j| u[(i, order[j])]);
-        self.v = DMatrix::from_fn(n, n, |i, j| vt[(order[j], i)]);
-    }
-
-    fn singular_values(&self) -> &DVector<f64> {
-        &self.s
-    }
-
-    fn rank(&self) -> usize {
-        let Some(&s0) = self.s.as_slice().first() else {
-            return 0;
-        };
-        let cut = self.tolerance.threshold(s0);
-        self.s.iter().take_while(|&&s| s > cut).count()
-    }
-
-    fn null_space(&self) -> DMatrix<f64> {
-        let (n, r) = (self.v.nrows(), self.rank());
-        self.v.columns(r, n - r).clone_owned()
-    }
-
-    fn row_space(&self) -> DMatrix<f64> {
-        self.v.columns(0, self.rank()).clone_owned()
-    }
-
-    /// `A⁺ = V_r Σ_r⁻¹ U_rᵀ`.
-    fn pinv(&self) -> DMatrix<f64> {
-        let r = self.rank();
-        let inv = DMatrix::from_diagonal(&self.s.rows(0, r).map(|s| 1.0 / s));
-        self.v.columns(0, r) * inv * self.u.columns(0, r).transpose()
-    }
-
-    /// `x = V_r Σ_r⁻¹ U_rᵀ b`, without forming `A⁺`.
-    fn solve_min_norm(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
-        let r = self.rank();
-        let mut c = self.u.columns(0, r).transpose() * b;
-        for (i, mut row) in c.row_iter_mut().enumerate() {
-            row /= self.s[i];
-        }
-        self.v.columns(0, r) * c
-    }
-}
-
 /// `A = Q₁ diag(s) Q₂ᵀ`, `m×n`, with `s.len() ≤ min(m, n)`.
 fn with_spectrum(rng: &mut Rng, m: usize, n: usize, s: &[f64]) -> DMatrix<f64> {
     let k = s.len();
@@ -159,10 +70,10 @@ struct Errors {
 /// Decomposes `a` with both workspaces and checks that the COD matches the SVD: rank,
 /// `solve_min_norm` (to `1e-12·κ`, relative), the null space (orthonormal, `A N ≈ 0`, the same
 /// subspace, complementary to the row space). Returns the rank and the measured errors.
-fn compare(cod: &mut Cod, svd: &mut RefSvd, a: &DMatrix<f64>, seed: u64) -> (usize, Errors) {
+fn compare(cod: &mut Cod, svd: &mut JacobiSvd, a: &DMatrix<f64>, seed: u64) -> (usize, Errors) {
     let (m, n) = a.shape();
     let what = format!("{m}×{n}");
-    svd.compute(a);
+    svd.compute(a).unwrap();
     cod.compute(a).unwrap();
     assert_eq!((cod.nrows(), cod.ncols()), (m, n));
     let r = svd.rank();
@@ -199,7 +110,7 @@ fn compare(cod: &mut Cod, svd: &mut RefSvd, a: &DMatrix<f64>, seed: u64) -> (usi
         "{what}: ‖A N‖ = {:e}",
         (a * &nb).norm()
     );
-    let ns = svd.null_space();
+    let ns = svd.null_space().clone_owned();
     let proj_err = (&nb * nb.transpose() - &ns * ns.transpose()).amax();
     let row = cod.row_space().clone_owned();
     assert_eq!(row.shape(), (n, r));
@@ -207,7 +118,7 @@ fn compare(cod: &mut Cod, svd: &mut RefSvd, a: &DMatrix<f64>, seed: u64) -> (usi
     full.columns_mut(0, r).copy_from(&row);
     full.columns_mut(r, n - r).copy_from(&nb);
     assert!(orthonormality_error(&full) < tol_orth, "{what}: [Q₁ Q₂]");
-    let vr = svd.row_space();
+    let vr = svd.row_space().clone_owned();
     let proj_row = (&row * row.transpose() - &vr * vr.transpose()).amax();
     let mut n_into = DMatrix::zeros(n, n - r);
     cod.null_space_into(&mut n_into).unwrap();
@@ -219,8 +130,9 @@ fn compare(cod: &mut Cod, svd: &mut RefSvd, a: &DMatrix<f64>, seed: u64) -> (usi
     let y = rng.matrix(n, 1);
     b.set_column(0, &(a * y).column(0));
     let mut xc = DMatrix::zeros(n, 3);
+    let mut xs = DMatrix::zeros(n, 3);
     cod.solve_min_norm(&b, &mut xc).unwrap();
-    let xs = svd.solve_min_norm(&b);
+    svd.solve_min_norm(&b, &mut xs).unwrap();
     let mut solve_err = 0.0_f64;
     for k in 0..3 {
         let scale = xs.column(k).norm()
@@ -245,8 +157,9 @@ fn compare(cod: &mut Cod, svd: &mut RefSvd, a: &DMatrix<f64>, seed: u64) -> (usi
     assert_eq!(x1, xc.column(1));
     // The pseudo-inverse, formed.
     let mut pc = DMatrix::zeros(n, m);
+    let mut ps = DMatrix::zeros(n, m);
     cod.pinv_into(&mut pc).unwrap();
-    let ps = svd.pinv();
+    svd.pinv_into(&mut ps).unwrap();
     let norm_p = ps.norm().max(f64::MIN_POSITIVE);
     assert!(
         (&pc - &ps).norm() <= 1e-12 * kappa * kappa * norm_p + 1e-300,
@@ -289,7 +202,7 @@ const CONTROLLER_SHAPES: [(usize, usize); 10] = [
 fn random_matrices_of_the_controller_sizes_match_the_svd() {
     let mut rng = Rng(1);
     let mut cod = Cod::new(29, 29);
-    let mut svd = RefSvd::new();
+    let mut svd = JacobiSvd::new(29, 29);
     let mut worst = Errors::default();
     for m in 1..=29 {
         for n in 6..=29 {
@@ -307,7 +220,7 @@ fn random_matrices_of_the_controller_sizes_match_the_svd() {
 fn rank_deficient_matrices_of_the_controller_sizes_match_the_svd() {
     let mut rng = Rng(2);
     let mut cod = Cod::new(29, 29);
-    let mut svd = RefSvd::new();
+    let mut svd = JacobiSvd::new(29, 29);
     let mut worst = Errors::default();
     for m in 1..=29 {
         for n in 6..=29 {
@@ -331,7 +244,7 @@ fn rank_deficient_matrices_of_the_controller_sizes_match_the_svd() {
 fn exact_controller_shapes_full_rank_and_deficient() {
     let mut rng = Rng(3);
     let mut cod = Cod::new(29, 29);
-    let mut svd = RefSvd::new();
+    let mut svd = JacobiSvd::new(29, 29);
     for &(m, n) in &CONTROLLER_SHAPES {
         let k = m.min(n);
         for trial in 0..20 {
@@ -364,10 +277,10 @@ fn jacobians_projected_into_a_null_space() {
     // the fully conflicting case J Z ≈ 1e-16 (the absolute floor of the tolerance).
     let mut rng = Rng(4);
     let mut cod = Cod::new(29, 29);
-    let mut svd = RefSvd::new();
+    let mut svd = JacobiSvd::new(29, 29);
     let jc = rng.matrix(12, 29);
-    svd.compute(&jc);
-    let z = svd.null_space(); // 29×17
+    svd.compute(&jc).unwrap();
+    let z = svd.null_space().clone_owned(); // 29×17
     for (m, r_expected) in [(6, 6), (15, 15), (17, 17), (23, 17)] {
         let j = rng.matrix(m, 29);
         let a = &j * &z;
@@ -396,18 +309,18 @@ fn a_dropped_singular_value_above_rounding_perturbs_by_its_size() {
     // solution itself.
     let mut rng = Rng(12);
     let mut cod = Cod::new(29, 29);
-    let mut svd = RefSvd::new();
+    let mut svd = JacobiSvd::new(29, 29);
     for &(m, n) in &[(6, 12), (15, 29), (12, 29), (23, 12)] {
         let mut sv = vec![1.0, 0.3, 0.1, 1e-2, 1e-3];
         sv.resize(m.min(n).min(6), 1e-13);
         let a = with_spectrum(&mut rng, m, n, &sv);
         let b = rng.matrix(m, 1);
         cod.compute(&a).unwrap();
-        svd.compute(&a);
+        svd.compute(&a).unwrap();
         assert_eq!((cod.rank(), svd.rank()), (5, 5), "{m}×{n}");
-        let mut xc = DMatrix::zeros(n, 1);
+        let (mut xc, mut xs) = (DMatrix::zeros(n, 1), DMatrix::zeros(n, 1));
         cod.solve_min_norm(&b, &mut xc).unwrap();
-        let xs = svd.solve_min_norm(&b);
+        svd.solve_min_norm(&b, &mut xs).unwrap();
         let (s_r, s_r1) = (1e-13, 1e-3);
         let c = 10.0 * (m as f64).sqrt();
         let diff = (&xc - &xs).norm();
@@ -417,7 +330,7 @@ fn a_dropped_singular_value_above_rounding_perturbs_by_its_size() {
         );
         assert!(diff <= 1e-6 * xs.norm());
         let nc = cod.null_space().clone_owned();
-        let ns = svd.null_space();
+        let ns = svd.null_space().clone_owned();
         let angle = (&nc * nc.transpose() - &ns * ns.transpose()).norm();
         assert!(angle <= c * s_r / s_r1, "{m}×{n}: {angle:e}");
         println!(
@@ -447,9 +360,9 @@ fn kahan_matrix_hides_its_rank_from_column_pivoting() {
     let a = kahan.transpose();
     let t = Tolerance::relative(1e-3);
     let mut cod = Cod::new(n, n).with_tolerance(t);
-    let mut svd = RefSvd::new().with_tolerance(t);
+    let mut svd = JacobiSvd::new(n, n).with_tolerance(t);
     cod.compute(&a).unwrap();
-    svd.compute(&a);
+    svd.compute(&a).unwrap();
     let sigma_min = svd.singular_values()[n - 1];
     assert!(sigma_min < 1e-4, "σ_min = {sigma_min:e}");
     assert!(cod.r_diagonal().min() > 0.1);
@@ -463,7 +376,7 @@ fn kahan_matrix_hides_its_rank_from_column_pivoting() {
 #[test]
 fn zero_empty_and_single_row_or_column() {
     let mut cod = Cod::new(29, 29);
-    let mut svd = RefSvd::new();
+    let mut svd = JacobiSvd::new(29, 29);
     for &(m, n) in &[(6, 12), (29, 29), (1, 29), (29, 1), (1, 1)] {
         let (r, _) = compare(&mut cod, &mut svd, &DMatrix::zeros(m, n), 1);
         assert_eq!(r, 0);
@@ -547,8 +460,8 @@ fn tolerance_changes_without_recomputation() {
     }
     // The spectrum has gaps of 100 between the values: each cut is in a clear gap, so the
     // ranks are the SVD's.
-    let mut svd = RefSvd::new();
-    svd.compute(&a);
+    let mut svd = JacobiSvd::new(29, 29);
+    svd.compute(&a).unwrap();
     for t in tolerances {
         svd.set_tolerance(t);
         cod.set_tolerance(t);
