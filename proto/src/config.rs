@@ -105,6 +105,23 @@ pub struct ContactConfig {
     /// rows support.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub force_control: Vec<ForceRow>,
+
+    // Force feedback.
+    /// Force-feedback gains of this contact's force-controlled rows (default:
+    /// `settings.force_kp` and `settings.force_ki`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<ForceGains>,
+}
+
+/// Force-feedback gains of a contact's force-controlled rows:
+/// `f_f* = f_ref + kp·(f_ref − f_meas) + ki·∫(f_ref − f_meas) dt`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceGains {
+    /// `K_p` (dimensionless).
+    pub kp: f64,
+    /// `K_i` (1/s).
+    pub ki: f64,
 }
 
 /// A force-controlled row and its target.
@@ -233,6 +250,20 @@ pub struct ControllerSettings {
     /// Time (s) over which a force-controlled row that starts to support hands its force over
     /// (the torques of the two row layouts are blended), so that the switch makes no jump.
     pub handover_time: f64,
+
+    // Force feedback on the force-controlled rows (`f_f* = f_ref + K_p e + K_i ∫e`,
+    // `e = f_ref − f_meas`, per row; see the service's `feedback` module).
+    /// Default `K_p` of the force feedback (dimensionless) for contacts whose `feedback` is
+    /// not given (0: the paper's feed-forward law).
+    pub force_kp: f64,
+    /// Default `K_i` of the force feedback (1/s) for contacts whose `feedback` is not given.
+    pub force_ki: f64,
+    /// Largest force-feedback `K_p` a stack or a change may ask (a safety limit, below 1: with
+    /// the force measured one period late the loop is stable for `K_p < 1` and
+    /// `K_i·T < 2(1 − K_p)`, `T` the control period).
+    pub max_force_kp: f64,
+    /// Largest force-feedback `K_i` a stack or a change may ask (1/s, a safety limit).
+    pub max_force_ki: f64,
 }
 
 impl Default for ControllerSettings {
@@ -251,6 +282,10 @@ impl Default for ControllerSettings {
             com_bounds: None,
             hold_kp: 400.0,
             handover_time: 0.3,
+            force_kp: 0.0,
+            force_ki: 0.0,
+            max_force_kp: 0.5,
+            max_force_ki: 500.0,
         }
     }
 }
@@ -359,6 +394,18 @@ pub enum ConfigChange {
         /// Ramp time, s.
         duration: f64,
     },
+    /// Ramp the force-feedback gains of a contact's force-controlled rows (the integral of
+    /// each row is kept).
+    SetForceGains {
+        /// Contact name.
+        contact: String,
+        /// New `K_p` (dimensionless).
+        kp: f64,
+        /// New `K_i` (1/s).
+        ki: f64,
+        /// Ramp time, s.
+        duration: f64,
+    },
     /// Make a contact: once its measured force exceeds the threshold, add it
     /// with every row force-controlled from the measured force, ramp to the targets of
     /// `contact.force_control` (0 for the other rows) over `duration`, then turn the rows
@@ -414,6 +461,7 @@ impl ContactConfig {
             directions: None,
             normal: None,
             force_control: Vec::new(),
+            feedback: None,
         }
     }
 }

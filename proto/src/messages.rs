@@ -656,6 +656,14 @@ pub mod service_to_client {
         /// A force-controlled row holding its target after its ramp (left out when false).
         #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         pub held: bool,
+        /// Force-controlled with force feedback: `f_f* − target`, the feedback's correction
+        /// (`target` is the reference `f_ref`; left out with zero gains).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub correction: Option<f64>,
+        /// Force-controlled with feedback gains, but the row's measurement was missing or not
+        /// finite: the row fell back to feed-forward (left out when false).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        pub feed_forward: bool,
     }
 
     /// One task of a control step.

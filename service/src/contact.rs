@@ -5,6 +5,7 @@ use pfc_dynamics::{Data, Model};
 use pfc_proto::config::{ContactConfig, ContactKind};
 
 use crate::error::ControlError;
+use crate::feedback::{Feedback, Gains, RowFeedback};
 use crate::frame_point::FramePoint;
 use crate::trajectory::MinJerk;
 
@@ -75,12 +76,28 @@ pub struct Contact {
     pub rows: [RowMode; 6],
     /// Transition phase.
     pub phase: Phase,
+    /// Force-feedback `K_p` of the force-controlled rows (a ramp, like a task's gains).
+    pub force_kp: MinJerk,
+    /// Force-feedback `K_i` (1/s) of the force-controlled rows.
+    pub force_ki: MinJerk,
+    /// Force-feedback state of each row (its integral).
+    pub feedback: [RowFeedback; 6],
+    /// `f_f* − f_ref` of each force-controlled row in the last step: the feedback's correction
+    /// (0 with zero gains).
+    pub correction: [f64; 6],
+    /// How each row's target was made in the last step.
+    pub feedback_mode: [Feedback; 6],
 }
 
 impl Contact {
     /// Builds a contact from its configuration (rows listed in `force_control` hold their
-    /// targets, the others support).
-    pub fn from_config(model: &Model, c: &ContactConfig) -> Result<Self, ControlError> {
+    /// targets, the others support), with the force-feedback gains `c.feedback`, else
+    /// `default` (checked by the controller against the settings).
+    pub fn from_config(
+        model: &Model,
+        c: &ContactConfig,
+        default: Gains,
+    ) -> Result<Self, ControlError> {
         if c.name.is_empty() {
             return Err(ControlError::Invalid {
                 what: "contact".into(),
@@ -114,7 +131,28 @@ impl Contact {
             directions,
             rows,
             phase: Phase::Active,
+            force_kp: MinJerk::hold(c.feedback.map_or(default.kp, |g| g.kp)),
+            force_ki: MinJerk::hold(c.feedback.map_or(default.ki, |g| g.ki)),
+            feedback: [RowFeedback::default(); 6],
+            correction: [0.0; 6],
+            feedback_mode: [Feedback::Off; 6],
         })
+    }
+
+    /// The force-feedback gains at `t`.
+    pub fn gains(&self, t: f64) -> Gains {
+        Gains {
+            kp: self.force_kp.sample(t).x,
+            ki: self.force_ki.sample(t).x,
+        }
+    }
+
+    /// The contact point's offset from its frame's origin, world axes: `r = R·offset`.
+    pub fn world_offset(&self, model: &Model, data: &Data) -> Vector3<f64> {
+        if self.point.offset == Vector3::zeros() {
+            return Vector3::zeros();
+        }
+        self.point.placement(model, data).rotation * self.point.offset
     }
 
     /// Number of rows.
@@ -127,11 +165,23 @@ impl Contact {
         self.directions.row(k % 3).transpose()
     }
 
-    /// Row `k` of a wrench `[force; moment]` (world axes, moment about the contact point).
-    pub fn row_of_wrench(&self, k: usize, wrench: &[f64; 6]) -> f64 {
+    /// Row `k` of a measured wrench `[force; moment]` (world axes, the moment about the
+    /// contact frame's origin, as a sensor at the frame gives it), mapped onto the rows as
+    /// they are built: the force along the row direction, the moment taken about the contact
+    /// point `p = o + r` (`r` from [`Contact::world_offset`]), `m_p = m_o − r × f`.
+    pub fn row_of_wrench(&self, k: usize, wrench: &[f64; 6], r: &Vector3<f64>) -> f64 {
         let d = self.direction(k);
-        let base = if k < 3 { 0 } else { 3 };
-        d.x * wrench[base] + d.y * wrench[base + 1] + d.z * wrench[base + 2]
+        let f = Vector3::new(wrench[0], wrench[1], wrench[2]);
+        if k < 3 {
+            d.dot(&f)
+        } else {
+            let m = Vector3::new(wrench[3], wrench[4], wrench[5]);
+            if *r == Vector3::zeros() {
+                d.dot(&m)
+            } else {
+                d.dot(&(m - r.cross(&f)))
+            }
+        }
     }
 
     /// Writes this contact's rows of `J_c` into `out` starting at row `r0`, from the point's

@@ -2,8 +2,10 @@
 //!
 //! A ramp from `x₀` to `x₁` over `T` seconds starting at `t₀` follows
 //! `x(t) = x₀ + (x₁ − x₀)·s(τ)`, `τ = (t − t₀)/T ∈ [0, 1]`, `s = 10τ³ − 15τ⁴ + 6τ⁵`, whose
-//! velocity and acceleration are zero at both ends, so a new target never makes the reference
-//! (or its derivatives fed forward) jump. `T = 0` is a step.
+//! velocity and acceleration are zero at both ends. A ramp retargeted midway starts from the
+//! reference's position, velocity and acceleration `(x₀, v₀, a₀)` and is the quintic with those
+//! at `t₀` and `(x₁, 0, 0)` at `t₀ + T`, so a new target never makes the reference (or its
+//! derivatives fed forward) jump. `T = 0` is a step.
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
@@ -29,6 +31,10 @@ pub struct MinJerk {
     pub t0: f64,
     /// Duration, s (0: a step).
     pub duration: f64,
+    /// Velocity at the start (per second), from the ramp it replaced.
+    pub v0: f64,
+    /// Acceleration at the start (per second²), from the ramp it replaced.
+    pub a0: f64,
 }
 
 impl MinJerk {
@@ -39,6 +45,8 @@ impl MinJerk {
             to: x,
             t0: 0.0,
             duration: 0.0,
+            v0: 0.0,
+            a0: 0.0,
         }
     }
 
@@ -49,13 +57,21 @@ impl MinJerk {
             to,
             t0,
             duration: duration.max(0.0),
+            v0: 0.0,
+            a0: 0.0,
         }
     }
 
-    /// A new ramp starting from this one's value at `t` (continuous in value; the velocity
-    /// restarts from zero, as a minimum-jerk ramp does).
+    /// A new ramp to `to` over `duration` from this one's value, velocity and acceleration at
+    /// `t` (continuous to the second derivative; a step when `duration` is 0).
     pub fn retarget(&self, t: f64, to: f64, duration: f64) -> Self {
-        Self::new(self.sample(t).x, to, t, duration)
+        let now = self.sample(t);
+        let mut r = Self::new(now.x, to, t, duration);
+        if r.duration > 0.0 {
+            r.v0 = now.dx;
+            r.a0 = now.ddx;
+        }
+        r
     }
 
     /// The reference at time `t`.
@@ -70,12 +86,25 @@ impl MinJerk {
         if t <= self.t0 {
             return Sample {
                 x: self.from,
-                dx: 0.0,
-                ddx: 0.0,
+                dx: if t == self.t0 { self.v0 } else { 0.0 },
+                ddx: if t == self.t0 { self.a0 } else { 0.0 },
             };
         }
         let d = self.to - self.from;
         let tt = self.duration;
+        if self.v0 != 0.0 || self.a0 != 0.0 {
+            // x = x₀ + v₀τ + a₀τ²/2 + c₃τ³ + c₄τ⁴ + c₅τ⁵ (τ in s) with x(T) = x₁, ẋ(T) = ẍ(T) = 0.
+            let (v0, a0) = (self.v0, self.a0);
+            let c3 = (20.0 * d - 12.0 * v0 * tt - 3.0 * a0 * tt * tt) / (2.0 * tt.powi(3));
+            let c4 = (-30.0 * d + 16.0 * v0 * tt + 3.0 * a0 * tt * tt) / (2.0 * tt.powi(4));
+            let c5 = (12.0 * d - 6.0 * v0 * tt - a0 * tt * tt) / (2.0 * tt.powi(5));
+            let u = t - self.t0;
+            return Sample {
+                x: self.from + u * (v0 + u * (a0 / 2.0 + u * (c3 + u * (c4 + u * c5)))),
+                dx: v0 + u * (a0 + u * (3.0 * c3 + u * (4.0 * c4 + u * 5.0 * c5))),
+                ddx: a0 + u * (6.0 * c3 + u * (12.0 * c4 + u * 20.0 * c5)),
+            };
+        }
         let s = (t - self.t0) / tt;
         let (s2, s3) = (s * s, s * s * s);
         let pos = 10.0 * s3 - 15.0 * s3 * s + 6.0 * s3 * s2;
@@ -219,5 +248,28 @@ mod tests {
         assert_eq!(r2.sample(0.4).x, x);
         assert_eq!(r2.sample(0.9).x, -3.0);
         assert_eq!(MinJerk::new(1.0, 4.0, 2.0, 0.0).sample(2.0).x, 4.0);
+    }
+
+    #[test]
+    fn retargeting_midway_keeps_velocity_and_acceleration_and_ends_at_rest() {
+        let r = MinJerk::new(0.0, 10.0, 0.0, 1.0);
+        for (t, to, d) in [(0.3, -3.0, 0.5), (0.5, 20.0, 2.0), (0.8, 10.0, 0.1)] {
+            let (a, r2) = (r.sample(t), r.retarget(t, to, d));
+            let b = r2.sample(t);
+            assert!((a.x - b.x).abs() < 1e-12, "{a:?} {b:?}");
+            assert!((a.dx - b.dx).abs() < 1e-12, "{a:?} {b:?}");
+            assert!((a.ddx - b.ddx).abs() < 1e-9, "{a:?} {b:?}");
+            let end = r2.sample(t + d - 1e-12);
+            assert!((end.x - to).abs() < 1e-6 && end.dx.abs() < 1e-6, "{end:?}");
+            assert!(end.ddx.abs() < 1e-3 * (1.0 + a.ddx.abs()), "{end:?}");
+            assert_eq!(r2.sample(t + d).x, to);
+            // The derivatives are those of the value.
+            let h = 1e-6;
+            for u in [t + 0.1 * d, t + 0.5 * d, t + 0.9 * d] {
+                let (p, m) = (r2.sample(u + h), r2.sample(u - h));
+                assert!(((p.x - m.x) / (2.0 * h) - r2.sample(u).dx).abs() < 1e-5);
+                assert!(((p.dx - m.dx) / (2.0 * h) - r2.sample(u).ddx).abs() < 1e-3);
+            }
+        }
     }
 }

@@ -110,6 +110,7 @@ fn contact() -> impl Strategy<Value = ContactConfig> {
                 directions,
                 normal,
                 force_control,
+                feedback: None,
             },
         )
 }

@@ -26,6 +26,7 @@ fn surface(name: &str, frame: &str) -> ContactConfig {
         directions: None,
         normal: None,
         force_control: vec![],
+        feedback: None,
     }
 }
 
@@ -37,6 +38,7 @@ fn point(name: &str, frame: &str, force_control: Vec<ForceRow>) -> ContactConfig
         directions: None,
         normal: Some([0.0, 1.0, 0.0]),
         force_control,
+        feedback: None,
     }
 }
 

@@ -134,6 +134,8 @@ mod tests {
             predicted: None,
             measured: None,
             held: false,
+            correction: None,
+            feed_forward: false,
         }
     }
 

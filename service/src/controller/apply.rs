@@ -4,7 +4,9 @@
 use pfc_dynamics::spatial::rpy_to_matrix;
 use pfc_proto::config::{ConfigChange, ContactConfig, ControlMode, StackConfig, TransitionMode};
 
-use super::validate::{check_duration, check_limits_within, check_settings, finite};
+use super::validate::{
+    check_duration, check_force_gains, check_limits_within, check_settings, contact_gains, finite,
+};
 use super::{Controller, Pending, MAX_CONTACTS, MAX_TASKS};
 use crate::contact::{Contact, Phase, RowMode};
 use crate::error::ControlError;
@@ -35,7 +37,8 @@ impl Controller {
                 return Err(ControlError::DuplicateName(c.name.clone()));
             }
             self.check_force_targets(c)?;
-            contacts.push(Contact::from_config(&self.model, c)?);
+            let gains = contact_gains(&stack.settings, c)?;
+            contacts.push(Contact::from_config(&self.model, c, gains)?);
         }
         let mut tasks = Vec::with_capacity(MAX_TASKS);
         for t in &stack.tasks {
@@ -94,16 +97,27 @@ impl Controller {
                 let duration = check_duration(*duration)?;
                 self.check_force("force target", *target)?;
                 let (ci, k) = self.find_row(contact, *row)?;
+                self.check_not_breaking(ci, "set_force")?;
                 self.transaction(|c| {
-                    let from = c.row_force_now(ci, k, t);
-                    c.contacts[ci].rows[k] =
-                        RowMode::Force(MinJerk::new(from, *target, t, duration));
+                    if let Phase::Making { support, .. } = &mut c.contacts[ci].phase {
+                        // The row keeps its new target once the contact is made.
+                        support[k] = false;
+                    }
+                    // A retarget continues from the reference's value, velocity and
+                    // acceleration; a supporting row starts from its measured force.
+                    c.force_row_from_now(ci, k, *target, t, duration);
                     Ok(())
                 })
             }
             ConfigChange::SupportRow { contact, row } => {
                 let (ci, k) = self.find_row(contact, *row)?;
+                self.check_not_breaking(ci, "support_row")?;
                 self.transaction(|c| {
+                    if let Phase::Making { support, .. } = &mut c.contacts[ci].phase {
+                        // Handed over when the make ends, from the ramp's value then.
+                        support[k] = true;
+                        return Ok(());
+                    }
                     c.contacts[ci].rows[k] = c.handover(ci, k, t);
                     Ok(())
                 })
@@ -222,6 +236,22 @@ impl Controller {
                     Ok(())
                 })
             }
+            ConfigChange::SetForceGains {
+                contact,
+                kp,
+                ki,
+                duration,
+            } => {
+                let duration = check_duration(*duration)?;
+                let ci = self.contact_index(contact)?;
+                check_force_gains(&self.settings, contact, *kp, *ki)?;
+                self.transaction(|c| {
+                    let contact = &mut c.contacts[ci];
+                    contact.force_kp = contact.force_kp.retarget(t, *kp, duration);
+                    contact.force_ki = contact.force_ki.retarget(t, *ki, duration);
+                    Ok(())
+                })
+            }
             ConfigChange::AddContact {
                 contact,
                 duration,
@@ -243,9 +273,7 @@ impl Controller {
                         return Ok(());
                     }
                     for k in 0..c.contacts[ci].nrows() {
-                        let from = c.row_force_now(ci, k, t);
-                        c.contacts[ci].rows[k] =
-                            RowMode::Force(MinJerk::new(from, 0.0, t, duration));
+                        c.force_row_from_now(ci, k, 0.0, t, duration);
                     }
                     c.contacts[ci].phase = Phase::Breaking { end: t + duration };
                     Ok(())
@@ -315,7 +343,8 @@ impl Controller {
             self.task_index(r)?;
         }
         self.check_force_targets(cfg)?;
-        let contact = Contact::from_config(&self.model, cfg)?;
+        let gains = contact_gains(&self.settings, cfg)?;
+        let contact = Contact::from_config(&self.model, cfg, gains)?;
         let mut targets = [None; 6];
         for fr in &cfg.force_control {
             targets[fr.row] = Some(fr.target);

@@ -7,6 +7,7 @@ use pfc_proto::config::ControlMode;
 use super::{Controller, RowInfo};
 use crate::contact::{Phase, RowMode};
 use crate::error::ControlError;
+use crate::feedback::{Feedback, RowFeedback};
 
 impl Controller {
     /// Gathers `J_s`, `J_f` and `f_f*` for one row layout and solves the torques: the current
@@ -25,13 +26,19 @@ impl Controller {
             let contact = &self.contacts[ci];
             for k in 0..contact.nrows() {
                 let mode = contact.rows[k];
+                // The reference, and the feedback's correction: f_f* = f_ref + correction.
                 let force = match (mode, righetti, old) {
                     (_, true, _) => None,
                     (RowMode::Force(target), _, _) => Some(target.sample(t).x),
                     (RowMode::Handover { .. }, _, true) => Some(mode.held_force()),
                     _ => None,
                 };
-                match force {
+                let correction = match mode {
+                    RowMode::Force(_) => contact.correction[k],
+                    _ => 0.0,
+                };
+                let command = force.map(|f| f + correction);
+                match command {
                     Some(f) => {
                         for c in 0..self.model.nv {
                             self.b[c] -= f * self.j_c[(row, c)];
@@ -49,16 +56,23 @@ impl Controller {
                         RowMode::Force(target) => target.done(t) && contact.phase == Phase::Active,
                         _ => false,
                     };
-                    if let Some(f) = force {
+                    if let Some(f) = command {
                         self.out.f_f_star.push(f);
                     }
+                    let r = contact.world_offset(&self.model, &self.data);
                     self.out.rows.push(RowInfo {
                         contact: ci,
                         row: k,
                         supporting: force.is_none(),
                         direction: contact.direction(k).into(),
                         force: force.unwrap_or(0.0),
-                        measured: self.measured[ci].map(|w| contact.row_of_wrench(k, &w)),
+                        correction: if force.is_some() { correction } else { 0.0 },
+                        feedback: if force.is_some() {
+                            contact.feedback_mode[k]
+                        } else {
+                            Feedback::Off
+                        },
+                        measured: self.measured[ci].map(|w| contact.row_of_wrench(k, &w, &r)),
                         held: held && !righetti,
                     });
                 }
@@ -115,5 +129,41 @@ impl Controller {
             r0 += contact.nrows();
         }
         r0
+    }
+
+    /// The force feedback of this step (see [`crate::feedback`]): for each force-controlled
+    /// row, `f_f* = f_ref + K_p e + K_i ∫e` from the measured force mapped onto the row,
+    /// bounded by `max_force`; its correction `f_f* − f_ref` is kept in the contact for
+    /// [`Controller::solve_layout`]. Rows not force-controlled (and every row in the Righetti
+    /// mode) drop their integral.
+    pub(super) fn force_targets(&mut self, t: f64, dt: f64) {
+        let righetti = self.settings.mode == ControlMode::Righetti;
+        let max_force = self.settings.max_force;
+        self.out.feed_forward_rows = 0;
+        for ci in 0..self.contacts.len() {
+            let r = self.contacts[ci].world_offset(&self.model, &self.data);
+            let measured = self.measured[ci];
+            let c = &mut self.contacts[ci];
+            let gains = c.gains(t);
+            for k in 0..c.nrows() {
+                match c.rows[k] {
+                    RowMode::Force(reference) if !righetti => {
+                        let f_ref = reference.sample(t).x;
+                        let meas = measured.map(|w| c.row_of_wrench(k, &w, &r));
+                        let (f, mode) = c.feedback[k].target(gains, f_ref, meas, dt, max_force);
+                        c.correction[k] = f - f_ref;
+                        c.feedback_mode[k] = mode;
+                        if mode == Feedback::FeedForward {
+                            self.out.feed_forward_rows += 1;
+                        }
+                    }
+                    _ => {
+                        c.feedback[k] = RowFeedback::default();
+                        c.correction[k] = 0.0;
+                        c.feedback_mode[k] = Feedback::Off;
+                    }
+                }
+            }
+        }
     }
 }

@@ -24,6 +24,7 @@ use pfc_proto::config::{ControllerSettings, StackConfig};
 
 use crate::contact::Contact;
 use crate::error::ControlError;
+use crate::feedback::Feedback;
 use crate::hierarchy::Hierarchy;
 use crate::law::TorqueSolver;
 use crate::task::Task;
@@ -47,8 +48,14 @@ pub struct RowInfo {
     pub supporting: bool,
     /// Row direction, world axes.
     pub direction: [f64; 3],
-    /// `f_f*` for a force-controlled row, else the predicted supporting force `f_s`.
+    /// The reference `f_ref` of a force-controlled row (its `f_f*` is `force + correction`),
+    /// else the predicted supporting force `f_s`.
     pub force: f64,
+    /// The force feedback's correction `f_f* − f_ref` (0 with zero gains or on a supporting row).
+    pub correction: f64,
+    /// How the row's target was made: the paper's feed-forward law (`Off`), closed on the
+    /// measured force, or feed-forward because the measurement was missing or not finite.
+    pub feedback: Feedback,
     /// The measured force along the row, when the contact's wrench was given.
     pub measured: Option<f64>,
     /// A force-controlled row whose target is held: its ramp has ended and its contact is
@@ -77,6 +84,11 @@ pub struct ControlOutput {
     pub clipped: usize,
     /// Which joints were clipped (indices in joint order, `clipped` of them).
     pub clipped_joints: Vec<usize>,
+    /// Force-controlled rows whose feedback fell back to feed-forward in this step (gains
+    /// set, but the measurement missing or not finite).
+    pub feed_forward_rows: usize,
+    /// Measured wrenches of this step that were not finite (taken as missing).
+    pub non_finite_wrenches: usize,
 }
 
 /// A contact waiting to touch before it is added.
@@ -182,10 +194,12 @@ impl Controller {
                 task_ranks: Vec::with_capacity(MAX_TASKS),
                 clipped: 0,
                 clipped_joints: Vec::with_capacity(n),
+                feed_forward_rows: 0,
+                non_finite_wrenches: 0,
             },
             model,
         };
-        check_state(&c.model, t, q.as_slice(), v.as_slice(), &[])?;
+        check_state(&c.model, t, q.as_slice(), v.as_slice())?;
         c.update_kinematics();
         c.set_stack(stack)?;
         Ok(c)

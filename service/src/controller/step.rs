@@ -25,25 +25,32 @@ impl Controller {
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
     ) -> Result<&ControlOutput, ControlError> {
-        check_state(&self.model, t, q.as_slice(), v.as_slice(), wrenches)?;
+        check_state(&self.model, t, q.as_slice(), v.as_slice())?;
         self.q.copy_from(q);
         self.v.copy_from(v);
+        let dt = (t - self.time).max(0.0);
         self.time = t;
         self.update_kinematics();
+        // A wrench that is not finite is taken as missing (counted).
+        let finite = |w: &&ContactWrench| w.force.iter().chain(&w.moment).all(|x| x.is_finite());
+        self.out.non_finite_wrenches = wrenches.iter().filter(|w| !finite(w)).count();
         for ci in 0..self.contacts.len() {
             let name = &self.contacts[ci].name;
             self.measured[ci] = wrenches
                 .iter()
+                .filter(finite)
                 .find(|w| &w.name == name)
                 .map(ContactWrench::as_array);
         }
         for p in &mut self.pending {
             p.measured = wrenches
                 .iter()
+                .filter(finite)
                 .find(|w| w.name == p.contact.name)
                 .map(ContactWrench::as_array);
         }
         self.advance_transitions(t);
+        self.force_targets(t, dt);
 
         // The hierarchy: constraints first, then the tasks in priority order.
         let kc = self.fill_constraints();

@@ -6,19 +6,25 @@ use pfc_proto::config::TransitionMode;
 
 use super::{Controller, MAX_TASKS};
 use crate::contact::{Phase, RowMode};
+use crate::feedback::RowFeedback;
 use crate::task::Task;
 use crate::trajectory::MinJerk;
 
 impl Controller {
-    /// The force on row `k` of contact `ci` now: measured if a wrench came with the last
-    /// state, else the target (force-controlled) or the last predicted support force.
-    pub(super) fn row_force_now(&self, ci: usize, k: usize, t: f64) -> f64 {
+    /// The measured force on row `k` of contact `ci` in the last state, if its wrench came.
+    pub(super) fn row_measured(&self, ci: usize, k: usize) -> Option<f64> {
         let c = &self.contacts[ci];
-        if let Some(w) = &self.measured[ci] {
-            return c.row_of_wrench(k, w);
-        }
+        let r = c.world_offset(&self.model, &self.data);
+        self.measured[ci].map(|w| c.row_of_wrench(k, &w, &r))
+    }
+
+    /// The force the current torque asks on row `k` of contact `ci` at `t`: `f_f*` (the
+    /// reference plus the feedback's last correction) on a force-controlled row, else the
+    /// last predicted support force.
+    pub(super) fn row_force_applied(&self, ci: usize, k: usize, t: f64) -> f64 {
+        let c = &self.contacts[ci];
         match c.rows[k] {
-            RowMode::Force(r) => r.sample(t).x,
+            RowMode::Force(r) => r.sample(t).x + c.correction[k],
             RowMode::Supporting | RowMode::Handover { .. } => self
                 .out
                 .rows
@@ -26,6 +32,32 @@ impl Controller {
                 .find(|x| x.contact == ci && x.row == k)
                 .map_or(0.0, |x| x.force),
         }
+    }
+
+    /// Row `k` of contact `ci` turned force-controlled at `t` with a ramp from the measured
+    /// force (else the applied one) to `to` over `duration`, its feedback integral set so that
+    /// the first `f_f*` is the force the torque already asks (bumpless, see
+    /// [`crate::feedback`]). A row already force-controlled is retargeted from its reference
+    /// and keeps its integral.
+    pub(super) fn force_row_from_now(
+        &mut self,
+        ci: usize,
+        k: usize,
+        to: f64,
+        t: f64,
+        duration: f64,
+    ) {
+        if let RowMode::Force(r) = self.contacts[ci].rows[k] {
+            self.contacts[ci].rows[k] = RowMode::Force(r.retarget(t, to, duration));
+            return;
+        }
+        let measured = self.row_measured(ci, k);
+        let applied = self.row_force_applied(ci, k, t);
+        let c = &mut self.contacts[ci];
+        let gains = c.gains(t);
+        c.feedback[k] = RowFeedback::bumpless(gains, applied, measured);
+        c.correction[k] = gains.ki * c.feedback[k].integral;
+        c.rows[k] = RowMode::Force(MinJerk::new(measured.unwrap_or(applied), to, t, duration));
     }
 
     /// The mode of row `k` of contact `ci` when it starts to support at `t`: a force-controlled
@@ -38,7 +70,7 @@ impl Controller {
                 if self.settings.transitions == TransitionMode::Smooth && duration > 0.0 =>
             {
                 RowMode::Handover {
-                    force: r.sample(t).x,
+                    force: r.sample(t).x + self.contacts[ci].correction[k],
                     t0: t,
                     duration,
                 }
@@ -75,9 +107,10 @@ impl Controller {
         let mut contact = p.contact;
         let measured = p.measured;
         let mut support = [false; 6];
+        let r = contact.world_offset(&self.model, &self.data);
         for k in 0..contact.nrows() {
             let from = measured
-                .map(|w| contact.row_of_wrench(k, &w))
+                .map(|w| contact.row_of_wrench(k, &w, &r))
                 .unwrap_or(0.0);
             match (p.targets[k], hard) {
                 (Some(x), false) => {
@@ -141,7 +174,7 @@ impl Controller {
                         if support[k] {
                             c.rows[k] = match c.rows[k] {
                                 RowMode::Force(r) if handover > 0.0 => RowMode::Handover {
-                                    force: r.sample(t).x,
+                                    force: r.sample(t).x + c.correction[k],
                                     t0: t,
                                     duration: handover,
                                 },

@@ -8,10 +8,11 @@ use pfc_dynamics::Model;
 use pfc_proto::config::{
     ContactConfig, ControllerSettings, StackConfig, TaskConfig, TaskKind, TorqueLimit,
 };
-use pfc_proto::ContactWrench;
 
 use super::Controller;
+use crate::contact::Phase;
 use crate::error::ControlError;
+use crate::feedback::Gains;
 
 /// Checks the sizes of a state for `model`: `nq` values of `q`, `nv` of `v`.
 pub fn check_sizes(model: &Model, q: usize, v: usize) -> Result<(), ControlError> {
@@ -30,16 +31,12 @@ pub fn check_sizes(model: &Model, q: usize, v: usize) -> Result<(), ControlError
     Ok(())
 }
 
-/// Checks a state `(t, q, v)` and its measured wrenches for `model`: the sizes, every
-/// number finite, the base quaternion `q[3..7]` of norm 1 (within 1e-6) when the model has a
-/// free flyer. Every failure is a [`ControlError::InvalidState`] saying what is wrong.
-pub fn check_state(
-    model: &Model,
-    t: f64,
-    q: &[f64],
-    v: &[f64],
-    wrenches: &[ContactWrench],
-) -> Result<(), ControlError> {
+/// Checks a state `(t, q, v)` for `model`: the sizes, every number finite, the base
+/// quaternion `q[3..7]` of norm 1 (within 1e-6) when the model has a free flyer. Every failure
+/// is a [`ControlError::InvalidState`] saying what is wrong. A measured wrench that is not
+/// finite does not make the state invalid: the controller takes it as missing (its rows fall
+/// back to feed-forward, and the step reports it).
+pub fn check_state(model: &Model, t: f64, q: &[f64], v: &[f64]) -> Result<(), ControlError> {
     if !t.is_finite() {
         return Err(ControlError::InvalidState("t is not finite".into()));
     }
@@ -55,14 +52,6 @@ pub fn check_state(
         if (norm - 1.0).abs() > 1e-6 {
             return Err(ControlError::InvalidState(format!(
                 "the base quaternion q[3..7] has norm {norm}, not 1"
-            )));
-        }
-    }
-    for w in wrenches {
-        if !w.force.iter().chain(&w.moment).all(|x| x.is_finite()) {
-            return Err(ControlError::InvalidState(format!(
-                "the measured wrench of '{}' is not finite",
-                w.name
             )));
         }
     }
@@ -179,6 +168,20 @@ impl Controller {
         Ok(())
     }
 
+    /// Refuses `op` on contact `ci` while it is being broken: its rows ramp to zero and the
+    /// contact is removed at the end, which would undo the change in one step.
+    pub(super) fn check_not_breaking(&self, ci: usize, op: &str) -> Result<(), ControlError> {
+        if let Phase::Breaking { end } = self.contacts[ci].phase {
+            return Err(ControlError::Invalid {
+                what: format!("{op} on contact '{}'", self.contacts[ci].name),
+                why: format!(
+                    "the contact is being broken (its rows ramp to zero until t = {end} s, then it is removed, which would end the change in one step); add the contact again once it is removed"
+                ),
+            });
+        }
+        Ok(())
+    }
+
     pub(super) fn find_row(
         &self,
         contact: &str,
@@ -238,6 +241,10 @@ pub fn check_settings(s: &ControllerSettings, n: usize) -> Result<(), ControlErr
     for (what, x) in [
         ("constraint_damping", s.constraint_damping),
         ("handover_time", s.handover_time),
+        ("force_kp", s.force_kp),
+        ("force_ki", s.force_ki),
+        ("max_force_kp", s.max_force_kp),
+        ("max_force_ki", s.max_force_ki),
     ] {
         if !(x.is_finite() && x >= 0.0) {
             return Err(ControlError::InvalidValue {
@@ -277,6 +284,26 @@ pub fn check_settings(s: &ControllerSettings, n: usize) -> Result<(), ControlErr
             }
         }
     }
+    if s.max_force_kp >= 1.0 {
+        return Err(ControlError::InvalidValue {
+            what: "max_force_kp".into(),
+            value: s.max_force_kp,
+            why: "must be below 1 (the force loop is unstable for K_p ≥ 1)".into(),
+        });
+    }
+    for (what, x, limit, setting) in [
+        ("force_kp", s.force_kp, s.max_force_kp, "max_force_kp"),
+        ("force_ki", s.force_ki, s.max_force_ki, "max_force_ki"),
+    ] {
+        if x > limit {
+            return Err(ControlError::AboveLimit {
+                what: format!("settings.{what}"),
+                value: x,
+                limit,
+                setting,
+            });
+        }
+    }
     if s.pinv_rtol >= 1e-2 {
         return Err(ControlError::InvalidValue {
             what: "pinv_rtol".into(),
@@ -285,6 +312,58 @@ pub fn check_settings(s: &ControllerSettings, n: usize) -> Result<(), ControlErr
         });
     }
     Ok(())
+}
+
+/// Checks force-feedback gains against `settings`: finite, not negative, `kp` not above
+/// `max_force_kp` and `ki` not above `max_force_ki`.
+pub fn check_force_gains(
+    settings: &ControllerSettings,
+    contact: &str,
+    kp: f64,
+    ki: f64,
+) -> Result<(), ControlError> {
+    for (what, value, limit, setting) in [
+        ("kp", kp, settings.max_force_kp, "max_force_kp"),
+        ("ki", ki, settings.max_force_ki, "max_force_ki"),
+    ] {
+        let what = format!("force-feedback {what} of contact '{contact}'");
+        if !value.is_finite() {
+            return Err(ControlError::NonFinite(what));
+        }
+        if value < 0.0 {
+            return Err(ControlError::InvalidValue {
+                what,
+                value,
+                why: "gains must not be negative".into(),
+            });
+        }
+        if value > limit {
+            return Err(ControlError::AboveLimit {
+                what,
+                value,
+                limit,
+                setting,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The force-feedback gains of a contact configuration (its own, else the settings'
+/// defaults), checked against the settings' limits.
+pub fn contact_gains(
+    settings: &ControllerSettings,
+    c: &ContactConfig,
+) -> Result<Gains, ControlError> {
+    let g = c.feedback.map_or(
+        Gains {
+            kp: settings.force_kp,
+            ki: settings.force_ki,
+        },
+        |g| Gains { kp: g.kp, ki: g.ki },
+    );
+    check_force_gains(settings, &c.name, g.kp, g.ki)?;
+    Ok(g)
 }
 
 fn check_torque_bound(what: &str, m: f64) -> Result<(), ControlError> {
@@ -324,6 +403,8 @@ pub fn check_limits_within(
     above("max_force", new.max_force, ceiling.max_force)?;
     above("max_kp", new.max_kp, ceiling.max_kp)?;
     above("max_com_step", new.max_com_step, ceiling.max_com_step)?;
+    above("max_force_kp", new.max_force_kp, ceiling.max_force_kp)?;
+    above("max_force_ki", new.max_force_ki, ceiling.max_force_ki)?;
     if ceiling.clip_to_effort_limits && !new.clip_to_effort_limits {
         return Err(ControlError::LimitLoosened {
             setting: "clip_to_effort_limits",

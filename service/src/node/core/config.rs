@@ -179,6 +179,7 @@ pub fn op_name(c: &ConfigChange) -> &'static str {
         ConfigChange::SetFrame { .. } => "set_frame",
         ConfigChange::SetPosture { .. } => "set_posture",
         ConfigChange::SetGains { .. } => "set_gains",
+        ConfigChange::SetForceGains { .. } => "set_force_gains",
         ConfigChange::AddContact { .. } => "add_contact",
         ConfigChange::RemoveContact { .. } => "remove_contact",
         ConfigChange::RemoveTask { .. } => "remove_task",

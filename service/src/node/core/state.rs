@@ -7,6 +7,7 @@ use pfc_proto::messages::*;
 
 use super::{wall_clock_us, Core, StateOutcome};
 use crate::controller::validate::check_sizes;
+use crate::feedback::Feedback;
 use crate::{ControlError, Controller};
 
 impl Core {
@@ -180,6 +181,8 @@ impl Core {
                 predicted: r.supporting.then_some(r.force),
                 measured: r.measured,
                 held: r.held,
+                correction: (r.feedback != Feedback::Off).then_some(r.correction),
+                feed_forward: r.feedback == Feedback::FeedForward,
             })
             .collect();
         let com = c.data().com;
