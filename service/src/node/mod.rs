@@ -31,7 +31,6 @@
 //! ```
 
 pub mod core;
-pub mod zenoh_config;
 
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -44,7 +43,8 @@ use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
 pub use self::core::{Core, CoreSettings, StateOutcome};
-pub use self::zenoh_config::{Mode, ZenohArgs, ZenohConfigError};
+/// The Zenoh configuration layers (one set of rules for every participant: [`pfc_net`]).
+pub use pfc_net::{Mode, ZenohArgs, ZenohConfigError};
 use crate::ControlError;
 
 /// Everything a node needs.
