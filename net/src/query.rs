@@ -174,7 +174,9 @@ mod tests {
                     t: None,
                     generation: req.id,
                 };
-                q.reply(q.key_expr().clone(), encode(&reply)).wait().unwrap();
+                q.reply(q.key_expr().clone(), encode(&reply))
+                    .wait()
+                    .unwrap();
             })
             .background()
             .wait()

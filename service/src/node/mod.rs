@@ -43,9 +43,9 @@ use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
 pub use self::core::{Core, CoreSettings, StateOutcome};
+use crate::ControlError;
 /// The Zenoh configuration layers (one set of rules for every participant: [`pfc_net`]).
 pub use pfc_net::{Mode, ZenohArgs, ZenohConfigError};
-use crate::ControlError;
 
 /// Everything a node needs.
 #[derive(Clone, Debug)]

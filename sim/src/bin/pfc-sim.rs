@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
-use pfc_proto::keys::Keys;
 use pfc_net::{DefaultEndpoint, ZenohCli, DEFAULT_ENDPOINT};
+use pfc_proto::keys::Keys;
 use pfc_sim::node::{LinkConfig, Pacing, RealTime, ZenohLink};
 use pfc_sim::runner::{run_with, Series};
 use pfc_sim::scenario::Scenario;

@@ -95,8 +95,7 @@ impl ZenohLink {
             }
             Err(e) => return Err(ConnectError::Refused(e.to_string())),
         };
-        let r =
-            decode::<RunReply>(&bytes).map_err(|e| ConnectError::Refused(e.to_string()))?;
+        let r = decode::<RunReply>(&bytes).map_err(|e| ConnectError::Refused(e.to_string()))?;
         if !r.accepted {
             return Err(ConnectError::Refused(r.error.unwrap_or_default()));
         }
