@@ -173,14 +173,22 @@ pub struct Event {
 pub struct MetricsConfig {
     /// Metrics start after this time (the robot settles onto its contact springs), s.
     pub settle_time: f64,
-    /// A force-controlled row enters the force RMSE this long after its ramp ended, s.
+    /// A force-controlled row's held phase starts this long after its ramp ended, s.
     pub force_settle: f64,
-    /// The COM task the COM RMSE is computed on (default: the first COM task).
+    /// The COM task the COM RMSE is computed on (default: the stack's first COM task).
     pub com_task: Option<String>,
-    /// Sensors whose normal force jumps are measured (default: all).
+    /// Sensors whose normal force jumps are judged (default: all).
     pub jump_sensors: Vec<String>,
-    /// Pass thresholds.
+    /// The row the paper's force figure is for: a force-controlled row along its sensor's
+    /// normal. Its error is taken on the plant's true force.
+    pub normal_row: Option<RowRef>,
+    /// Whether a torque clipped to a limit is allowed (else any clipped step fails the run:
+    /// the torque applied was not eq. (2)'s).
+    pub allow_clipping: bool,
+    /// Pass thresholds: regressions, near what is achieved.
     pub thresholds: Thresholds,
+    /// The paper's figures, shown beside the measured ones (not judged).
+    pub paper: PaperFigures,
 }
 
 impl Default for MetricsConfig {
@@ -190,27 +198,56 @@ impl Default for MetricsConfig {
             force_settle: 0.0,
             com_task: None,
             jump_sensors: Vec::new(),
+            normal_row: None,
+            allow_clipping: false,
             thresholds: Thresholds::default(),
+            paper: PaperFigures::default(),
         }
     }
 }
 
-/// Pass thresholds (absent: not checked).
+/// A row of a contact.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RowRef {
+    /// The contact (and its sensor).
+    pub contact: String,
+    /// The row (0–2 forces, 3–5 moments of a surface).
+    pub row: usize,
+}
+
+/// Pass thresholds (absent: not checked). A threshold on a metric that has no samples fails.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Thresholds {
-    /// Largest force RMSE, N.
+    /// Largest force RMSE of the normal row over its force-controlled time, N.
     pub force_rmse_n: Option<f64>,
+    /// Largest force RMSE of the normal row over its held phase, N.
+    pub held_force_rmse_n: Option<f64>,
+    /// Largest RMSE of any force-controlled row over its force-controlled time, N or N·m.
+    pub max_row_rmse: Option<f64>,
     /// Largest COM RMSE, mm.
     pub com_rmse_mm: Option<f64>,
     /// Largest normal-force change between two control steps, N.
     pub max_force_jump_n: Option<f64>,
+    /// Largest joint-torque change between two control steps, N·m.
+    pub max_torque_jump_nm: Option<f64>,
     /// Smallest force a supporting sole corner may carry, N.
     pub min_corner_force_n: Option<f64>,
     /// Smallest force jump that must be seen (for the hard-switch baseline), N.
     pub min_force_jump_n: Option<f64>,
     /// Largest horizontal drift of a supporting foot, mm.
     pub max_foot_slip_mm: Option<f64>,
+}
+
+/// The paper's figures for a scenario (Del Prete et al., Sec. IV), for comparison.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PaperFigures {
+    /// The force task's RMSE, N.
+    pub force_rmse_n: Option<f64>,
+    /// The COM task's RMSE, mm.
+    pub com_rmse_mm: Option<f64>,
 }
 
 impl Scenario {
@@ -272,6 +309,78 @@ impl Scenario {
             if !e.t.is_finite() || e.t < 0.0 {
                 return bad(format!("event time {}", e.t));
             }
+        }
+        self.check_metrics()
+    }
+
+    /// The metrics name only sensors, contacts and tasks the scenario has: a misspelt name
+    /// would leave its metric without samples.
+    fn check_metrics(&self) -> Result<(), SimError> {
+        let bad = |why: String| Err(SimError::Scenario(why));
+        let m = &self.metrics;
+        let sensor = |n: &str| self.sensors.iter().any(|s| s.name == n);
+        let sensors = || {
+            let names: Vec<&str> = self.sensors.iter().map(|s| s.name.as_str()).collect();
+            names.join(", ")
+        };
+        for n in &m.jump_sensors {
+            if !sensor(n) {
+                return bad(format!(
+                    "metrics.jump_sensors names '{n}', which is not a sensor ({})",
+                    sensors()
+                ));
+            }
+        }
+        if let Some(r) = &m.normal_row {
+            if !sensor(&r.contact) {
+                return bad(format!(
+                    "metrics.normal_row names '{}', which is not a sensor ({})",
+                    r.contact,
+                    sensors()
+                ));
+            }
+            if r.row >= 6 {
+                return bad(format!(
+                    "metrics.normal_row.row {} is not a row (0-5)",
+                    r.row
+                ));
+            }
+        }
+        if let Some(task) = &m.com_task {
+            let in_stack = |s: &StackConfig| {
+                s.tasks
+                    .iter()
+                    .any(|t| &t.name == task && matches!(t.kind, TaskKind::Com { .. }))
+            };
+            let added = self.events.iter().any(|e| match &e.change {
+                ConfigChange::AddTask { task: t, .. } => {
+                    &t.name == task && matches!(t.kind, TaskKind::Com { .. })
+                }
+                ConfigChange::SetStack { stack } => in_stack(stack),
+                _ => false,
+            });
+            if !in_stack(&self.stack) && !added {
+                return bad(format!(
+                    "metrics.com_task '{task}' is no COM task of the stack or of an event"
+                ));
+            }
+        }
+        let th = &m.thresholds;
+        for (what, x) in [
+            ("force_rmse_n", th.force_rmse_n),
+            ("held_force_rmse_n", th.held_force_rmse_n),
+        ] {
+            if x.is_some() && m.normal_row.is_none() {
+                return bad(format!(
+                    "metrics.thresholds.{what} needs metrics.normal_row (the row it is for)"
+                ));
+            }
+        }
+        if th.com_rmse_mm.is_some() && self.com_task().is_none() {
+            return bad("metrics.thresholds.com_rmse_mm: the stack has no COM task".into());
+        }
+        if !(m.settle_time.is_finite() && m.settle_time >= 0.0 && m.force_settle >= 0.0) {
+            return bad("metrics.settle_time and force_settle must not be negative".into());
         }
         Ok(())
     }

@@ -22,11 +22,18 @@ use pfc_tests::procs::{endpoint, free_port, run, wait_listening, Proc};
 use pfc_tests::relay::{Dir, Relay};
 use zenoh::Wait;
 
-/// Whether each step applied the fallback.
+/// Whether each step applied the fallback, and its torque's bits (none when it failed).
 struct Steps<'a> {
     link: &'a mut ZenohLink,
-    fell_back: Vec<bool>,
+    run: Run,
     report: StepReport,
+}
+
+/// What a run applied, step by step.
+#[derive(Default)]
+struct Run {
+    fell_back: Vec<bool>,
+    taus: Vec<Option<Vec<u64>>>,
 }
 
 impl ControlLink for Steps<'_> {
@@ -44,21 +51,27 @@ impl ControlLink for Steps<'_> {
         let result = match self.link.step(t, q, v, wrenches) {
             Ok(r) => {
                 self.report.clone_from(r);
+                self.run
+                    .taus
+                    .push(Some(r.tau.iter().map(|x| x.to_bits()).collect()));
                 Ok(())
             }
-            Err(e) => Err(e),
+            Err(e) => {
+                self.run.taus.push(None);
+                Err(e)
+            }
         };
         let f = self.link.last_step_fell_back();
-        if std::env::var_os("PFC_FAULTS_DEBUG").is_some() && self.fell_back.last() != Some(&f) {
+        if std::env::var_os("PFC_FAULTS_DEBUG").is_some() && self.run.fell_back.last() != Some(&f) {
             let l = self.link.summary().unwrap();
             eprintln!(
                 "step {} t {t:.3}: fallback {f} (holds {}, resumes {})",
-                self.fell_back.len(),
+                self.run.fell_back.len(),
                 l.holds,
                 l.resumes
             );
         }
-        self.fell_back.push(f);
+        self.run.fell_back.push(f);
         result.map(|()| &self.report)
     }
 
@@ -87,23 +100,23 @@ fn standing(duration: f64) -> Scenario {
 }
 
 /// Runs `scenario` over `cfg` (its pacing as given) on a thread, calling `during` on this
-/// one meanwhile; the summary and, per step, whether it fell back.
-fn run_link(scenario: &Scenario, cfg: LinkConfig, during: impl FnOnce()) -> (Summary, Vec<bool>) {
+/// one meanwhile; the summary and, per step, whether it fell back and the torque it applied.
+fn run_link(scenario: &Scenario, cfg: LinkConfig, during: impl FnOnce()) -> (Summary, Run) {
     let (sim, q0, v0) = scenario.build().unwrap();
     let scenario2 = scenario.clone();
     let handle = std::thread::spawn(move || {
         let mut link = ZenohLink::connect(cfg, &scenario2, &sim, &q0, &v0).unwrap();
         let mut steps = Steps {
             link: &mut link,
-            fell_back: Vec::new(),
+            run: Run::default(),
             report: StepReport::default(),
         };
         let summary = run_with(&scenario2, sim, &mut steps, Series(None));
-        let fell_back = steps.fell_back;
+        let run = steps.run;
         let summary = summary
             .unwrap_or_else(|e| panic!("the run failed: {e}; link so far: {:?}", link.summary()));
         link.close();
-        (summary, fell_back)
+        (summary, run)
     });
     during();
     handle.join().expect("the sim thread")
@@ -176,7 +189,7 @@ fn a_restarted_sim_gets_a_new_run_and_its_sequence_numbers_are_answered() {
     );
 
     // The second sim starts from the scenario's initial state, seq 0 again.
-    let (s, _) = run_link(&scenario, service.link_config(), || {});
+    let (s, second) = run_link(&scenario, service.link_config(), || {});
     let l = s.link.clone().unwrap();
     let st = status(&service);
     println!(
@@ -197,17 +210,27 @@ fn a_restarted_sim_gets_a_new_run_and_its_sequence_numbers_are_answered() {
     service.stop();
     // And it is the run a fresh service gives, bit for bit.
     let fresh = DemoService::start(&scenario, &sim).unwrap();
-    let (f, _) = run_link(&scenario, fresh.link_config(), || {});
+    let (f, first_run) = run_link(&scenario, fresh.link_config(), || {});
     fresh.stop();
-    for (x, y, what) in [
-        (s.com_rmse_mm, f.com_rmse_mm, "COM RMSE"),
-        (s.max_torque_jump_nm, f.max_torque_jump_nm, "torque jump"),
-        (s.min_corner_force_n, f.min_corner_force_n, "corner force"),
-        (s.max_foot_slip_mm, f.max_foot_slip_mm, "foot slip"),
-    ] {
-        assert_eq!(x.to_bits(), y.to_bits(), "{what}: {x} vs {y}");
-    }
+    assert_same_torques(&second, &first_run, 3500);
     assert_eq!(s.failures, f.failures);
+}
+
+/// Every step of `a` and `b` applied the same torque, bit for bit, and there were `n`
+/// steps, each with a torque that is not all zero (the comparison compared something).
+fn assert_same_torques(a: &Run, b: &Run, n: usize) {
+    assert_eq!(a.taus.len(), n);
+    assert_eq!(b.taus.len(), n);
+    for (k, (x, y)) in a.taus.iter().zip(&b.taus).enumerate() {
+        assert_eq!(x, y, "step {k}: the torques differ");
+        let x = x
+            .as_ref()
+            .unwrap_or_else(|| panic!("step {k} gave no torque"));
+        assert!(
+            x.iter().any(|&b| f64::from_bits(b) != 0.0),
+            "step {k}: zero torque"
+        );
+    }
 }
 
 // ------------------------------------------------------------------------------------------
@@ -228,7 +251,7 @@ fn a_router_restart_is_bridged_by_the_fallback_and_the_run_resumes() {
     let scenario = standing(3.0);
     let cfg = real_time(link_to(&router_ep, Some(Mode::Client)));
     let mut down_for = Duration::ZERO;
-    let (s, fell_back) = run_link(&scenario, cfg, || {
+    let (s, run) = run_link(&scenario, cfg, || {
         std::thread::sleep(Duration::from_millis(900));
         let down = Instant::now();
         router.kill();
@@ -262,7 +285,7 @@ fn a_router_restart_is_bridged_by_the_fallback_and_the_run_resumes() {
         "every step applied a torque, an older one or the fallback"
     );
     assert!(
-        late_in_last(&fell_back, 1000) < 500,
+        late_in_last(&run.fell_back, 1000) < 500,
         "the last second is mostly the service's (a loaded machine adds late steps)"
     );
     assert_eq!(st.counters.runs, 2, "the resumed run");
@@ -286,7 +309,7 @@ fn delays_beyond_the_deadline_are_counted_stale_then_fallback_and_a_stall_too() 
     let service = DemoService::start(&scenario, &sim).unwrap();
     let relay = Relay::to_port(service.port());
     let cfg = real_time(link_to(&relay.endpoint(), None));
-    let (s, fell_back) = run_link(&scenario, cfg, || {
+    let (s, run) = run_link(&scenario, cfg, || {
         wait_until("the run", Duration::from_secs(10), || {
             status(&service).counters.torques > 0
         });
@@ -321,7 +344,7 @@ fn delays_beyond_the_deadline_are_counted_stale_then_fallback_and_a_stall_too() 
     );
     assert_eq!(l.resumes, 0, "the session never dropped");
     assert_eq!(relay.stats().accepted, 1);
-    assert!(late_in_last(&fell_back, 500) < 50);
+    assert!(late_in_last(&run.fell_back, 500) < 50);
     // The service answered every state: lateness is the network's, not a lost state.
     assert_eq!(st.counters.states, 2500);
     assert_eq!(st.counters.torques, 2500);
@@ -336,7 +359,7 @@ fn a_cut_connection_is_reconnected_and_the_run_resumes() {
     let service = DemoService::start(&scenario, &sim).unwrap();
     let relay = Relay::to_port(service.port());
     let cfg = real_time(link_to(&relay.endpoint(), None));
-    let (s, fell_back) = run_link(&scenario, cfg, || {
+    let (s, run) = run_link(&scenario, cfg, || {
         wait_until("the run", Duration::from_secs(10), || {
             status(&service).counters.torques > 0
         });
@@ -361,7 +384,7 @@ fn a_cut_connection_is_reconnected_and_the_run_resumes() {
     assert_eq!(l.resumes, 1, "{l:?}");
     assert!(l.fallback_steps >= 200, "{l:?}");
     assert!(
-        late_in_last(&fell_back, 800) < 400,
+        late_in_last(&run.fell_back, 800) < 400,
         "the end of the run is mostly the service's (a loaded machine adds late steps)"
     );
     assert_eq!(st.counters.runs, 2, "the resumed run");
@@ -378,37 +401,18 @@ fn in_lock_step_a_delay_only_slows_the_loop() {
     let scenario = wall(0.6);
     let (sim, _, _) = scenario.build().unwrap();
     let service = DemoService::start(&scenario, &sim).unwrap();
-    let (direct, _) = run_link(&scenario, service.link_config(), || {});
+    let (direct, direct_run) = run_link(&scenario, service.link_config(), || {});
     let relay = Relay::to_port(service.port());
     relay.set_delay(Duration::from_millis(1));
-    let (delayed, _) = run_link(&scenario, link_to(&relay.endpoint(), None), || {});
+    let (delayed, delayed_run) = run_link(&scenario, link_to(&relay.endpoint(), None), || {});
     let (a, b) = (direct.link.clone().unwrap(), delayed.link.clone().unwrap());
     println!("direct {a:?}\ndelayed {b:?}");
     assert_eq!(b.torques, 600);
     assert_eq!(b.holds, 0);
     assert!(b.round_trip_us.p50 >= 2000.0, "{b:?}");
     assert!(b.loop_hz < 500.0, "{}", b.loop_hz);
-    // Bit for bit the same run, only slower.
-    for (x, y, what) in [
-        (direct.com_rmse_mm, delayed.com_rmse_mm, "COM RMSE"),
-        (
-            direct.max_torque_jump_nm,
-            delayed.max_torque_jump_nm,
-            "torque jump",
-        ),
-        (
-            direct.min_corner_force_n,
-            delayed.min_corner_force_n,
-            "corner force",
-        ),
-        (
-            direct.max_foot_slip_mm,
-            delayed.max_foot_slip_mm,
-            "foot slip",
-        ),
-    ] {
-        assert_eq!(x.to_bits(), y.to_bits(), "{what}: {x} vs {y}");
-    }
+    // Bit for bit the same run, only slower: every step's torque.
+    assert_same_torques(&direct_run, &delayed_run, 600);
     assert_eq!(direct.passed, delayed.passed);
     service.stop();
 }

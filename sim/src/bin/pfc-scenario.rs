@@ -1,11 +1,13 @@
 //! `pfc-scenario`: runs a scenario closed-loop in one process (simulator + controller) and
-//! prints its summary; `--json FILE` writes it, `--series FILE` writes the per-step series.
+//! prints its summary as a table (figures per row and per phase, beside the thresholds and
+//! the paper's figures); `--json FILE` writes the summary, `--series FILE` the per-step
+//! series.
 
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Parser;
-use pfc_sim::runner::{run, Series};
+use pfc_sim::runner::{run, table, Series};
 use pfc_sim::scenario::Scenario;
 
 #[derive(Parser)]
@@ -48,9 +50,9 @@ fn real_main() -> anyhow::Result<bool> {
         &scenario,
         Series(file.as_mut().map(|f| f as &mut dyn std::io::Write)),
     )?;
-    let text = serde_json::to_string_pretty(&summary)?;
-    println!("{text}");
+    print!("{}", table(&scenario, &summary));
     if let Some(p) = &args.json {
+        let text = serde_json::to_string_pretty(&summary)?;
         std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(summary.passed)

@@ -560,6 +560,7 @@ impl ZenohLink {
         {
             *tau = (-d * qd).clamp(-limit, *limit);
         }
+        self.report.clipped = 0;
         self.last_fallback = true;
         self.blend = Some(0);
         self.books.summary.fallback_steps += 1;
@@ -679,6 +680,7 @@ impl ControlLink for ZenohLink {
                 }
                 self.books.summary.torques += 1;
                 self.report.tau.copy_from_slice(&torque.tau);
+                self.report.clipped = torque.clipped as usize;
                 self.take_report(seq, Instant::now() + self.cfg.step_timeout);
             }
             Pacing::RealTime(rt) => {
@@ -694,6 +696,7 @@ impl ControlLink for ZenohLink {
                     Some(torque) if torque.status == TorqueStatus::Ok => {
                         self.books.summary.torques += 1;
                         self.report.tau.copy_from_slice(&torque.tau);
+                        self.report.clipped = torque.clipped as usize;
                         self.blend_from_fallback(v, rt);
                     }
                     Some(_) => {
@@ -704,6 +707,7 @@ impl ControlLink for ZenohLink {
                         Some(l) if l.seq + rt.max_age >= seq => {
                             self.books.summary.stale_torque_steps += 1;
                             self.report.tau.copy_from_slice(&l.tau);
+                            self.report.clipped = l.clipped as usize;
                             self.blend_from_fallback(v, rt);
                         }
                         _ => self.fallback(v),

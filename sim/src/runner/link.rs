@@ -62,6 +62,8 @@ pub struct StepReport {
     pub com: [f64; 3],
     /// The COM task's position error (its axes), m.
     pub com_error: Option<f64>,
+    /// Joints whose torque was clipped to its limit.
+    pub clipped: usize,
 }
 
 /// A controller the runner closes the loop with: the in-process [`InProcess`], or a service
@@ -141,6 +143,7 @@ impl ControlLink for InProcess {
         let (ctrl, r) = (&self.ctrl, &mut self.report);
         let out = ctrl.output();
         r.tau.copy_from_slice(out.tau.as_slice());
+        r.clipped = out.clipped;
         r.rows.resize_with(out.rows.len(), RowReport::default);
         for (dst, src) in r.rows.iter_mut().zip(&out.rows) {
             let name = &ctrl.contacts()[src.contact].name;

@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use super::link::{LinkError, StepReport};
-use super::summary::{judge, percentiles, LinkSummary, Summary};
+use super::summary::{judge, percentiles, LinkSummary, PhaseMetrics, RowMetrics, Summary};
 use crate::scenario::{MetricsConfig, Scenario};
 use crate::simulator::Simulator;
 
@@ -43,11 +43,64 @@ impl Sensors {
     }
 }
 
+/// A sum of squared errors.
+#[derive(Clone, Copy, Debug, Default)]
+struct Errors {
+    n: usize,
+    se: f64,
+    max: f64,
+}
+
+impl Errors {
+    fn add(&mut self, e: f64) {
+        self.n += 1;
+        self.se += e * e;
+        self.max = self.max.max(e.abs());
+    }
+
+    fn rms(&self) -> f64 {
+        if self.n > 0 {
+            (self.se / self.n as f64).sqrt()
+        } else {
+            0.0
+        }
+    }
+
+    fn phase(&self) -> PhaseMetrics {
+        PhaseMetrics {
+            samples: self.n,
+            rmse: self.rms(),
+            max_error: self.max,
+        }
+    }
+}
+
+/// A force-controlled row's errors by phase, and since when it holds its target.
+struct RowErrors {
+    contact: String,
+    row: usize,
+    held_since: Option<f64>,
+    whole: Errors,
+    ramp: Errors,
+    held: Errors,
+}
+
+/// The normal row of `metrics.normal_row`, measured on the plant's true force.
+struct NormalRow {
+    contact: String,
+    row: usize,
+    /// Its sensor group.
+    group: usize,
+    held_since: Option<f64>,
+    whole: Errors,
+    held: Errors,
+}
+
 /// The run's metrics as they accumulate.
 pub(super) struct Metrics<'a> {
     cfg: &'a MetricsConfig,
     sensors: Sensors,
-    /// Groups whose normal-force jumps count.
+    /// Groups whose normal-force jumps are judged.
     jump_group: Vec<bool>,
     /// Where each group's reference point started (for the slip).
     foot_start: Vec<Vector3<f64>>,
@@ -55,11 +108,10 @@ pub(super) struct Metrics<'a> {
     supporting: Vec<bool>,
     /// Past the settling time.
     measuring: bool,
-    force_se: f64,
-    com_se: f64,
-    com_n: usize,
-    /// Force-controlled rows holding their target: (contact, row, since when).
-    held_since: Vec<(String, usize, f64)>,
+    rows: Vec<RowErrors>,
+    normal: Option<NormalRow>,
+    com: Errors,
+    jumps: Vec<f64>,
     prev_normal: Vec<Option<f64>>,
     prev_tau: Option<Vec<f64>>,
     step_us: Vec<f64>,
@@ -72,6 +124,16 @@ impl<'a> Metrics<'a> {
     pub fn new(scenario: &'a Scenario, sim: &Simulator, n_steps: usize) -> Self {
         let cfg = &scenario.metrics;
         let groups = sim.groups();
+        let normal = cfg.normal_row.as_ref().and_then(|r| {
+            Some(NormalRow {
+                contact: r.contact.clone(),
+                row: r.row,
+                group: groups.iter().position(|g| g.name == r.contact)?,
+                held_since: None,
+                whole: Errors::default(),
+                held: Errors::default(),
+            })
+        });
         Self {
             cfg,
             sensors: Sensors::new(scenario, sim),
@@ -82,10 +144,10 @@ impl<'a> Metrics<'a> {
             foot_start: (0..groups.len()).map(|g| group_position(sim, g)).collect(),
             supporting: vec![false; groups.len()],
             measuring: false,
-            force_se: 0.0,
-            com_se: 0.0,
-            com_n: 0,
-            held_since: Vec::new(),
+            rows: Vec::new(),
+            normal,
+            com: Errors::default(),
+            jumps: vec![0.0; groups.len()],
             prev_normal: vec![None; groups.len()],
             prev_tau: None,
             step_us: Vec::with_capacity(n_steps),
@@ -96,6 +158,10 @@ impl<'a> Metrics<'a> {
                 control_hz: scenario.control_hz,
                 sim_dt_s: scenario.sim_dt,
                 steps: n_steps,
+                normal_row: cfg
+                    .normal_row
+                    .as_ref()
+                    .map(|r| format!("{} row {}", r.contact, r.row)),
                 min_corner_force_n: f64::INFINITY,
                 peak_normal_force_n: groups.iter().map(|g| (g.name.clone(), 0.0)).collect(),
                 ..Summary::default()
@@ -113,8 +179,9 @@ impl<'a> Metrics<'a> {
         self.s.refused_events.push(format!("t = {t:.3} s: {e}"));
     }
 
-    /// After the control step at `t`, which took `step_us`: its result, and the torque
-    /// that will be applied (the step's, or the previous one when the step failed).
+    /// After the control step at `t` on the state `sim` is in, which took `step_us`: its
+    /// result, and the torque that will be applied (the step's, or the previous one when
+    /// the step failed).
     pub fn after_control(
         &mut self,
         sim: &Simulator,
@@ -125,6 +192,9 @@ impl<'a> Metrics<'a> {
     ) {
         self.step_us.push(step_us);
         self.measuring = t >= self.cfg.settle_time;
+        if self.measuring {
+            self.s.measured_steps += 1;
+        }
         match result {
             Ok(report) => self.report(sim, t, report),
             Err(LinkError::Control(_)) => self.s.non_finite_torques += 1,
@@ -148,7 +218,7 @@ impl<'a> Metrics<'a> {
         }
     }
 
-    /// The rows and the COM error of a step's report.
+    /// The rows, the clipping and the COM error of a step's report.
     fn report(&mut self, sim: &Simulator, t: f64, report: &StepReport) {
         for (g, sup) in self.supporting.iter_mut().enumerate() {
             let name = &sim.groups()[g].name;
@@ -157,36 +227,80 @@ impl<'a> Metrics<'a> {
                 .iter()
                 .any(|r| &r.contact == name && r.supporting);
         }
+        if report.clipped > 0 {
+            self.s.clipped_steps += 1;
+        }
         if !self.measuring {
             return;
         }
-        // Force rows held after their ramp.
-        for info in report.rows.iter().filter(|r| !r.supporting) {
-            let name = &info.contact;
-            if !info.held {
-                self.held_since
-                    .retain(|(n, r, _)| !(n == name && *r == info.row));
-                continue;
+        let settle = self.cfg.force_settle;
+        // Past its ramp (and `force_settle` after): the row holds its target.
+        let held = |since: &mut Option<f64>, held: bool| {
+            if !held {
+                *since = None;
+                return false;
             }
-            let since = match self
-                .held_since
+            t >= *since.get_or_insert(t) + settle
+        };
+        for info in report.rows.iter().filter(|r| !r.supporting) {
+            let k = match self
+                .rows
                 .iter()
-                .find(|(n, r, _)| n == name && *r == info.row)
+                .position(|r| r.contact == info.contact && r.row == info.row)
             {
-                Some(&(_, _, since)) => since,
+                Some(k) => k,
                 None => {
-                    self.held_since.push((name.clone(), info.row, t));
-                    t
+                    self.rows.push(RowErrors {
+                        contact: info.contact.clone(),
+                        row: info.row,
+                        held_since: None,
+                        whole: Errors::default(),
+                        ramp: Errors::default(),
+                        held: Errors::default(),
+                    });
+                    self.rows.len() - 1
                 }
             };
-            if let (Some(m), true) = (info.measured, t >= since + self.cfg.force_settle) {
-                self.force_se += (m - info.force).powi(2);
-                self.s.force_samples += 1;
+            let r = &mut self.rows[k];
+            let is_held = held(&mut r.held_since, info.held);
+            if let Some(m) = info.measured {
+                let e = m - info.force;
+                r.whole.add(e);
+                if is_held {
+                    r.held.add(e);
+                } else {
+                    r.ramp.add(e);
+                }
+            }
+        }
+        // The rows no longer force-controlled start a new held phase when they are again.
+        for r in &mut self.rows {
+            if !report
+                .rows
+                .iter()
+                .any(|i| !i.supporting && i.contact == r.contact && i.row == r.row)
+            {
+                r.held_since = None;
+            }
+        }
+        if let Some(n) = &mut self.normal {
+            let row = report
+                .rows
+                .iter()
+                .find(|i| !i.supporting && i.contact == n.contact && i.row == n.row);
+            match row {
+                Some(info) => {
+                    let e = self.sensors.normal_force(sim, n.group) - info.force;
+                    n.whole.add(e);
+                    if held(&mut n.held_since, info.held) {
+                        n.held.add(e);
+                    }
+                }
+                None => n.held_since = None,
             }
         }
         if let Some(e) = report.com_error {
-            self.com_se += e * e;
-            self.com_n += 1;
+            self.com.add(e);
         }
     }
 
@@ -194,22 +308,27 @@ impl<'a> Metrics<'a> {
     pub fn after_step(&mut self, sim: &Simulator, sim_us: f64) {
         self.sim_us.push(sim_us);
         let s = &mut self.s;
+        let mut supported = false;
         for g in 0..sim.groups().len() {
             let normal = self.sensors.normal_force(sim, g);
             s.peak_normal_force_n[g].1 = s.peak_normal_force_n[g].1.max(normal);
-            if self.measuring && self.jump_group[g] {
+            if self.measuring {
                 if let Some(p) = self.prev_normal[g] {
-                    s.max_force_jump_n = s.max_force_jump_n.max((normal - p).abs());
+                    self.jumps[g] = self.jumps[g].max((normal - p).abs());
                 }
             }
             self.prev_normal[g] = Some(normal);
             if self.measuring && self.sensors.sole[g] && self.supporting[g] {
+                supported = true;
                 s.min_corner_force_n = s.min_corner_force_n.min(min_corner_force(sim, g));
                 let drift = group_position(sim, g) - self.foot_start[g];
                 s.max_foot_slip_mm = s
                     .max_foot_slip_mm
                     .max(1e3 * (drift.x.powi(2) + drift.y.powi(2)).sqrt());
             }
+        }
+        if supported {
+            s.support_samples += 1;
         }
     }
 
@@ -222,16 +341,34 @@ impl<'a> Metrics<'a> {
         link: Option<LinkSummary>,
     ) -> Summary {
         let mut s = self.s;
-        s.force_rmse_n = if s.force_samples > 0 {
-            (self.force_se / s.force_samples as f64).sqrt()
-        } else {
-            0.0
-        };
-        s.com_rmse_mm = if self.com_n > 0 {
-            1e3 * (self.com_se / self.com_n as f64).sqrt()
-        } else {
-            0.0
-        };
+        if let Some(n) = &self.normal {
+            (s.force_rmse_n, s.force_samples) = (n.whole.rms(), n.whole.n);
+            (s.held_force_rmse_n, s.held_force_samples) = (n.held.rms(), n.held.n);
+        }
+        s.rows = self
+            .rows
+            .iter()
+            .map(|r| RowMetrics {
+                contact: r.contact.clone(),
+                row: r.row,
+                unit: if r.row < 3 { "N" } else { "N m" },
+                force_controlled: r.whole.phase(),
+                ramp: r.ramp.phase(),
+                held: r.held.phase(),
+            })
+            .collect();
+        (s.com_rmse_mm, s.com_samples) = (1e3 * self.com.rms(), self.com.n);
+        s.force_jumps_n = sim_names(&s.peak_normal_force_n)
+            .zip(&self.jumps)
+            .map(|(n, &j)| (n.to_string(), j))
+            .collect();
+        s.max_force_jump_n = self
+            .jumps
+            .iter()
+            .zip(&self.jump_group)
+            .filter(|&(_, &judged)| judged)
+            .map(|(&j, _)| j)
+            .fold(0.0, f64::max);
         if s.min_corner_force_n == f64::INFINITY {
             s.min_corner_force_n = 0.0;
         }
@@ -242,6 +379,11 @@ impl<'a> Metrics<'a> {
         judge(scenario, &mut s);
         s
     }
+}
+
+/// The sensor names, in group order.
+fn sim_names(peaks: &[(String, f64)]) -> impl Iterator<Item = &str> {
+    peaks.iter().map(|(n, _)| n.as_str())
 }
 
 /// The smallest force (magnitude) on the points of sensor group `g`, N.

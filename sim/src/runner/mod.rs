@@ -4,12 +4,14 @@
 //! - [`link`]: the seam to the controller ([`ControlLink`], [`LinkError`], [`InProcess`]);
 //! - [`metrics`](Metrics): what the run is measured on;
 //! - [`summary`]: the summary and its verdict;
-//! - [`series`](Series): the per-step time series.
+//! - [`series`](Series): the per-step time series;
+//! - [`table`]: the summary for people.
 
 mod link;
 mod metrics;
 mod series;
 mod summary;
+mod table;
 
 use std::time::Instant;
 
@@ -19,7 +21,8 @@ pub use link::{ControlLink, InProcess, LinkError, RowReport, StepReport};
 use metrics::Metrics;
 pub use series::Series;
 use series::SeriesWriter;
-pub use summary::{percentiles, LinkSummary, StepTimes, Summary};
+pub use summary::{percentiles, LinkSummary, PhaseMetrics, RowMetrics, StepTimes, Summary};
+pub use table::table;
 
 use crate::error::SimError;
 use crate::scenario::Scenario;

@@ -29,21 +29,42 @@ pub struct Summary {
     pub sim_dt_s: f64,
     /// Control steps run.
     pub steps: usize,
-    /// RMS error of the force-controlled rows' measured force against `f_f*`, while a target
-    /// is held after its ramp, N.
+    /// Control steps after settling (`metrics.settle_time`), which the metrics are taken on.
+    pub measured_steps: usize,
+    /// The row the paper's figure is for (`metrics.normal_row`), e.g. `r_hand row 0`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal_row: Option<String>,
+    /// The paper's figure: RMS error of the normal row's true force (the plant's sensor,
+    /// along its normal) against `f_f*` (during a ramp, the ramp's reference) over the whole
+    /// time the row is force-controlled, ramps included, N.
     pub force_rmse_n: f64,
-    /// Samples in the force RMSE.
+    /// Control steps in the force RMSE.
     pub force_samples: usize,
-    /// RMS error of the COM task (its axes), mm.
+    /// The same over the row's held phase (its target reached, `force_settle` after), N.
+    pub held_force_rmse_n: f64,
+    /// Control steps in the held force RMSE.
+    pub held_force_samples: usize,
+    /// Every force-controlled row, per phase (against the force the controller measured).
+    pub rows: Vec<RowMetrics>,
+    /// RMS error of the COM task (its axes) over the whole run after settling, mm.
     pub com_rmse_mm: f64,
-    /// Largest change of a sensor's measured normal force between two control steps, N.
+    /// Control steps in the COM RMSE.
+    pub com_samples: usize,
+    /// Largest change of the normal force between two control steps over the jump sensors
+    /// (`metrics.jump_sensors`, default all), N.
     pub max_force_jump_n: f64,
+    /// The same per sensor, every sensor, N.
+    pub force_jumps_n: Vec<(String, f64)>,
     /// Largest change of a joint torque between two control steps, N·m.
     pub max_torque_jump_nm: f64,
     /// Smallest force on a sole corner while its foot supports, N.
     pub min_corner_force_n: f64,
     /// Largest horizontal drift of a supporting foot's sensor frame, mm.
     pub max_foot_slip_mm: f64,
+    /// Control periods with a supporting sole (samples of the corner force and the slip).
+    pub support_samples: usize,
+    /// Control steps whose torque was clipped to a limit on some joint (so not eq. (2)'s).
+    pub clipped_steps: usize,
     /// Control steps the controller failed (in process: no finite torque); the previous
     /// torque was held.
     pub non_finite_torques: usize,
@@ -72,7 +93,35 @@ pub struct Summary {
     pub link: Option<LinkSummary>,
 }
 
-/// What a networked [`ControlLink`] reports of a run.
+/// One force-controlled row's errors, per phase.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RowMetrics {
+    /// The contact.
+    pub contact: String,
+    /// The row within the contact (a surface's rows 3–6 are moments).
+    pub row: usize,
+    /// `N` (a force row) or `N m` (a moment row).
+    pub unit: &'static str,
+    /// The whole time the row was force-controlled, ramps included.
+    pub force_controlled: PhaseMetrics,
+    /// While its reference ramped (making, breaking, a new target).
+    pub ramp: PhaseMetrics,
+    /// While it held its target (`force_settle` after its ramp).
+    pub held: PhaseMetrics,
+}
+
+/// A row's error over a phase: measured force against `f_f*`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct PhaseMetrics {
+    /// Control steps.
+    pub samples: usize,
+    /// RMS error.
+    pub rmse: f64,
+    /// Largest error.
+    pub max_error: f64,
+}
+
+/// What a networked [`ControlLink`](super::ControlLink) reports of a run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct LinkSummary {
     /// `lock_step` or `real_time`.
@@ -119,68 +168,138 @@ pub fn percentiles(x: &mut [f64]) -> StepTimes {
 }
 
 pub(super) fn judge(scenario: &Scenario, s: &mut Summary) {
-    let th = &scenario.metrics.thresholds;
-    let mut fail = |ok: bool, what: String| {
-        if !ok {
-            s.failures.push(what);
+    let metrics = &scenario.metrics;
+    let th = &metrics.thresholds;
+    let mut failures = Vec::new();
+    let mut check = |x: Option<f64>, samples: usize, ok: &dyn Fn(f64) -> bool, what: String| {
+        if let Some(x) = x {
+            if samples == 0 {
+                failures.push(format!("{what}: no samples"));
+            } else if !ok(x) {
+                failures.push(what);
+            }
         }
     };
-    if let Some(x) = th.force_rmse_n {
-        fail(
-            s.force_samples > 0 && s.force_rmse_n <= x,
-            format!("force RMSE {:.4} N > {x} N (or no samples)", s.force_rmse_n),
-        );
-    }
-    if let Some(x) = th.com_rmse_mm {
-        fail(
-            s.com_rmse_mm <= x,
-            format!("COM RMSE {:.4} mm > {x} mm", s.com_rmse_mm),
-        );
-    }
-    if let Some(x) = th.max_force_jump_n {
-        fail(
-            s.max_force_jump_n <= x,
-            format!("force jump {:.3} N > {x} N", s.max_force_jump_n),
-        );
-    }
-    if let Some(x) = th.min_force_jump_n {
-        fail(
-            s.max_force_jump_n >= x,
-            format!(
-                "force jump {:.3} N < {x} N (the hard switch should jump)",
-                s.max_force_jump_n
-            ),
-        );
-    }
-    if let Some(x) = th.min_corner_force_n {
-        fail(
-            s.min_corner_force_n >= x,
-            format!(
-                "a supporting sole corner carried {:.2} N < {x} N",
-                s.min_corner_force_n
-            ),
-        );
-    }
-    if let Some(x) = th.max_foot_slip_mm {
-        fail(
-            s.max_foot_slip_mm <= x,
-            format!(
-                "a supporting foot slipped {:.3} mm > {x} mm",
-                s.max_foot_slip_mm
-            ),
-        );
-    }
-    let (nf, refused) = (s.non_finite_torques, s.refused_events.len());
-    fail(
-        nf == 0,
-        format!("{nf} control steps failed in the controller"),
+    let row = s.normal_row.as_deref().unwrap_or("no normal row");
+    check(
+        th.force_rmse_n,
+        s.force_samples,
+        &|x| s.force_rmse_n <= x,
+        format!(
+            "force RMSE ({row}) {:.5} N > {} N",
+            s.force_rmse_n,
+            th.force_rmse_n.unwrap_or(0.0)
+        ),
     );
-    let h = s.holds;
-    fail(h == 0, format!("{h} control steps held by the service"));
-    let lt = s.link_timeouts;
-    fail(lt == 0, format!("{lt} control steps timed out"));
-    let ld = s.link_disconnects;
-    fail(ld == 0, format!("{ld} control steps lost to a broken link"));
-    fail(refused == 0, format!("{refused} events refused"));
+    check(
+        th.held_force_rmse_n,
+        s.held_force_samples,
+        &|x| s.held_force_rmse_n <= x,
+        format!(
+            "held force RMSE ({row}) {:.5} N > {} N",
+            s.held_force_rmse_n,
+            th.held_force_rmse_n.unwrap_or(0.0)
+        ),
+    );
+    let worst = s
+        .rows
+        .iter()
+        .filter(|r| r.force_controlled.samples > 0)
+        .max_by(|a, b| a.force_controlled.rmse.total_cmp(&b.force_controlled.rmse));
+    check(
+        th.max_row_rmse,
+        worst.map_or(0, |r| r.force_controlled.samples),
+        &|x| worst.is_some_and(|r| r.force_controlled.rmse <= x),
+        match worst {
+            Some(r) => format!(
+                "{} row {} RMSE {:.5} {} > {}",
+                r.contact,
+                r.row,
+                r.force_controlled.rmse,
+                r.unit,
+                th.max_row_rmse.unwrap_or(0.0)
+            ),
+            None => "the force-controlled rows' RMSE".into(),
+        },
+    );
+    check(
+        th.com_rmse_mm,
+        s.com_samples,
+        &|x| s.com_rmse_mm <= x,
+        format!(
+            "COM RMSE {:.5} mm > {} mm",
+            s.com_rmse_mm,
+            th.com_rmse_mm.unwrap_or(0.0)
+        ),
+    );
+    let changes = s.measured_steps.saturating_sub(1);
+    let jump_samples = changes * usize::from(!s.force_jumps_n.is_empty());
+    check(
+        th.max_force_jump_n,
+        jump_samples,
+        &|x| s.max_force_jump_n <= x,
+        format!(
+            "force jump {:.3} N > {} N",
+            s.max_force_jump_n,
+            th.max_force_jump_n.unwrap_or(0.0)
+        ),
+    );
+    check(
+        th.min_force_jump_n,
+        jump_samples,
+        &|x| s.max_force_jump_n >= x,
+        format!(
+            "force jump {:.3} N < {} N (the hard switch should jump)",
+            s.max_force_jump_n,
+            th.min_force_jump_n.unwrap_or(0.0)
+        ),
+    );
+    check(
+        th.max_torque_jump_nm,
+        changes,
+        &|x| s.max_torque_jump_nm <= x,
+        format!(
+            "torque jump {:.3} N m > {} N m",
+            s.max_torque_jump_nm,
+            th.max_torque_jump_nm.unwrap_or(0.0)
+        ),
+    );
+    check(
+        th.min_corner_force_n,
+        s.support_samples,
+        &|x| s.min_corner_force_n >= x,
+        format!(
+            "a supporting sole corner carried {:.2} N < {} N",
+            s.min_corner_force_n,
+            th.min_corner_force_n.unwrap_or(0.0)
+        ),
+    );
+    check(
+        th.max_foot_slip_mm,
+        s.support_samples,
+        &|x| s.max_foot_slip_mm <= x,
+        format!(
+            "a supporting foot slipped {:.3} mm > {} mm",
+            s.max_foot_slip_mm,
+            th.max_foot_slip_mm.unwrap_or(0.0)
+        ),
+    );
+    let mut count = |n: usize, what: &str| {
+        if n > 0 {
+            failures.push(format!("{n} {what}"));
+        }
+    };
+    if !metrics.allow_clipping {
+        count(s.clipped_steps, "control steps with a clipped torque");
+    }
+    count(
+        s.non_finite_torques,
+        "control steps failed in the controller",
+    );
+    count(s.holds, "control steps held by the service");
+    count(s.link_timeouts, "control steps timed out");
+    count(s.link_disconnects, "control steps lost to a broken link");
+    count(s.refused_events.len(), "events refused");
+    s.failures = failures;
     s.passed = s.failures.is_empty();
 }
