@@ -5,16 +5,21 @@
 //!   held between control updates, force/torque sensors per contact group.
 //! - [`scenario`]: the scenario file format (robot, environment, initial state, controller
 //!   stack, timed events, pass thresholds) and the shipped `wall` and `switch` scenarios.
+//! - [`plant`]: a plant that is not the controller's model (another URDF, link errors,
+//!   sensor noise, bias and delay, torque-tracking error).
 //! - [`runner`]: the closed loop with the controller in one process, and its summary.
+//! - [`sweep`]: the model-error sweep of several controllers.
 #![warn(missing_docs)]
 
 pub mod contact;
 mod error;
 #[cfg(feature = "node")]
 pub mod node;
+pub mod plant;
 pub mod runner;
 pub mod scenario;
 mod simulator;
+pub mod sweep;
 pub mod trace;
 mod tree_cholesky;
 

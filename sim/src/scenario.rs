@@ -1,8 +1,8 @@
 //! Scenario files: the robot, the environment, the initial state, the controller stack, timed
 //! events and the thresholds a run must meet (JSON).
 //!
-//! The shipped scenarios (`wall`, `switch`, `switch_hard`) are in `sim/scenarios/` and built
-//! in; [`Scenario::load`] takes one of those names or a file path.
+//! The shipped scenarios (`wall`, `switch`, `switch_hard`, and `wall_robust` and
+//! `switch_robust` on a plant that is not the model) are in `sim/scenarios/` and built in; [`Scenario::load`] takes one of those names or a file path.
 
 use std::collections::BTreeMap;
 
@@ -13,13 +13,19 @@ use serde::{Deserialize, Serialize};
 
 use crate::contact::{ContactParams, ContactPoint, Plane, SensorGroup};
 use crate::error::SimError;
+use crate::plant::PlantConfig;
 use crate::simulator::{Simulator, DEFAULT_DT};
 
 /// The shipped scenarios, by name.
-pub const BUILT_IN: [(&str, &str); 3] = [
+pub const BUILT_IN: [(&str, &str); 5] = [
     ("wall", include_str!("../scenarios/wall.json")),
     ("switch", include_str!("../scenarios/switch.json")),
     ("switch_hard", include_str!("../scenarios/switch_hard.json")),
+    ("wall_robust", include_str!("../scenarios/wall_robust.json")),
+    (
+        "switch_robust",
+        include_str!("../scenarios/switch_robust.json"),
+    ),
 ];
 
 /// A scenario: everything a closed-loop run needs.
@@ -31,8 +37,12 @@ pub struct Scenario {
     /// What it shows.
     #[serde(default)]
     pub description: String,
-    /// `coman23` or a URDF path (relative paths are taken from the current directory).
+    /// `coman23` or a URDF path (relative paths are taken from the current directory): the
+    /// controller's model, and the plant's unless `plant` says otherwise.
     pub robot: String,
+    /// How the simulated plant differs from the controller's model (default: not at all).
+    #[serde(default, skip_serializing_if = "PlantConfig::is_default")]
+    pub plant: PlantConfig,
     /// Simulated time, s.
     pub duration: f64,
     /// Control rate, Hz (default 1000).
@@ -265,11 +275,18 @@ impl Scenario {
             ))
         })?;
         let mut s = Self::from_json(&text)?;
-        let robot = std::path::Path::new(&s.robot);
-        if s.robot != "coman23" && robot.is_relative() {
-            if let Some(dir) = std::path::Path::new(name_or_path).parent() {
-                s.robot = dir.join(robot).to_string_lossy().into_owned();
+        let dir = std::path::Path::new(name_or_path).parent();
+        let from_file = |robot: &mut String| {
+            let path = std::path::Path::new(robot.as_str());
+            if robot != "coman23" && path.is_relative() {
+                if let Some(dir) = dir {
+                    *robot = dir.join(path).to_string_lossy().into_owned();
+                }
             }
+        };
+        from_file(&mut s.robot);
+        if let Some(r) = &mut s.plant.robot {
+            from_file(r);
         }
         Ok(s)
     }
@@ -282,7 +299,7 @@ impl Scenario {
         Ok(s)
     }
 
-    fn check(&self) -> Result<(), SimError> {
+    pub(crate) fn check(&self) -> Result<(), SimError> {
         let bad = |why: String| Err(SimError::Scenario(why));
         if !(self.duration.is_finite() && self.duration > 0.0) {
             return bad(format!("duration {} must be positive", self.duration));
@@ -310,6 +327,7 @@ impl Scenario {
                 return bad(format!("event time {}", e.t));
             }
         }
+        self.plant.check()?;
         self.check_metrics()
     }
 
@@ -402,10 +420,16 @@ impl Scenario {
         (1.0 / (self.control_hz * self.sim_dt)).round() as usize
     }
 
-    /// Builds the simulator, its model and the initial state `(q, v)`.
+    /// The controller's model (`robot`).
+    pub fn controller_model(&self) -> Result<Model, SimError> {
+        pfc_dynamics::models::load(&self.robot)
+            .map_err(|e| SimError::Scenario(format!("robot '{}': {e}", self.robot)))
+    }
+
+    /// Builds the simulator of the plant (see [`PlantConfig::model`]) and the initial state
+    /// `(q, v)`. The controller's model is [`Scenario::controller_model`].
     pub fn build(&self) -> Result<(Simulator, DVector<f64>, DVector<f64>), SimError> {
-        let model = pfc_dynamics::models::load(&self.robot)
-            .map_err(|e| SimError::Scenario(format!("robot '{}': {e}", self.robot)))?;
+        let model = self.plant.model(&self.controller_model()?)?;
         let resolve = |r: &FrameRef| -> Result<pfc_dynamics::FramePoint, SimError> {
             let name = r.base_name();
             let frame = model

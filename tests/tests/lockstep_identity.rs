@@ -84,7 +84,8 @@ fn recorded(scenario: &Scenario, zenoh: bool) -> (Vec<StepBits>, Vec<Applied>) {
         service = Some(s);
         Box::new(link)
     } else {
-        Box::new(InProcess::new(scenario, sim.model(), &q0, &v0).unwrap())
+        let model = scenario.controller_model().unwrap();
+        Box::new(InProcess::new(scenario, &model, &q0, &v0).unwrap())
     };
     let mut rec = Recording {
         inner: link.as_mut(),
@@ -132,4 +133,16 @@ fn wall_over_zenoh_is_the_in_process_run_bit_for_bit() {
 #[test]
 fn switch_over_zenoh_is_the_in_process_run_bit_for_bit() {
     assert_identical("switch");
+}
+
+/// The plant's errors (link inertias, force noise, a period of delay) are the sim's: the
+/// service gets the same noisy, late states over Zenoh as in process.
+#[test]
+fn robust_wall_over_zenoh_is_the_in_process_run_bit_for_bit() {
+    assert_identical("wall_robust");
+}
+
+#[test]
+fn robust_switch_over_zenoh_is_the_in_process_run_bit_for_bit() {
+    assert_identical("switch_robust");
 }

@@ -71,7 +71,9 @@ impl DemoService {
             .build()
             .context("starting the tokio runtime")?;
         let address = format!("127.0.0.1:{port}");
-        let mut config = NodeConfig::new(sim.model().clone(), scenario.stack.clone());
+        // The controller's model, not the sim's plant (which may differ from it).
+        let _ = sim;
+        let mut config = NodeConfig::new(scenario.controller_model()?, scenario.stack.clone());
         config.zenoh = ZenohArgs::tcp(&[&address], &[]);
         let endpoint = format!("tcp/{address}");
         let keys = config.keys.clone();

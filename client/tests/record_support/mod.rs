@@ -75,7 +75,7 @@ impl PublishingLink {
             ..CoreSettings::default()
         };
         let core = Core::new(
-            sim.model().clone(),
+            scenario.controller_model().expect("the scenario's robot"),
             scenario.robot.clone(),
             keys.prefix().to_string(),
             scenario.stack.clone(),

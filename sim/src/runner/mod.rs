@@ -15,8 +15,6 @@ mod table;
 
 use std::time::Instant;
 
-use pfc_proto::ContactWrench;
-
 pub use link::{ControlLink, InProcess, LinkError, RowReport, StepReport};
 use metrics::Metrics;
 pub use series::Series;
@@ -25,6 +23,7 @@ pub use summary::{percentiles, LinkSummary, PhaseMetrics, RowMetrics, StepTimes,
 pub use table::table;
 
 use crate::error::SimError;
+use crate::plant::Measurement;
 use crate::scenario::Scenario;
 use crate::simulator::Simulator;
 
@@ -32,16 +31,18 @@ use crate::simulator::Simulator;
 /// the per-step series goes to `series`.
 pub fn run(scenario: &Scenario, series: Series<'_>) -> Result<Summary, SimError> {
     let (sim, q0, v0) = scenario.build()?;
-    let mut link = InProcess::new(scenario, sim.model(), &q0, &v0)?;
+    let mut link = InProcess::new(scenario, &scenario.controller_model()?, &q0, &v0)?;
     run_with(scenario, sim, &mut link, series)
 }
 
 /// Runs `scenario` closed-loop on `sim` (from [`Scenario::build`]) with any controller link,
 /// in lock-step: each control step waits for the link's torques.
 ///
-/// Each control period: the changes due are applied, the sensors are read, the controller
-/// steps, its torque (or the previous one, if it gave none) is held over the period while
-/// the simulator advances; the metrics look after the control step and after the period.
+/// Each control period: the changes due are applied, the sensors are read (through the
+/// scenario's plant: noise, bias, delay), the controller steps, its torque (or the previous
+/// one, if it gave none) is applied by the plant (its tracking error) and held over the
+/// period while the simulator advances; the metrics look after the control step and after
+/// the period.
 pub fn run_with(
     scenario: &Scenario,
     mut sim: Simulator,
@@ -54,8 +55,9 @@ pub fn run_with(
     let period = 1.0 / scenario.control_hz;
     let n_steps = (scenario.duration * scenario.control_hz).round() as usize;
     let sub = scenario.steps_per_control();
-    let mut wrenches = empty_wrenches(&sim);
+    let mut sensors = Measurement::new(&scenario.plant, &sim);
     let mut tau = vec![0.0; sim.model().nv - 6];
+    let mut applied = tau.clone();
     let mut metrics = Metrics::new(scenario, &sim, n_steps);
     let mut series = SeriesWriter::new(series);
     let wall = Instant::now();
@@ -66,10 +68,10 @@ pub fn run_with(
                 metrics.refused(e.t, &why);
             }
         }
-        read_wrenches(&sim, &mut wrenches);
+        sensors.sample(&sim);
 
         let started = Instant::now();
-        let result = link.step(t, sim.q(), sim.v(), &wrenches);
+        let result = link.step(t, sensors.q(), sensors.v(), sensors.wrenches());
         let step_us = started.elapsed().as_secs_f64() * 1e6;
         if let Ok(report) = &result {
             tau.copy_from_slice(&report.tau);
@@ -77,33 +79,13 @@ pub fn run_with(
         }
         metrics.after_control(&sim, t, result.as_deref(), &tau, step_us);
 
-        sim.set_torque(&tau)?;
-        link.observe(&sim, k, n_steps, t, &tau);
+        scenario.plant.actuate(&tau, &mut applied);
+        sim.set_torque(&applied)?;
+        link.observe(&sim, k, n_steps, t, &applied);
         let started = Instant::now();
         sim.advance(sub)?;
         metrics.after_step(&sim, started.elapsed().as_secs_f64() * 1e6);
-        series.write(t, &sim, metrics.sensors(), &tau, step_us)?;
+        series.write(t, &sim, metrics.sensors(), &applied, step_us)?;
     }
     Ok(metrics.finish(scenario, wall.elapsed().as_secs_f64(), link.summary()))
-}
-
-/// One wrench per sensor group, named like it.
-fn empty_wrenches(sim: &Simulator) -> Vec<ContactWrench> {
-    sim.groups()
-        .iter()
-        .map(|g| ContactWrench {
-            name: g.name.clone(),
-            force: [0.0; 3],
-            moment: [0.0; 3],
-        })
-        .collect()
-}
-
-/// The wrenches the sensors measure now.
-fn read_wrenches(sim: &Simulator, wrenches: &mut [ContactWrench]) {
-    for (g, w) in wrenches.iter_mut().enumerate() {
-        let x = sim.wrench(g);
-        w.force = [x[0], x[1], x[2]];
-        w.moment = [x[3], x[4], x[5]];
-    }
 }
