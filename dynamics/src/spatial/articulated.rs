@@ -119,7 +119,6 @@ mod tests {
     use nalgebra::Vector3;
 
     #[test]
-    #[test]
     fn articulated_inertia_acts_as_its_dense_matrix() {
         let m = sample_se3();
         let i = sample_inertia();

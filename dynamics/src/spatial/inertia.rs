@@ -217,7 +217,6 @@ mod tests {
     use super::*;
 
     #[test]
-    #[test]
     fn inertia_product_matches_its_matrix_and_transforms() {
         let i = sample_inertia();
         let v = Motion::new(Vector3::new(1.0, -2.0, 0.5), Vector3::new(0.3, 0.1, -0.7));
@@ -231,7 +230,6 @@ mod tests {
     }
 
     #[test]
-    #[test]
     fn combined_inertia_is_the_sum_of_matrices() {
         let a = Inertia::new(1.0, Vector3::new(0.1, 0.0, 0.0), Matrix3::identity() * 0.01);
         let b = Inertia::new(
@@ -243,7 +241,6 @@ mod tests {
         assert!((a.combined(&b).matrix() - sum).norm() < 1e-14);
     }
 
-    #[test]
     #[test]
     fn moments_have_the_same_matrix_and_transform_and_add() {
         let i = sample_inertia();

@@ -64,7 +64,6 @@ mod tests {
     use super::*;
 
     #[test]
-    #[test]
     fn quaternion_round_trip() {
         let r = rpy_to_matrix([0.3, -0.4, 2.9]);
         let q = matrix_to_quaternion(&r);

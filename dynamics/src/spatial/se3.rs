@@ -133,7 +133,6 @@ mod tests {
     use super::*;
 
     #[test]
-    #[test]
     fn motion_action_matches_its_matrix() {
         let m = sample_se3();
         let x = Motion::new(Vector3::new(1.0, 2.0, 3.0), Vector3::new(-0.5, 0.25, 2.0));
@@ -144,7 +143,6 @@ mod tests {
         assert!((back.to_vector() - x.to_vector()).norm() < 1e-14);
     }
 
-    #[test]
     #[test]
     fn power_is_frame_invariant() {
         let m = sample_se3();

@@ -508,7 +508,7 @@ fn copy_into<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(
 #[cfg(test)]
 pub(super) fn pseudo_random(m: usize, n: usize, seed: u64) -> nalgebra::DMatrix<f64> {
     let mut state = seed;
-    DMatrix::from_fn(m, n, |_, _| {
+    nalgebra::DMatrix::from_fn(m, n, |_, _| {
         state = state
             .wrapping_mul(6_364_136_223_846_793_005)
             .wrapping_add(1_442_695_040_888_963_407);
