@@ -123,6 +123,7 @@ async fn the_library_changes_the_running_controller() {
         frame: FrameRef::Named("r_hand".into()),
         kind: ContactKind::Point,
         directions: None,
+        limits: Default::default(),
         normal: Some([0.0, 1.0, 0.0]),
         force_control: vec![ForceRow {
             row: 0,

@@ -8,6 +8,16 @@
 //!   (its moment rows support); COM xy; posture (all nv). Test 2 of the paper.
 //! - `righetti_wall_hand`: the contacts of the first, every row supporting (mode `righetti`).
 //!
+//! - `wall_hand_1_force_row_least_norm`: the first with the least-norm internal forces (the QP
+//!   off: `settings.internal_forces.constrained = false`).
+//! - `wall_hand_1_force_row_tight`: the first with limits that bind (μ 0.3, 60 N minimum normal
+//!   force, a 7 × 4 cm sole): the QP has active constraints at every step.
+//!
+//! Every surface contact has the `coman23` sole (x −0.07..0.13 m, y −0.05..0.05 m), μ = 0.8 and
+//! a 5 N minimum normal force; the QP (on by default) keeps them. The same state is stepped
+//! again and again, so the QP starts warm from the optimal active set, as in a slowly varying
+//! loop.
+//!
 //! The state: standing (soles on z = 0), joints slightly bent, small velocities.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -33,6 +43,19 @@ fn contact(name: &str, frame: &str, kind: ContactKind, force: &[(usize, f64)]) -
         frame: FrameRef::Named(frame.into()),
         kind,
         directions: None,
+        limits: if kind == ContactKind::Surface {
+            ContactLimits {
+                friction: 0.8,
+                min_normal_force: 5.0,
+                sole: Some(Sole::Rectangle(SoleRectangle {
+                    x: [-0.07, 0.13],
+                    y: [-0.05, 0.05],
+                })),
+                ..ContactLimits::default()
+            }
+        } else {
+            ContactLimits::default()
+        },
         normal: (kind == ContactKind::Point).then_some([0.0, 1.0, 0.0]),
         force_control: force
             .iter()
@@ -92,6 +115,30 @@ fn bench(c: &mut Criterion) {
             "righetti_wall_hand",
             stack(wall_contacts(), ControlMode::Righetti),
         ),
+        ("wall_hand_1_force_row_least_norm", {
+            let mut s = stack(wall_contacts(), ControlMode::PartialForce);
+            s.settings.internal_forces.constrained = false;
+            s
+        }),
+        ("wall_hand_1_force_row_tight", {
+            let mut s = stack(wall_contacts(), ControlMode::PartialForce);
+            for c in s
+                .contacts
+                .iter_mut()
+                .filter(|c| c.kind == ContactKind::Surface)
+            {
+                c.limits = ContactLimits {
+                    friction: 0.3,
+                    min_normal_force: 60.0,
+                    sole: Some(Sole::Rectangle(SoleRectangle {
+                        x: [-0.02, 0.05],
+                        y: [-0.02, 0.02],
+                    })),
+                    ..ContactLimits::default()
+                };
+            }
+            s
+        }),
     ];
     let mut g = c.benchmark_group("control_step");
     for (name, stack) in configs {

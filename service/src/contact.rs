@@ -6,6 +6,7 @@ use pfc_proto::config::{ContactConfig, ContactKind};
 
 use crate::error::ControlError;
 use crate::frame_point::FramePoint;
+use crate::limits::Limits;
 use crate::trajectory::MinJerk;
 
 /// The mode of one contact row.
@@ -75,6 +76,8 @@ pub struct Contact {
     pub rows: [RowMode; 6],
     /// Transition phase.
     pub phase: Phase,
+    /// What the contact can transmit (friction, minimum normal force, sole).
+    pub limits: Limits,
 }
 
 impl Contact {
@@ -89,6 +92,7 @@ impl Contact {
         }
         let point = crate::frame_point::resolve(model, &c.frame)?;
         let directions = directions(c)?;
+        let limits = Limits::from_config(&c.name, c.kind, &c.limits, c.normal)?;
         let mut rows = [RowMode::Supporting; 6];
         for fr in &c.force_control {
             if fr.row >= c.kind.rows() {
@@ -114,6 +118,7 @@ impl Contact {
             directions,
             rows,
             phase: Phase::Active,
+            limits,
         })
     }
 

@@ -11,10 +11,13 @@ use pfc_proto::config::{
 };
 use pfc_proto::ContactWrench;
 
+use crate::certificate::{Certificate, ContactCertificate, ForcePredictor};
 use crate::contact::{Contact, Phase, RowMode};
 use crate::error::ControlError;
 use crate::hierarchy::Hierarchy;
-use crate::law::TorqueSolver;
+use crate::law::{SupportRow, TorqueSolver};
+use crate::limits::MAX_CONTACT_ROWS;
+use crate::support::RowForce;
 use crate::task::{check_gains, Task, TaskSpec};
 use crate::trajectory::MinJerk;
 
@@ -65,6 +68,8 @@ pub struct ControlOutput {
     pub clipped: usize,
     /// Which joints were clipped (indices in joint order, `clipped` of them).
     pub clipped_joints: Vec<usize>,
+    /// How exactly τ realises eq. (2), and the supporting contacts' margins.
+    pub certificate: Certificate,
 }
 
 /// A contact waiting to touch before it is added.
@@ -113,6 +118,13 @@ pub struct Controller {
     tau_old: DVector<f64>,
     f_s_old: Vec<f64>,
     tau_limit: Vec<f64>,
+    // The constrained choice of the internal forces and the certificate.
+    support_rows: Vec<SupportRow>,
+    row_forces: [[RowForce; 6]; MAX_CONTACTS],
+    predictor: ForcePredictor,
+    residual: DVector<f64>,
+    row_buf: DVector<f64>,
+    df: Vec<f64>,
     out: ControlOutput,
 }
 
@@ -154,12 +166,18 @@ impl Controller {
             j_task: DMatrix::zeros(nv.max(6), nv),
             t_rhs: vec![0.0; nv.max(6)],
             hierarchy: Hierarchy::new(nv, MAX_ROWS, tol),
-            torque: TorqueSolver::new(nv, MAX_ROWS, tol),
+            torque: TorqueSolver::with_limits(nv, MAX_ROWS, MAX_CONTACTS * MAX_CONTACT_ROWS, tol),
             b: DVector::zeros(nv),
             b_rnea: DVector::zeros(nv),
             tau_old: DVector::zeros(n),
             f_s_old: Vec::with_capacity(MAX_ROWS),
             tau_limit: Vec::new(),
+            support_rows: Vec::with_capacity(MAX_CONTACTS * MAX_CONTACT_ROWS),
+            row_forces: [[RowForce::Fixed(0.0); 6]; MAX_CONTACTS],
+            predictor: ForcePredictor::new(&model, MAX_ROWS),
+            residual: DVector::zeros(nv),
+            row_buf: DVector::zeros(MAX_ROWS),
+            df: vec![0.0; 2 * MAX_ROWS],
             out: ControlOutput {
                 tau: DVector::zeros(n),
                 qdd: DVector::zeros(nv),
@@ -170,6 +188,7 @@ impl Controller {
                 task_ranks: Vec::with_capacity(MAX_TASKS),
                 clipped: 0,
                 clipped_joints: Vec::with_capacity(n),
+                certificate: Certificate::with_capacity(MAX_CONTACTS),
             },
             model,
         };
@@ -1000,6 +1019,8 @@ impl Controller {
             }
         }
         let ks = self.solve_layout(t, false)?;
+        self.out.certificate.base_rank = self.torque.last_base_rank();
+        self.out.certificate.qp = self.torque.qp_info();
         if blend < 1.0 {
             let ks_old = self.solve_layout(t, true)?;
             self.out.tau.scale_mut(blend);
@@ -1040,7 +1061,81 @@ impl Controller {
                 self.out.clipped_joints.push(k);
             }
         }
+        self.certify(kc);
         Ok(&self.out)
+    }
+
+    /// The certificate of the torque in `out` (see `certificate.rs`): residuals of eq. (2),
+    /// the predicted force error when they are above round-off, each supporting contact's
+    /// margins.
+    fn certify(&mut self, kc: usize) {
+        let n = self.model.nv - 6;
+        // r_d = M q̈₁ + h − J_cᵀ f̂ − Sᵀτ, f̂ the forces each row is taken to carry.
+        for (r, info) in self.out.rows.iter().enumerate() {
+            self.row_buf[r] = info.force;
+        }
+        self.residual.copy_from(&self.b_rnea);
+        self.residual
+            .gemv_tr(-1.0, &self.j_c.rows(0, kc), &self.row_buf.rows(0, kc), 1.0);
+        let mut joints = self.residual.rows_mut(6, n);
+        joints -= &self.out.tau;
+        let r_d = self.residual.norm();
+        // r_c = J_c q̈₁ − (−J̇_c q̇ − K_d J_c q̇).
+        let mut rc = self.row_buf.rows_mut(0, kc);
+        rc.gemv(1.0, &self.j_c.rows(0, kc), &self.out.qdd, 0.0);
+        for (r, x) in rc.iter_mut().enumerate() {
+            *x -= self.c_rhs[r];
+        }
+        let r_c = rc.norm();
+        let cert = &mut self.out.certificate;
+        cert.dynamics_residual = r_d;
+        cert.constraint_residual = r_c;
+        let scale_d = 1.0 + self.b_rnea.amax();
+        let scale_c = 1.0 + self.c_rhs[..kc].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        cert.force_error = if r_d <= 1e-9 * scale_d && r_c <= 1e-9 * scale_c {
+            Some(0.0)
+        } else {
+            let (r_c_buf, df) = self.df.split_at_mut(kc);
+            r_c_buf.copy_from_slice(&self.row_buf.as_slice()[..kc]);
+            let j = self.j_c.rows(0, kc);
+            let ok =
+                self.predictor
+                    .force_change(&self.model, &self.q, &j, &self.residual, r_c_buf, df);
+            // The force-controlled rows' share of δf (df[kc..] holds δf for every row).
+            ok.map(|()| {
+                self.out
+                    .rows
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, i)| !i.supporting)
+                    .map(|(r, _)| self.df[kc + r].powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+        };
+        // Margins of every contact with a supporting row, from the forces of its rows.
+        let cert = &mut self.out.certificate;
+        cert.contacts.clear();
+        for (ci, contact) in self.contacts.iter().enumerate() {
+            let mut any = false;
+            let (mut f, mut m) = (nalgebra::Vector3::zeros(), nalgebra::Vector3::zeros());
+            for info in self.out.rows.iter().filter(|i| i.contact == ci) {
+                any |= info.supporting;
+                let d = nalgebra::Vector3::from(info.direction);
+                if info.row < 3 {
+                    f += d * info.force;
+                } else {
+                    m += d * info.force;
+                }
+            }
+            if any {
+                let frame = contact.point.placement(&self.model, &self.data).rotation;
+                cert.contacts.push(ContactCertificate {
+                    contact: ci,
+                    margins: contact.limits.margins(&frame, &f, &m),
+                });
+            }
+        }
     }
 
     /// Gathers `J_s`, `J_f` and `f_f*` for one row layout and solves the torques: the current
@@ -1055,6 +1150,8 @@ impl Controller {
         }
         let mut ks = 0;
         let mut row = 0;
+        let constrained = self.settings.internal_forces.constrained;
+        self.support_rows.clear();
         for ci in 0..self.contacts.len() {
             let contact = &self.contacts[ci];
             for k in 0..contact.nrows() {
@@ -1070,11 +1167,13 @@ impl Controller {
                         for c in 0..self.model.nv {
                             self.b[c] -= f * self.j_c[(row, c)];
                         }
+                        self.row_forces[ci][k] = RowForce::Fixed(f);
                     }
                     None => {
                         for c in 0..self.model.nv {
                             self.j_s[(ks, c)] = self.j_c[(row, c)];
                         }
+                        self.row_forces[ci][k] = RowForce::Support(ks);
                         ks += 1;
                     }
                 }
@@ -1098,22 +1197,39 @@ impl Controller {
                 }
                 row += 1;
             }
+            if constrained {
+                let frame = contact.point.placement(&self.model, &self.data).rotation;
+                crate::support::push_rows(
+                    contact,
+                    &frame,
+                    &self.row_forces[ci],
+                    &mut self.support_rows,
+                );
+            }
         }
+        let tau_max: &[f64] = if self.settings.internal_forces.torque_limits {
+            &self.tau_limit
+        } else {
+            &[]
+        };
+        let limits = constrained.then_some((&self.support_rows[..], tau_max, usize::from(old)));
         if old {
             self.f_s_old.clear();
             self.f_s_old.resize(ks, 0.0);
-            self.torque.solve(
+            self.torque.solve_constrained(
                 &self.j_s.rows(0, ks),
                 &self.b,
+                limits,
                 &mut self.tau_old,
                 &mut self.f_s_old,
             )?;
         } else {
             self.out.f_s.clear();
             self.out.f_s.resize(ks, 0.0);
-            self.torque.solve(
+            self.torque.solve_constrained(
                 &self.j_s.rows(0, ks),
                 &self.b,
+                limits,
                 &mut self.out.tau,
                 &mut self.out.f_s,
             )?;

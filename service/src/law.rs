@@ -18,11 +18,75 @@
 //! `range(J_jᵀ W)`, and `y = (J_jᵀ W)⁺ c`. Eq. (2) has a solution iff `rank(J_b) = 6` (the
 //! paper's "k_s ≥ 6"), which this checks: the systems solved are 6 × k_s and n × (k_s − 6).
 //! The implied `f_s` is returned too: the supporting forces the rigid-contact model predicts.
+//!
+//! **The constrained choice of `y`** ([`TorqueSolver::solve_constrained`]). Every `y` gives the
+//! same `q̈₁` and `f_f`; only the supporting forces and τ change. Contact limits (`limits.rs`:
+//! friction pyramids, minimum normal forces, CoP in the soles) are linear in `f_s`, hence in
+//! `y`, and so are torque limits (`τ = c − J_jᵀW y`). So `y` solves the dense QP
+//!
+//! ```text
+//! min ‖c − A y‖² + ρ‖y‖²   s.t.   G (f0 + W y) ≥ e,   −τ_max ≤ c − A y ≤ τ_max,   A = J_jᵀ W
+//! ```
+//!
+//! (`ρ = 1e-12·tr(AᵀA)/(k_s−6)` keeps the Hessian definite when `A` loses rank) by the dual
+//! active-set solver of `qp.rs`, warm-started from the previous step's active set. Its
+//! unconstrained minimum is the least-norm `y` above. If no `y` satisfies every row, the
+//! least-violating one is taken: a slack `t ≥ 0` added to every row, `min ‖τ‖² + w t²` with
+//! `w` large, which minimises the largest violation (in newtons: the rows are unit-scaled).
 
 use nalgebra::{DMatrix, DMatrixView, DVector};
 use pfc_dynamics::linalg::{Cod, Tolerance};
 
 use crate::error::ControlError;
+use crate::qp::{ActiveSetQp, QpProblem, QpStatus};
+
+/// One inequality on the supporting forces: `Σₖ coef[k]·f_s[col[k]] ≥ e` (at most 6 terms:
+/// the rows of one contact).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SupportRow {
+    /// Indices into `f_s`.
+    pub col: [u16; 6],
+    /// Coefficients.
+    pub coef: [f64; 6],
+    /// Terms used.
+    pub len: u8,
+    /// Bound.
+    pub e: f64,
+}
+
+/// How the internal forces of the last solve were chosen.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum QpOutcome {
+    /// Least-norm τ (the QP is off).
+    #[default]
+    Off,
+    /// Nothing to choose (no inequality, or exactly 6 supporting rows): least-norm τ.
+    Free,
+    /// The QP's optimum: every limit holds.
+    Optimal,
+    /// No choice meets every limit: the least-violating one.
+    Infeasible,
+    /// The QP failed (iteration limit): least-norm τ.
+    Failed,
+}
+
+/// What the QP did in the last solve.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct QpInfo {
+    /// How `y` was chosen.
+    pub outcome: QpOutcome,
+    /// Active-set changes.
+    pub iterations: usize,
+    /// Active constraints at the solution.
+    pub active: usize,
+    /// Constraints in the QP.
+    pub constraints: usize,
+    /// Largest violation of a QP row at the chosen `y` (unit-scaled rows: N, N·m), ≥ 0.
+    pub violation: f64,
+}
+
+/// Weight of the slack of the least-violating fallback, relative to the Hessian's trace.
+const SLACK_WEIGHT: f64 = 1e8;
 
 /// Workspace of the torque solve (allocated once).
 #[derive(Debug, Clone)]
@@ -36,13 +100,35 @@ pub struct TorqueSolver {
     f0: DVector<f64>,
     y: DVector<f64>,
     c: DVector<f64>,
+    // The constrained choice.
+    qp: ActiveSetQp,
+    qp_h: Vec<f64>,
+    qp_g: Vec<f64>,
+    qp_c: Vec<f64>,
+    qp_d: Vec<f64>,
+    warm: [Vec<usize>; 2],
+    base_rank: usize,
+    info: QpInfo,
 }
 
 impl TorqueSolver {
     /// A workspace for `nv` velocities (`n = nv − 6` joints) and up to `max_rows` supporting
     /// rows.
     pub fn new(nv: usize, max_rows: usize, tolerance: Tolerance) -> Self {
+        Self::with_limits(nv, max_rows, 0, tolerance)
+    }
+
+    /// A workspace for `nv` velocities, up to `max_rows` supporting rows and up to
+    /// `max_support_rows` inequalities on them (plus two per joint for the torque limits).
+    pub fn with_limits(
+        nv: usize,
+        max_rows: usize,
+        max_support_rows: usize,
+        tolerance: Tolerance,
+    ) -> Self {
         let n = nv - 6;
+        let nmax = max_rows.saturating_sub(6) + 1;
+        let mmax = max_support_rows + 2 * n + 1;
         Self {
             n,
             svd_b: Cod::new(6, max_rows).with_tolerance(tolerance),
@@ -53,7 +139,25 @@ impl TorqueSolver {
             f0: DVector::zeros(max_rows),
             y: DVector::zeros(max_rows),
             c: DVector::zeros(n),
+            qp: ActiveSetQp::new(nmax, mmax),
+            qp_h: vec![0.0; nmax * nmax],
+            qp_g: vec![0.0; nmax],
+            qp_c: vec![0.0; mmax * nmax],
+            qp_d: vec![0.0; mmax],
+            warm: [Vec::with_capacity(nmax), Vec::with_capacity(nmax)],
+            base_rank: 0,
+            info: QpInfo::default(),
         }
+    }
+
+    /// The rank of the supporting rows' base block `J_b` in the last solve.
+    pub fn last_base_rank(&self) -> usize {
+        self.base_rank
+    }
+
+    /// What the QP did in the last solve.
+    pub fn qp_info(&self) -> QpInfo {
+        self.info
     }
 
     /// Changes the pseudo-inverse tolerance.
@@ -73,7 +177,8 @@ impl TorqueSolver {
         self.svd_b
             .compute(&self.jb_t.columns(0, ks))
             .map_err(|e| ControlError::Numerical(e.to_string()))?;
-        Ok(self.svd_b.rank())
+        self.base_rank = self.svd_b.rank();
+        Ok(self.base_rank)
     }
 
     fn load_base(&mut self, j_s: &DMatrixView<f64>) {
@@ -90,6 +195,21 @@ impl TorqueSolver {
         &mut self,
         j_s: &DMatrixView<f64>,
         b: &DVector<f64>,
+        tau: &mut DVector<f64>,
+        f_s: &mut [f64],
+    ) -> Result<(), ControlError> {
+        self.solve_constrained(j_s, b, None, tau, f_s)
+    }
+
+    /// As [`TorqueSolver::solve`], with `y` chosen by the QP when `limits` is given:
+    /// `(rows, torque_limits, slot)` are the inequalities on `f_s`, the joints' torque bounds
+    /// (infinite: none; `&[]`: not in the QP) and the warm-start slot (one per row layout
+    /// solved in a step). See the module documentation.
+    pub fn solve_constrained(
+        &mut self,
+        j_s: &DMatrixView<f64>,
+        b: &DVector<f64>,
+        limits: Option<(&[SupportRow], &[f64], usize)>,
         tau: &mut DVector<f64>,
         f_s: &mut [f64],
     ) -> Result<(), ControlError> {
@@ -110,25 +230,193 @@ impl TorqueSolver {
         self.c.gemv_tr(-1.0, &j_j, &self.f0.rows(0, ks), 1.0);
         tau.copy_from(&self.c);
         f_s[..ks].copy_from_slice(self.f0.rows(0, ks).as_slice());
+        self.info = QpInfo {
+            outcome: if limits.is_some() {
+                QpOutcome::Free
+            } else {
+                QpOutcome::Off
+            },
+            ..QpInfo::default()
+        };
         let nw = ks - 6;
-        if nw > 0 {
-            let w = self.svd_b.null_space();
-            self.w.view_mut((0, 0), (ks, nw)).copy_from(&w);
-            // J_jᵀ W (n × nw), y = (J_jᵀ W)⁺ c, τ = c − J_jᵀ W y, f_s = f0 + W y.
-            let mut jw = self.jw.columns_mut(0, nw);
-            jw.gemm_tr(1.0, &j_j, &self.w.view((0, 0), (ks, nw)), 0.0);
+        if nw == 0 {
+            return Ok(());
+        }
+        let w = self.svd_b.null_space();
+        self.w.view_mut((0, 0), (ks, nw)).copy_from(&w);
+        // J_jᵀ W (n × nw).
+        let mut jw = self.jw.columns_mut(0, nw);
+        jw.gemm_tr(1.0, &j_j, &self.w.view((0, 0), (ks, nw)), 0.0);
+        let chosen = match limits {
+            Some((rows, tau_max, slot)) if !rows.is_empty() || !tau_max.is_empty() => {
+                self.choose_y(nw, rows, tau_max, slot.min(1))
+            }
+            _ => false,
+        };
+        if !chosen {
+            // y = (J_jᵀ W)⁺ c: the least-norm τ.
             self.svd_w.compute(&self.jw.columns(0, nw)).map_err(num)?;
             let mut y = self.y.rows_mut(0, nw);
             self.svd_w.solve_min_norm(&self.c, &mut y).map_err(num)?;
-            tau.gemv(-1.0, &self.jw.columns(0, nw), &self.y.rows(0, nw), 1.0);
-            let mut fs = nalgebra::DVectorViewMut::from_slice(&mut f_s[..ks], ks);
-            fs.gemv(
-                1.0,
-                &self.w.view((0, 0), (ks, nw)),
-                &self.y.rows(0, nw),
-                1.0,
-            );
         }
+        // τ = c − J_jᵀ W y, f_s = f0 + W y.
+        tau.gemv(-1.0, &self.jw.columns(0, nw), &self.y.rows(0, nw), 1.0);
+        let mut fs = nalgebra::DVectorViewMut::from_slice(&mut f_s[..ks], ks);
+        fs.gemv(
+            1.0,
+            &self.w.view((0, 0), (ks, nw)),
+            &self.y.rows(0, nw),
+            1.0,
+        );
         Ok(())
+    }
+
+    /// Builds and solves the QP over `y` (into `self.y`); false if it gave no usable `y` (the
+    /// caller then takes the least-norm one).
+    fn choose_y(&mut self, nw: usize, rows: &[SupportRow], tau_max: &[f64], slot: usize) -> bool {
+        let n = self.n;
+        if rows.len() + 2 * n + 1 > self.qp_d.len() {
+            self.info.outcome = QpOutcome::Failed;
+            return false;
+        }
+        // H = AᵀA + ρI (column-major nw × nw), g = −Aᵀc.
+        let a = self.jw.columns(0, nw);
+        let mut trace = 0.0;
+        for j in 0..nw {
+            for i in j..nw {
+                let v = a.column(i).dot(&a.column(j));
+                self.qp_h[i + j * nw] = v;
+                self.qp_h[j + i * nw] = v;
+            }
+            trace += self.qp_h[j + j * nw];
+            self.qp_g[j] = -a.column(j).dot(&self.c);
+        }
+        let rho = 1e-12 * trace / nw as f64 + f64::MIN_POSITIVE;
+        for j in 0..nw {
+            self.qp_h[j + j * nw] += rho;
+        }
+        // Rows: G (f0 + W y) ≥ e → (G W) y ≥ e − G f0; torque bounds on c − A y.
+        let mut m = 0;
+        for r in rows {
+            let crow = &mut self.qp_c[m * nw..(m + 1) * nw];
+            crow.fill(0.0);
+            let mut d = r.e;
+            for k in 0..r.len as usize {
+                let (col, coef) = (r.col[k] as usize, r.coef[k]);
+                d -= coef * self.f0[col];
+                for (j, x) in crow.iter_mut().enumerate() {
+                    *x += coef * self.w[(col, j)];
+                }
+            }
+            self.qp_d[m] = d;
+            m += 1;
+        }
+        for (k, &limit) in tau_max.iter().enumerate().take(n) {
+            if !limit.is_finite() {
+                continue;
+            }
+            for (sign, row) in [(1.0, m), (-1.0, m + 1)] {
+                for j in 0..nw {
+                    self.qp_c[row * nw + j] = sign * self.jw[(k, j)];
+                }
+                self.qp_d[row] = sign * self.c[k] - limit;
+            }
+            m += 2;
+        }
+        self.info.constraints = m;
+        if m == 0 {
+            return false;
+        }
+        let problem = QpProblem {
+            n: nw,
+            h: &self.qp_h[..nw * nw],
+            g: &self.qp_g[..nw],
+            c: &self.qp_c[..m * nw],
+            d: &self.qp_d[..m],
+        };
+        let Ok(report) = self.qp.solve(&problem, &self.warm[slot]) else {
+            self.info.outcome = QpOutcome::Failed;
+            return false;
+        };
+        self.info.iterations = report.iterations;
+        self.info.active = report.active;
+        match report.status {
+            QpStatus::Optimal => {
+                self.info.outcome = QpOutcome::Optimal;
+                self.warm[slot].clear();
+                self.warm[slot].extend_from_slice(self.qp.active_set());
+                self.y.rows_mut(0, nw).copy_from_slice(self.qp.x());
+            }
+            QpStatus::MaxIterations => {
+                self.info.outcome = QpOutcome::Failed;
+                return false;
+            }
+            QpStatus::Infeasible => {
+                self.info.outcome = QpOutcome::Infeasible;
+                if !self.least_violating(nw, m, trace) {
+                    self.info.outcome = QpOutcome::Failed;
+                    return false;
+                }
+            }
+        }
+        // The largest violation at the chosen y.
+        let y = &self.y.as_slice()[..nw];
+        self.info.violation = (0..m)
+            .map(|i| {
+                let row = &self.qp_c[i * nw..(i + 1) * nw];
+                self.qp_d[i] - row.iter().zip(y).map(|(a, b)| a * b).sum::<f64>()
+            })
+            .fold(0.0, f64::max);
+        true
+    }
+
+    /// The least-violating `y`: the QP of `m` rows with one slack `t ≥ 0` on every row,
+    /// `min ½‖·‖_H² + ½ w t²`, rebuilt in place (nw + 1 variables, m + 1 rows).
+    fn least_violating(&mut self, nw: usize, m: usize, trace: f64) -> bool {
+        let nt = nw + 1;
+        // H: move the nw × nw block to stride nt, add the slack's weight.
+        for j in (0..nw).rev() {
+            for i in (0..nw).rev() {
+                self.qp_h[i + j * nt] = self.qp_h[i + j * nw];
+            }
+        }
+        for k in 0..nt {
+            self.qp_h[nw + k * nt] = 0.0;
+            self.qp_h[k + nw * nt] = 0.0;
+        }
+        self.qp_h[nw + nw * nt] = SLACK_WEIGHT * (1.0 + trace);
+        self.qp_g[nw] = 0.0;
+        // C: rows to stride nt with a 1 for the slack; then t ≥ 0.
+        for i in (0..m).rev() {
+            for j in (0..nw).rev() {
+                self.qp_c[i * nt + j] = self.qp_c[i * nw + j];
+            }
+            self.qp_c[i * nt + nw] = 1.0;
+        }
+        self.qp_c[m * nt..(m + 1) * nt].fill(0.0);
+        self.qp_c[m * nt + nw] = 1.0;
+        self.qp_d[m] = 0.0;
+        let problem = QpProblem {
+            n: nt,
+            h: &self.qp_h[..nt * nt],
+            g: &self.qp_g[..nt],
+            c: &self.qp_c[..(m + 1) * nt],
+            d: &self.qp_d[..m + 1],
+        };
+        match self.qp.solve(&problem, &[]) {
+            Ok(r) if r.status == QpStatus::Optimal => {
+                self.info.iterations += r.iterations;
+                self.info.active = r.active;
+                self.y.rows_mut(0, nw).copy_from_slice(&self.qp.x()[..nw]);
+                // Restore the rows without the slack, for the violation report.
+                for i in 0..m {
+                    for j in 0..nw {
+                        self.qp_c[i * nw + j] = self.qp_c[i * nt + j];
+                    }
+                }
+                true
+            }
+            _ => false,
+        }
     }
 }

@@ -108,6 +108,7 @@ fn contact() -> impl Strategy<Value = ContactConfig> {
                     ContactKind::Surface
                 },
                 directions,
+                limits: Default::default(),
                 normal,
                 force_control,
             },

@@ -37,6 +37,7 @@ fn surface(name: &str, frame: &str) -> ContactConfig {
         frame: FrameRef::Named(frame.into()),
         kind: ContactKind::Surface,
         directions: None,
+        limits: Default::default(),
         normal: None,
         force_control: vec![],
     }
@@ -48,6 +49,7 @@ fn hand(force_rows: &[(usize, f64)]) -> ContactConfig {
         frame: FrameRef::Named("r_hand".into()),
         kind: ContactKind::Point,
         directions: None,
+        limits: Default::default(),
         normal: Some([0.0, 1.0, 0.0]),
         force_control: force_rows
             .iter()
@@ -82,6 +84,11 @@ fn tasks() -> Vec<TaskConfig> {
 fn stacks() -> Vec<(&'static str, StackConfig)> {
     let settings = ControllerSettings {
         clip_to_effort_limits: false,
+        // The literal eq. (2) is the least-norm τ (the QP's choice is checked in exact_qp.rs).
+        internal_forces: InternalForces {
+            constrained: false,
+            torque_limits: false,
+        },
         ..ControllerSettings::default()
     };
     let mut r_foot_f = surface("r_foot", "r_sole");

@@ -24,6 +24,7 @@ fn surface(name: &str, frame: &str) -> ContactConfig {
         frame: FrameRef::Named(frame.into()),
         kind: ContactKind::Surface,
         directions: None,
+        limits: Default::default(),
         normal: None,
         force_control: vec![],
     }
@@ -35,6 +36,7 @@ fn point(name: &str, frame: &str, force_control: Vec<ForceRow>) -> ContactConfig
         frame: FrameRef::Named(frame.into()),
         kind: ContactKind::Point,
         directions: None,
+        limits: Default::default(),
         normal: Some([0.0, 1.0, 0.0]),
         force_control,
     }

@@ -121,6 +121,7 @@ impl AddArgs {
             frame,
             kind,
             directions: None,
+            limits: Default::default(),
             normal,
             force_control: self.force.clone(),
         })

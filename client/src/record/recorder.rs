@@ -370,6 +370,28 @@ impl Recorder {
             EntityPath::from(vec![part_s(paths::PLOTS), part_s("clipped")]),
             f64::from(d.clipped),
         );
+        if let Some(c) = &d.certificate {
+            // plots/margins/<contact>/{friction_n, cop_m}, plots/qp/{violation, active}.
+            for m in &c.contacts {
+                let margin = |what: &'static str| {
+                    EntityPath::from(vec![
+                        part_s(paths::PLOTS),
+                        part_s("margins"),
+                        EntityPathPart::new(m.contact.as_str()),
+                        part_s(what),
+                    ])
+                };
+                self.scalar(margin("friction_n"), m.friction_margin);
+                if let Some(cop) = m.cop_margin {
+                    self.scalar(margin("cop_m"), cop);
+                }
+            }
+            let qp = |what: &'static str| {
+                EntityPath::from(vec![part_s(paths::PLOTS), part_s("qp"), part_s(what)])
+            };
+            self.scalar(qp("violation"), c.violation);
+            self.scalar(qp("active"), f64::from(c.qp_active));
+        }
         for w in self.contacts.rows(&d.rows) {
             self.text(paths::EVENTS_CONTACTS, w, rerun::TextLogLevel::INFO);
         }

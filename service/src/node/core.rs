@@ -324,6 +324,10 @@ impl Core {
                 clipped,
                 received_us: Some(self.received_us),
                 stamp_us: Some(wall_clock_us()),
+                certificate: self
+                    .controller
+                    .as_ref()
+                    .map(|c| crate::certificate::view(&c.output().certificate, c.contacts())),
             },
             diagnostics,
         }
@@ -388,6 +392,7 @@ impl Core {
                 clipped: 0,
                 received_us: Some(self.received_us),
                 stamp_us: Some(wall_clock_us()),
+                certificate: None,
             },
             diagnostics: None,
         }
@@ -438,6 +443,7 @@ impl Core {
             compute_us: us,
             clipped: out.clipped as u32,
             clipped_joints: out.clipped_joints.iter().map(|&k| k as u32).collect(),
+            certificate: Some(crate::certificate::view(&out.certificate, c.contacts())),
         }
     }
 
