@@ -7,7 +7,7 @@ mod record_support;
 
 use std::time::Duration;
 
-use pfc_client::commands::demo::DemoService;
+use pfc_client::net::DemoService;
 use pfc_client::record::{RecordOptions, Recording, Sink};
 use pfc_sim::node::ZenohLink;
 use pfc_sim::runner::{run_with, Series};

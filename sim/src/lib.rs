@@ -6,10 +6,12 @@
 //! - [`scenario`]: the scenario file format (robot, environment, initial state, controller
 //!   stack, timed events, pass thresholds) and the shipped `wall` and `switch` scenarios.
 //! - [`runner`]: the closed loop with the controller in one process, and its summary.
+//! - [`fallback`]: the real-time safe fallback's joint damping, capped per joint.
 #![warn(missing_docs)]
 
 pub mod contact;
 mod error;
+pub mod fallback;
 #[cfg(feature = "node")]
 pub mod node;
 pub mod runner;

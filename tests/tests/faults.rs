@@ -7,7 +7,7 @@
 use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
-use pfc_client::commands::demo::DemoService;
+use pfc_client::net::DemoService;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::{

@@ -21,7 +21,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use pfc_client::commands::demo::DemoService;
+use pfc_client::net::DemoService;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::{

@@ -2,7 +2,7 @@
 //! controller and the same torques reach the simulator at every control step.
 
 use nalgebra::DVector;
-use pfc_client::commands::demo::DemoService;
+use pfc_client::net::DemoService;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::ContactWrench;
 use pfc_sim::node::ZenohLink;

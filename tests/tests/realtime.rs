@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
-use pfc_client::commands::demo::DemoService;
+use pfc_client::net::DemoService;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::ContactWrench;
 use pfc_sim::node::{LinkConfig, Pacing, RealTime, ZenohLink};

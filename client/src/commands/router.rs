@@ -2,11 +2,7 @@
 //! through it (other machines, other networks). Any Zenoh router works as well (`zenohd`).
 
 use anyhow::Context;
-use pfc_service::node::zenoh_config::{DefaultEndpoint, ZenohCli};
-use pfc_service::node::Mode;
-
-/// Where the router listens when no endpoint and no Zenoh file is given.
-pub const DEFAULT_LISTEN: &str = "tcp/127.0.0.1:7447";
+use pfc_net::{DefaultEndpoint, Mode, ZenohCli, DEFAULT_ENDPOINT};
 
 /// Arguments of `pfc router`.
 #[derive(clap::Args, Debug)]
@@ -22,10 +18,10 @@ pub fn run(args: RouterArgs) -> anyhow::Result<()> {
     let mut zenoh = args.zenoh;
     zenoh.mode = Some(Mode::Router);
     if zenoh.listen.is_empty() && zenoh.config.is_none() {
-        zenoh.listen.push(DEFAULT_LISTEN.to_string());
+        zenoh.listen.push(DEFAULT_ENDPOINT.to_string());
     }
     let listen = zenoh.listen.clone();
-    let zenoh = zenoh.layers(DefaultEndpoint::Listen(DEFAULT_LISTEN));
+    let zenoh = zenoh.layers(DefaultEndpoint::Listen(DEFAULT_ENDPOINT));
     let config = zenoh.build()?;
     crate::net::args::block_on(async move {
         let session = zenoh::open(config)

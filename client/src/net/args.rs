@@ -4,13 +4,9 @@ use std::time::Duration;
 
 use pfc_proto::keys::Keys;
 
-use pfc_service::node::zenoh_config::{DefaultEndpoint, ZenohCli};
+use pfc_net::{DefaultEndpoint, ZenohCli, DEFAULT_ENDPOINT};
 
 use super::ClientConfig;
-
-/// The endpoint the service listens on, and clients connect to, when no endpoint and no Zenoh
-/// configuration file is given (zenoh's usual port, loopback only).
-pub const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
 
 /// Where the service is and how to reach it.
 #[derive(clap::Args, Clone, Debug)]

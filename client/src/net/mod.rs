@@ -23,20 +23,21 @@
 //! ```
 
 pub mod args;
-/// The Zenoh session configuration, shared with the service node (one set of layering rules).
-pub use pfc_service::node::zenoh_config;
+mod demo_service;
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
+use pfc_net::QueryError;
 use pfc_proto::config::{ConfigChange, ContactConfig};
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::{
-    decode, encode, ConfigReply, ConfigRequest, DecodeError, Diagnostics, StatusReply,
-    PROTOCOL_VERSION,
+    decode, ConfigReply, ConfigRequest, DecodeError, Diagnostics, StatusReply, PROTOCOL_VERSION,
 };
 
-pub use self::zenoh_config::{Mode, ZenohArgs, ZenohConfigError};
+pub use self::demo_service::DemoService;
+/// The Zenoh configuration layers (one set of rules for every participant: [`pfc_net`]).
+pub use pfc_net::{zenoh_config, Mode, ZenohArgs, ZenohConfigError};
 
 /// How to reach a service.
 #[derive(Clone, Debug)]
@@ -128,6 +129,20 @@ pub struct PfcClient {
     next_id: AtomicU64,
 }
 
+impl From<QueryError> for ClientError {
+    fn from(e: QueryError) -> Self {
+        match e {
+            QueryError::Timeout { key, timeout } => ClientError::Timeout { key, timeout },
+            QueryError::ErrorReply { key, message } => ClientError::ErrorReply { key, message },
+            QueryError::Decode(e) => ClientError::Decode(e),
+            QueryError::Zenoh { message, .. } => {
+                ClientError::Zenoh(format!("sending the query: {message}"))
+            }
+            e => ClientError::Zenoh(e.to_string()),
+        }
+    }
+}
+
 fn zerr(what: &'static str) -> impl Fn(zenoh::Error) -> ClientError {
     move |e| ClientError::Zenoh(format!("{what}: {e}"))
 }
@@ -192,26 +207,7 @@ impl PfcClient {
 
     /// Sends a query with `payload` on `key` and returns the first reply's payload.
     pub async fn query_raw(&self, key: &str, payload: Vec<u8>) -> Result<Vec<u8>, ClientError> {
-        let replies = self
-            .session
-            .get(key)
-            .payload(payload)
-            .timeout(self.timeout)
-            .await
-            .map_err(zerr("sending the query"))?;
-        match replies.recv_async().await {
-            Ok(reply) => match reply.result() {
-                Ok(sample) => Ok(sample.payload().to_bytes().into_owned()),
-                Err(e) => Err(ClientError::ErrorReply {
-                    key: key.to_string(),
-                    message: String::from_utf8_lossy(&e.payload().to_bytes()).into_owned(),
-                }),
-            },
-            Err(_) => Err(ClientError::Timeout {
-                key: key.to_string(),
-                timeout: self.timeout,
-            }),
-        }
+        Ok(pfc_net::query_async(&self.session, key, payload, self.timeout).await?)
     }
 
     /// Applies `changes` as one transaction; `Err(Rejected)` if the service refused any (then
@@ -234,10 +230,9 @@ impl PfcClient {
             changes,
             t,
         };
-        let bytes = self
-            .query_raw(&self.keys.config(), encode(&request))
-            .await?;
-        let reply: ConfigReply = decode(&bytes)?;
+        let reply =
+            pfc_net::config_request_async(&self.session, &self.keys, &request, self.timeout)
+                .await?;
         if reply.accepted {
             Ok(reply)
         } else {

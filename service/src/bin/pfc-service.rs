@@ -7,13 +7,10 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
+use pfc_net::{DefaultEndpoint, ZenohCli, DEFAULT_ENDPOINT};
 use pfc_proto::config::StackConfig;
 use pfc_proto::keys::Keys;
-use pfc_service::node::zenoh_config::{DefaultEndpoint, ZenohCli};
 use pfc_service::node::{self, CoreSettings, NodeConfig};
-
-/// Where the service listens when no endpoint and no Zenoh file is given (loopback only).
-const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
 
 /// The partial force controller (Del Prete et al., eq. 2) served over Zenoh.
 #[derive(Parser, Debug)]

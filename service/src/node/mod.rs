@@ -31,7 +31,6 @@
 //! ```
 
 pub mod core;
-pub mod zenoh_config;
 
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -44,8 +43,9 @@ use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
 pub use self::core::{Core, CoreSettings, StateOutcome};
-pub use self::zenoh_config::{Mode, ZenohArgs, ZenohConfigError};
 use crate::ControlError;
+/// The Zenoh configuration layers (one set of rules for every participant: [`pfc_net`]).
+pub use pfc_net::{Mode, ZenohArgs, ZenohConfigError};
 
 /// Everything a node needs.
 #[derive(Clone, Debug)]

@@ -7,13 +7,11 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
+use pfc_net::{DefaultEndpoint, ZenohCli, DEFAULT_ENDPOINT};
 use pfc_proto::keys::Keys;
-use pfc_sim::node::{DefaultEndpoint, LinkConfig, Pacing, RealTime, ZenohCli, ZenohLink};
+use pfc_sim::node::{LinkConfig, Pacing, RealTime, ZenohLink};
 use pfc_sim::runner::{run_with, Series};
 use pfc_sim::scenario::Scenario;
-
-/// Where the sim connects when no endpoint and no Zenoh file is given (the service's default).
-const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
 
 #[derive(Parser, Debug)]
 #[command(

@@ -24,22 +24,32 @@
 //!   does not answer the state by the step's deadline is replaced by the latest valid one if
 //!   it answers a state at most [`RealTime::max_age`] periods old; otherwise the sim applies
 //!   its **safe fallback, joint damping** `τ = −D_j·q̇_j` ([`RealTime::damping`], capped per
-//!   joint by [`fallback_damping`]), and counts it.
+//!   joint by [`fallback_damping`](crate::fallback::fallback_damping)), and counts it.
 //!   A hold from the service gets the fallback too. When torques come again, they are
 //!   blended in from the fallback over [`RealTime::blend_steps`]; and when the service's
 //!   liveliness token reappears (the service restarted), the sim starts a new run from its
 //!   current state and replays the scenario changes applied so far.
 //!
 //! The link uses Zenoh's blocking API: run it on a plain thread, not inside a tokio task.
+//!
+//! Its parts, one file each: `session` (what it declares, the channels its callbacks fill),
+//! `run` (the run protocol: start, resume, the scenario's changes), `pacing` (lock-step and
+//! real time) with the `fallback` and its blend, and `books` (counters and latencies).
 
+mod books;
+mod fallback;
 mod link;
+mod pacing;
+mod run;
+mod session;
 
 use std::time::Duration;
 
-pub use link::{fallback_damping, Progress, ZenohLink};
+pub use books::Progress;
+pub use link::ZenohLink;
+/// The Zenoh configuration layers (one set of rules for every participant: [`pfc_net`]).
+pub use pfc_net::{DefaultEndpoint, Mode, ZenohArgs, ZenohCli};
 use pfc_proto::keys::Keys;
-pub use pfc_service::node::zenoh_config::{DefaultEndpoint, ZenohCli};
-pub use pfc_service::node::{Mode, ZenohArgs};
 
 /// How the sim paces its steps.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,7 +69,8 @@ pub struct RealTime {
     /// this many periods older.
     pub max_age: u64,
     /// The fallback's joint damping `D`, N·m·s/rad, capped per joint by
-    /// [`fallback_damping`] so that the held damping torque is stable on light joints.
+    /// [`fallback_damping`](crate::fallback::fallback_damping) so that the held damping
+    /// torque is stable on light joints.
     pub damping: f64,
     /// After a fallback, the service's torque is blended in over this many steps, so
     /// that the torque changes by at most `|τ_service − τ_fallback| / blend_steps` a step.
@@ -122,10 +133,10 @@ impl LinkConfig {
 /// Why the link could not start.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
-pub enum LinkError {
+pub enum ConnectError {
     /// A Zenoh configuration layer was refused.
     #[error(transparent)]
-    Config(#[from] pfc_service::node::ZenohConfigError),
+    Config(#[from] pfc_net::ZenohConfigError),
     /// Zenoh failed.
     #[error("zenoh: {0}")]
     Zenoh(String),

@@ -19,7 +19,7 @@ mod state;
 mod status;
 
 use std::collections::HashMap;
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
 use pfc_dynamics::Model;
@@ -103,13 +103,6 @@ pub struct Core {
     diagnostics_every: u64,
     /// The wall clock when the state being stepped arrived, µs since the epoch.
     received_us: u64,
-}
-
-/// The wall clock, µs since the UNIX epoch (0 if the clock is before it).
-pub fn wall_clock_us() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_micros() as u64)
 }
 
 impl Core {

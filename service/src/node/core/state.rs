@@ -5,7 +5,9 @@ use std::time::Instant;
 
 use pfc_proto::messages::*;
 
-use super::{wall_clock_us, Core, StateOutcome};
+use pfc_net::wall_clock_us;
+
+use super::{Core, StateOutcome};
 use crate::controller::validate::check_sizes;
 use crate::{ControlError, Controller};
 

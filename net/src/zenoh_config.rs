@@ -8,6 +8,9 @@
 //!    `listen/endpoints`).
 //! 4. `--cfg KEY:VALUE` overrides, in order: `KEY` a config path (`scouting/gossip/enabled`),
 //!    `VALUE` JSON5 (`false`, `["tcp/127.0.0.1:7447"]`); split at the first `:`.
+//!
+//! Where a program goes without any endpoint or file is its [`DefaultEndpoint`], usually
+//! [`DEFAULT_ENDPOINT`](crate::DEFAULT_ENDPOINT).
 
 use std::path::PathBuf;
 
@@ -205,7 +208,7 @@ mod tests {
         assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
         let args = ZenohArgs {
             mode: Some(Mode::Client),
-            connect: vec!["tcp/127.0.0.1:7447".into()],
+            connect: vec![crate::DEFAULT_ENDPOINT.into()],
             cfg: vec!["scouting/gossip/enabled:false".into()],
             ..ZenohArgs::default()
         };
@@ -214,7 +217,7 @@ mod tests {
         assert!(c
             .get_json("connect/endpoints")
             .unwrap()
-            .contains("tcp/127.0.0.1:7447"));
+            .contains(crate::DEFAULT_ENDPOINT));
         assert_eq!(c.get_json("scouting/gossip/enabled").unwrap(), "false");
     }
 

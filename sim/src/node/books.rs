@@ -1,0 +1,72 @@
+//! What the link counts and measures: its [`LinkSummary`] counters, the latencies, the loop
+//! rate, and the run's [`Progress`] for whoever shows it.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::runner::{percentiles, LinkSummary};
+
+/// How far a run is, shared with whoever shows it (steps done of the total).
+#[derive(Clone, Debug, Default)]
+pub struct Progress(Arc<(AtomicU64, AtomicU64)>);
+
+impl Progress {
+    /// Control steps done.
+    pub fn done(&self) -> u64 {
+        self.0 .0.load(Ordering::Relaxed)
+    }
+
+    /// Control steps in the run (0 until the first step).
+    pub fn total(&self) -> u64 {
+        self.0 .1.load(Ordering::Relaxed)
+    }
+
+    pub(super) fn set(&self, done: usize, total: usize) {
+        self.0 .0.store(done as u64, Ordering::Relaxed);
+        self.0 .1.store(total as u64, Ordering::Relaxed);
+    }
+}
+
+/// The link's books.
+#[derive(Default)]
+pub(super) struct Books {
+    /// The counters (the latencies and the loop rate are filled by [`Books::summary`]).
+    pub summary: LinkSummary,
+    /// State published → its torque received, µs.
+    pub round_trip: Vec<f64>,
+    /// State published → received by the service (wall clocks), µs.
+    pub up: Vec<f64>,
+    /// Torque published → received (wall clocks), µs.
+    pub down: Vec<f64>,
+    pub first_step: Option<Instant>,
+    pub last_step: Option<Instant>,
+}
+
+impl Books {
+    /// Books for a run in `mode` (`lock_step` or `real_time`).
+    pub fn new(mode: &str) -> Self {
+        Self {
+            summary: LinkSummary {
+                mode: mode.into(),
+                ..LinkSummary::default()
+            },
+            ..Self::default()
+        }
+    }
+
+    /// The summary so far: the counters, the latency percentiles and the loop rate.
+    pub fn summary(&self) -> LinkSummary {
+        let mut s = self.summary.clone();
+        s.round_trip_us = percentiles(&mut self.round_trip.clone());
+        s.up_us = percentiles(&mut self.up.clone());
+        s.down_us = percentiles(&mut self.down.clone());
+        if let (Some(a), Some(z)) = (self.first_step, self.last_step) {
+            let secs = z.saturating_duration_since(a).as_secs_f64();
+            if secs > 0.0 && s.states > 1 {
+                s.loop_hz = (s.states - 1) as f64 / secs;
+            }
+        }
+        s
+    }
+}
