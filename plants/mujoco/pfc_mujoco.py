@@ -323,7 +323,10 @@ def main():
     ap.add_argument("--impratio", type=float, default=10.0, help="frictional-to-normal impedance ratio")
     ap.add_argument("--noslip", type=int, default=0, help="noslip solver iterations (0: off)")
     ap.add_argument("--integrator", default="implicitfast", choices=["euler", "implicitfast", "implicit", "rk4"])
-    ap.add_argument("--dt", type=float, help="MuJoCo timestep, s (default: the scenario's sim_dt)")
+    # MuJoCo's own step, not the scenario's sim_dt: pfc's simulator steps 1 ms (its implicit
+    # contacts converge there), MuJoCo's soft contacts with the paper's stiffness were set up and
+    # measured at 0.5 ms (README.md).
+    ap.add_argument("--dt", type=float, default=0.0005, help="MuJoCo timestep, s (default 0.5 ms)")
     ap.add_argument("--radius", type=float, default=mplant.SPHERE_RADIUS, help="contact sphere radius, m")
     ap.add_argument("--connect-timeout", type=float, default=20.0)
     args = ap.parse_args()

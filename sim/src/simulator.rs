@@ -7,9 +7,10 @@ use crate::contact::{ContactParams, ContactPoint, PairState, Plane, SensorGroup}
 use crate::error::SimError;
 use crate::tree_cholesky;
 
-/// Default integration step, s: half the 1 kHz control period (justified by the step-size
-/// convergence test in `sim/tests/physics.rs`).
-pub const DEFAULT_DT: f64 = 5e-4;
+/// Default integration step, s: the 1 kHz control period, one step per control update
+/// (justified by the step-size convergence tests in `sim/tests/scenarios.rs`: halving it
+/// changes the `wall` run by less than their stated tolerances).
+pub const DEFAULT_DT: f64 = 1e-3;
 
 /// A compliant-contact simulator for one robot.
 ///

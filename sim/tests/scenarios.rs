@@ -64,29 +64,13 @@ fn switch_makes_and_breaks_contact_without_a_force_jump() {
     );
 }
 
-#[test]
-fn halving_the_step_changes_a_two_second_run_by_less_than_the_tolerance() {
-    // The wall scenario's first 2 s (standing, then the hand moving out), closed loop, at the
-    // default step and at half of it: the COM within 0.05 mm, the contact normal forces
-    // within 1 N (of 150 N per foot), the joint torques within 0.1 N·m.
-    let mut a = Scenario::load("wall").unwrap();
-    a.duration = 2.0;
-    let mut b = a.clone();
-    b.sim_dt = a.sim_dt / 2.0;
-    let series = |s: &Scenario| {
-        let mut buf = Vec::new();
-        run(s, Series(Some(&mut buf))).unwrap();
-        String::from_utf8(buf)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
-            .collect::<Vec<_>>()
-    };
-    let (ra, rb) = (series(&a), series(&b));
+/// The largest differences between two runs' per-control-step series: COM (m), contact normal
+/// forces (N), joint torques (N·m).
+fn series_differences(ra: &[serde_json::Value], rb: &[serde_json::Value]) -> (f64, f64, f64) {
     assert_eq!(ra.len(), rb.len());
     let num = |v: &serde_json::Value| v.as_f64().unwrap();
     let (mut com, mut force, mut tau) = (0.0f64, 0.0f64, 0.0f64);
-    for (x, y) in ra.iter().zip(&rb) {
+    for (x, y) in ra.iter().zip(rb) {
         for k in 0..3 {
             com = com.max((num(&x["com"][k]) - num(&y["com"][k])).abs());
         }
@@ -107,17 +91,96 @@ fn halving_the_step_changes_a_two_second_run_by_less_than_the_tolerance() {
             tau = tau.max((num(p) - num(q)).abs());
         }
     }
+    (com, force, tau)
+}
+
+/// The per-control-step series of a run of `s`.
+fn series(s: &Scenario) -> Vec<serde_json::Value> {
+    let mut buf = Vec::new();
+    run(s, Series(Some(&mut buf))).unwrap();
+    String::from_utf8(buf)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn halving_the_step_changes_a_two_second_run_by_less_than_the_tolerance() {
+    // The wall scenario's first 2 s (standing, then the hand moving out), closed loop, at the
+    // default step (1 ms, one step per control period), at half of it and at a quarter: the
+    // default against its half within 0.05 mm (COM), 1 N (normal forces, of 150 N per foot),
+    // 0.1 N·m (torques), and the half against the quarter closer still (the differences
+    // shrink as the step does).
+    let mut a = Scenario::load("wall").unwrap();
+    a.duration = 2.0;
+    let mut b = a.clone();
+    b.sim_dt = a.sim_dt / 2.0;
+    let mut c = a.clone();
+    c.sim_dt = a.sim_dt / 4.0;
+    let (ra, rb, rc) = (series(&a), series(&b), series(&c));
+    let (com, force, tau) = series_differences(&ra, &rb);
+    let (com2, force2, tau2) = series_differences(&rb, &rc);
     eprintln!(
-        "dt {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m",
+        "first 2 s: dt {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m; \
+         {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m",
         a.sim_dt,
         b.sim_dt,
         com * 1e3,
         force,
-        tau
+        tau,
+        b.sim_dt,
+        c.sim_dt,
+        com2 * 1e3,
+        force2,
+        tau2
     );
     assert!(com < 5e-5, "COM differs by {com} m");
     assert!(force < 1.0, "normal forces differ by {force} N");
     assert!(tau < 0.1, "torques differ by {tau} N·m");
+    assert!(
+        com2 < com && force2 < force && tau2 < tau,
+        "halving the step again did not bring the runs closer"
+    );
+}
+
+#[test]
+fn halving_the_step_changes_the_whole_wall_run_by_less_than_the_tolerance() {
+    // The whole wall scenario (the hand's impact on the wall, the 20 N push, the COM shift
+    // and back), at the default step and at half of it: the COM within 0.01 mm, the torques
+    // within 1 N·m and the normal forces within 6 N, the hand's impact on the wall included
+    // (its force peaks at about 6 N within one control period, and a shift of its instant
+    // within the period shows as a difference of that size); the half against the quarter
+    // closer in the COM and the forces.
+    let a = Scenario::load("wall").unwrap();
+    let mut b = a.clone();
+    b.sim_dt = a.sim_dt / 2.0;
+    let mut c = a.clone();
+    c.sim_dt = a.sim_dt / 4.0;
+    let (ra, rb, rc) = (series(&a), series(&b), series(&c));
+    let (com, force, tau) = series_differences(&ra, &rb);
+    let (com2, force2, tau2) = series_differences(&rb, &rc);
+    eprintln!(
+        "whole wall: dt {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m; \
+         {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m",
+        a.sim_dt,
+        b.sim_dt,
+        com * 1e3,
+        force,
+        tau,
+        b.sim_dt,
+        c.sim_dt,
+        com2 * 1e3,
+        force2,
+        tau2
+    );
+    assert!(com < 1e-5, "COM differs by {com} m");
+    assert!(force < 6.0, "normal forces differ by {force} N");
+    assert!(tau < 1.0, "torques differ by {tau} N·m");
+    assert!(
+        com2 < com && force2 < force,
+        "halving the step again did not bring the runs closer"
+    );
 }
 
 /// IIT's CoMan URDF, when `../shared/robots/coman/` is beside the repository.
