@@ -1,7 +1,7 @@
-//! Criterion benchmarks of the allocation-free decompositions on the controller's shapes:
-//! [`Cod`] against [`JacobiSvd`], each doing what a level of the hierarchy or the torque solve
-//! does with it: decompose, solve `x = A⁺ b` for one right-hand side, build the null-space
-//! basis.
+//! Criterion benchmarks of the allocation-free decomposition on the controller's shapes: [`Cod`]
+//! doing what a level of the hierarchy or the torque solve does with it (decompose, solve
+//! `x = A⁺ b` for one right-hand side, build the null-space basis), and nalgebra's SVD (which
+//! allocates) doing the same as a yardstick.
 //!
 //! `cargo bench -p pfc-dynamics --bench linalg`; the medians are in
 //! `target/criterion/<group>/<bench>/new/estimates.json`. On a loaded machine run it several
@@ -9,7 +9,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{DMatrix, DVector};
-use pfc_dynamics::linalg::{Cod, JacobiSvd};
+use pfc_dynamics::linalg::Cod;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -48,14 +48,15 @@ fn bench(c: &mut Criterion) {
             format!("{m}x{n}_rank{r}")
         };
 
-        let mut svd = JacobiSvd::new(m, n);
-        g.bench_function(BenchmarkId::new("svd", &label), |bch| {
+        g.bench_function(BenchmarkId::new("nalgebra_svd", &label), |bch| {
             bch.iter(|| {
-                svd.compute(black_box(&a)).unwrap();
-                svd.solve_min_norm(&b, &mut x).unwrap();
-                let rank = svd.rank();
-                let null = svd.null_space();
-                black_box((rank, null.get(0).copied(), x[0]))
+                let svd = black_box(&a).clone().svd(true, true);
+                let cut = 1e-10 * svd.singular_values.max();
+                let rank = svd.rank(cut);
+                let x = svd.solve(&b, cut).unwrap();
+                // The null-space basis: the right singular vectors past the rank.
+                let null = svd.v_t.as_ref().map(|vt| vt[(vt.nrows() - 1, 0)]);
+                black_box((rank, null, x[0]))
             })
         });
         let mut cod = Cod::new(m, n);

@@ -39,6 +39,7 @@ mod model;
 pub mod models;
 mod rnea;
 pub mod spatial;
+pub mod tree_cholesky;
 pub mod urdf;
 pub mod visual;
 

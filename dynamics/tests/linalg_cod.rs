@@ -1,12 +1,13 @@
-//! The complete orthogonal decomposition ([`Cod`]) against the Jacobi SVD on the controller's
-//! shapes: same rank, same minimum-norm solutions, a complete orthonormal null space; and no
-//! allocation after construction.
+//! The complete orthogonal decomposition ([`Cod`]) against nalgebra's SVD (Golub–Kahan, an
+//! independent algorithm) truncated by the same [`Tolerance`] rule, on the controller's shapes:
+//! same rank, same minimum-norm solutions, a complete orthonormal null space; and no allocation
+//! after construction.
 //!
 //! A counting global allocator (per thread, so the test harness's other threads do not count)
 //! wraps the system one; every input is built before counting starts.
 
 use nalgebra::{DMatrix, DVector, Matrix3x4, SMatrix};
-use pfc_dynamics::linalg::{Cod, JacobiSvd, LinalgError, Tolerance};
+use pfc_dynamics::linalg::{Cod, LinalgError, Tolerance};
 use pfc_tests::alloc::{allocations_in, CountingAllocator};
 
 #[global_allocator]
@@ -46,6 +47,148 @@ impl Rng {
     }
 }
 
+/// The reference SVD, from nalgebra's symmetric eigensolver (Householder tridiagonalisation and
+/// implicit QR: an algorithm independent of the COD's Householder QR with column pivoting) on the
+/// Jordan–Wielandt matrix
+///
+/// ```text
+/// H = [0  A; Aᵀ 0]   ((m+n)×(m+n)),   H [uᵢ; ±vᵢ] = ±σᵢ [uᵢ; ±vᵢ],
+/// ```
+///
+/// whose `min(m, n)` largest eigenvalues are the singular values of `A`, with the eigenvectors
+/// `[uᵢ; vᵢ]/√2`. Truncated by the rule of [`Tolerance`] (`σᵢ > max(rtol·σ_max, atol)` are kept),
+/// the same rule `Cod` applies to `|R_kk|`. It allocates, which only the reference may.
+///
+/// Why not `nalgebra::SVD`: nalgebra 0.35's Golub–Kahan SVD is not backward stable once the
+/// bidiagonal has (near-)zero diagonal entries, i.e. on every rank-deficient matrix and on a wide
+/// one padded with zero rows: `‖U Σ Vᵀ − A‖` measured up to `O(‖A‖)` on random products of rank
+/// 1 and 2 (2×20, 5×23, …), `1e-11` on a zero-padded 25×25 of rank 5 (dimforge/nalgebra#1172).
+/// Through it the minimum-norm solve differed from the COD's by up to 4e-5 on such shapes, the
+/// reference's error and not the COD's. The eigensolver is backward stable on the same inputs
+/// (`‖Q Λ Qᵀ − H‖ ≤ 47ε·max|A|`, `‖QᵀQ − I‖ ≤ 26ε` over the rank-deficient test matrices), and
+/// [`RefSvd::compute`] checks its own result before any comparison.
+struct RefSvd {
+    tolerance: Tolerance,
+    /// The `min(m, n)` singular values, descending.
+    s: DVector<f64>,
+    /// `m×min(m, n)`: the left singular vectors, in the order of `s`.
+    u: DMatrix<f64>,
+    /// `n×min(m, n)`: the right singular vectors, in the order of `s`.
+    v: DMatrix<f64>,
+}
+
+impl RefSvd {
+    fn new() -> Self {
+        Self {
+            tolerance: Tolerance::DEFAULT,
+            s: DVector::zeros(0),
+            u: DMatrix::zeros(0, 0),
+            v: DMatrix::zeros(0, 0),
+        }
+    }
+
+    fn with_tolerance(mut self, tolerance: Tolerance) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+
+    fn set_tolerance(&mut self, tolerance: Tolerance) {
+        self.tolerance = tolerance;
+    }
+
+    /// Decomposes `a` and checks the reference itself: `‖A − U_r Σ_r V_rᵀ‖_F ≤ 1e-13·‖A‖_F +
+    /// 2·‖σ_{≥r}‖` (backward stability with a margin of about 100 at these sizes; the second
+    /// term is what dropping `σ_{≥r}` leaves) and `‖V_rᵀV_r − I‖ ≤ 1e-13·n·κ_r`,
+    /// `κ_r = σ₀/σ_{r−1}`: an eigenvector of `H` is accurate to `ε‖H‖/gap` in angle, and the gap
+    /// between `σ_{r−1}` and the (dropped) values near zero is about `σ_{r−1}`, so `vᵢ` (and
+    /// `uᵢ`) are orthonormal to about `κ_r·ε` — the order of the error of any backward-stable
+    /// minimum-norm solve, `κ_r·ε·‖x‖`.
+    fn compute(&mut self, a: &DMatrix<f64>) {
+        let (m, n) = a.shape();
+        let k = m.min(n);
+        let mut h = DMatrix::zeros(m + n, m + n);
+        h.view_mut((0, m), (m, n)).copy_from(a);
+        h.view_mut((m, 0), (n, m)).copy_from(&a.transpose());
+        let eig = h.symmetric_eigen();
+        let mut order: Vec<usize> = (0..m + n).collect();
+        order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i]));
+        // The k largest eigenvalues are σ₀ ≥ … ≥ σ_{k−1} ≥ 0; the exact zeros among them come
+        // out at ±ε·σ₀.
+        self.s = DVector::from_fn(k, |i, _| eig.eigenvalues[order[i]].max(0.0));
+        let q = &eig.eigenvectors;
+        let sqrt2 = std::f64::consts::SQRT_2;
+        self.u = DMatrix::from_fn(m, k, |i, j| sqrt2 * q[(i, order[j])]);
+        self.v = DMatrix::from_fn(n, k, |i, j| sqrt2 * q[(m + i, order[j])]);
+
+        let r = self.rank();
+        let rec = self.u.columns(0, r)
+            * DMatrix::from_diagonal(&self.s.rows(0, r))
+            * self.v.columns(0, r).transpose();
+        let truncated = self.s.iter().skip(r).map(|x| x * x).sum::<f64>().sqrt();
+        let err = (a - rec).norm();
+        assert!(
+            err <= 1e-13 * a.norm() + 2.0 * truncated,
+            "{m}×{n}: the reference's ‖A − U_r Σ_r V_rᵀ‖ = {err:e}"
+        );
+        let vr = self.v.columns(0, r).clone_owned();
+        let kappa = if r > 0 {
+            self.s[0] / self.s[r - 1]
+        } else {
+            1.0
+        };
+        let orth = orthonormality_error(&vr);
+        assert!(
+            orth < 1e-13 * (n as f64).max(1.0) * kappa,
+            "{m}×{n}: the reference's V_r is not orthonormal ({orth:e}, κ = {kappa:e})"
+        );
+    }
+
+    fn singular_values(&self) -> &DVector<f64> {
+        &self.s
+    }
+
+    fn rank(&self) -> usize {
+        let Some(&s0) = self.s.as_slice().first() else {
+            return 0;
+        };
+        let cut = self.tolerance.threshold(s0);
+        self.s.iter().take_while(|&&s| s > cut).count()
+    }
+
+    /// An orthonormal basis of `null(A)`, `n×(n−r)`: the eigenvectors of `I − V_r V_rᵀ` of
+    /// eigenvalue 1 (eigenvalues 0 and 1, a gap of 1, so they are accurate to rounding).
+    fn null_space(&self) -> DMatrix<f64> {
+        let (n, r) = (self.v.nrows(), self.rank());
+        let vr = self.v.columns(0, r);
+        let p = DMatrix::identity(n, n) - &vr * vr.transpose();
+        let eig = p.symmetric_eigen();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i]));
+        DMatrix::from_fn(n, n - r, |i, j| eig.eigenvectors[(i, order[j])])
+    }
+
+    fn row_space(&self) -> DMatrix<f64> {
+        self.v.columns(0, self.rank()).clone_owned()
+    }
+
+    /// `A⁺ = V_r Σ_r⁻¹ U_rᵀ`.
+    fn pinv(&self) -> DMatrix<f64> {
+        let r = self.rank();
+        let inv = DMatrix::from_diagonal(&self.s.rows(0, r).map(|s| 1.0 / s));
+        self.v.columns(0, r) * inv * self.u.columns(0, r).transpose()
+    }
+
+    /// `x = V_r Σ_r⁻¹ U_rᵀ b`, without forming `A⁺`.
+    fn solve_min_norm(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
+        let r = self.rank();
+        let mut c = self.u.columns(0, r).transpose() * b;
+        for (i, mut row) in c.row_iter_mut().enumerate() {
+            row /= self.s[i];
+        }
+        self.v.columns(0, r) * c
+    }
+}
+
 /// `A = Q₁ diag(s) Q₂ᵀ`, `m×n`, with `s.len() ≤ min(m, n)`.
 fn with_spectrum(rng: &mut Rng, m: usize, n: usize, s: &[f64]) -> DMatrix<f64> {
     let k = s.len();
@@ -70,10 +213,10 @@ struct Errors {
 /// Decomposes `a` with both workspaces and checks that the COD matches the SVD: rank,
 /// `solve_min_norm` (to `1e-12·κ`, relative), the null space (orthonormal, `A N ≈ 0`, the same
 /// subspace, complementary to the row space). Returns the rank and the measured errors.
-fn compare(cod: &mut Cod, svd: &mut JacobiSvd, a: &DMatrix<f64>, seed: u64) -> (usize, Errors) {
+fn compare(cod: &mut Cod, svd: &mut RefSvd, a: &DMatrix<f64>, seed: u64) -> (usize, Errors) {
     let (m, n) = a.shape();
     let what = format!("{m}×{n}");
-    svd.compute(a).unwrap();
+    svd.compute(a);
     cod.compute(a).unwrap();
     assert_eq!((cod.nrows(), cod.ncols()), (m, n));
     let r = svd.rank();
@@ -110,7 +253,7 @@ fn compare(cod: &mut Cod, svd: &mut JacobiSvd, a: &DMatrix<f64>, seed: u64) -> (
         "{what}: ‖A N‖ = {:e}",
         (a * &nb).norm()
     );
-    let ns = svd.null_space().clone_owned();
+    let ns = svd.null_space();
     let proj_err = (&nb * nb.transpose() - &ns * ns.transpose()).amax();
     let row = cod.row_space().clone_owned();
     assert_eq!(row.shape(), (n, r));
@@ -118,7 +261,7 @@ fn compare(cod: &mut Cod, svd: &mut JacobiSvd, a: &DMatrix<f64>, seed: u64) -> (
     full.columns_mut(0, r).copy_from(&row);
     full.columns_mut(r, n - r).copy_from(&nb);
     assert!(orthonormality_error(&full) < tol_orth, "{what}: [Q₁ Q₂]");
-    let vr = svd.row_space().clone_owned();
+    let vr = svd.row_space();
     let proj_row = (&row * row.transpose() - &vr * vr.transpose()).amax();
     let mut n_into = DMatrix::zeros(n, n - r);
     cod.null_space_into(&mut n_into).unwrap();
@@ -130,9 +273,8 @@ fn compare(cod: &mut Cod, svd: &mut JacobiSvd, a: &DMatrix<f64>, seed: u64) -> (
     let y = rng.matrix(n, 1);
     b.set_column(0, &(a * y).column(0));
     let mut xc = DMatrix::zeros(n, 3);
-    let mut xs = DMatrix::zeros(n, 3);
     cod.solve_min_norm(&b, &mut xc).unwrap();
-    svd.solve_min_norm(&b, &mut xs).unwrap();
+    let xs = svd.solve_min_norm(&b);
     let mut solve_err = 0.0_f64;
     for k in 0..3 {
         let scale = xs.column(k).norm()
@@ -157,14 +299,14 @@ fn compare(cod: &mut Cod, svd: &mut JacobiSvd, a: &DMatrix<f64>, seed: u64) -> (
     assert_eq!(x1, xc.column(1));
     // The pseudo-inverse, formed.
     let mut pc = DMatrix::zeros(n, m);
-    let mut ps = DMatrix::zeros(n, m);
     cod.pinv_into(&mut pc).unwrap();
-    svd.pinv_into(&mut ps).unwrap();
+    let ps = svd.pinv();
     let norm_p = ps.norm().max(f64::MIN_POSITIVE);
     assert!(
         (&pc - &ps).norm() <= 1e-12 * kappa * kappa * norm_p + 1e-300,
         "{what}: A⁺"
     );
+    penrose(a, &pc, r, &s);
 
     let tol_proj = 1e-12 * kappa;
     assert!(
@@ -182,6 +324,40 @@ fn compare(cod: &mut Cod, svd: &mut JacobiSvd, a: &DMatrix<f64>, seed: u64) -> (
             projector: proj_err.max(proj_row) / (kappa * f64::EPSILON),
         },
     )
+}
+
+/// The Penrose conditions of the COD's truncated pseudo-inverse `P` of `a` (of rank `r`, with
+/// the reference's singular values `s`), which involve no reference: `A P A = A` up to the
+/// dropped part, `P A P = P`, `A P` and `P A` symmetric. A backward-stable truncated
+/// pseudo-inverse meets them to `c·κ_r·ε` with `c` of the order of the dimension: here
+/// `1e-13·κ_r·(m+n)`, `κ_r = σ₀/σ_{r−1}` (the tolerance of the Jacobi SVD's tests these replace).
+fn penrose(a: &DMatrix<f64>, p: &DMatrix<f64>, r: usize, s: &DVector<f64>) {
+    let (m, n) = a.shape();
+    let what = format!("{m}×{n} of rank {r}");
+    let kappa = if r > 0 { s[0] / s[r - 1] } else { 1.0 };
+    let truncated = s.iter().skip(r).map(|x| x * x).sum::<f64>().sqrt();
+    let norm_a = a.norm().max(f64::MIN_POSITIVE);
+    let norm_p = p.norm().max(f64::MIN_POSITIVE);
+    let tol = 1e-13 * kappa * (m + n) as f64;
+    let k = m.min(n) as f64;
+    assert!(
+        (a * p * a - a).norm() <= tol * norm_a + 2.0 * truncated * k.sqrt(),
+        "{what}: A A⁺ A ≠ A"
+    );
+    assert!(
+        (p * a * p - p).norm() <= tol * norm_p,
+        "{what}: A⁺ A A⁺ ≠ A⁺"
+    );
+    let ap = a * p;
+    let pa = p * a;
+    assert!(
+        (&ap - ap.transpose()).norm() <= tol,
+        "{what}: A A⁺ not symmetric"
+    );
+    assert!(
+        (&pa - pa.transpose()).norm() <= tol,
+        "{what}: A⁺ A not symmetric"
+    );
 }
 
 /// The controller's exact shapes (CoMan: nv = 29, 23 joints; k_s supporting rows).
@@ -202,7 +378,7 @@ const CONTROLLER_SHAPES: [(usize, usize); 10] = [
 fn random_matrices_of_the_controller_sizes_match_the_svd() {
     let mut rng = Rng(1);
     let mut cod = Cod::new(29, 29);
-    let mut svd = JacobiSvd::new(29, 29);
+    let mut svd = RefSvd::new();
     let mut worst = Errors::default();
     for m in 1..=29 {
         for n in 6..=29 {
@@ -220,7 +396,7 @@ fn random_matrices_of_the_controller_sizes_match_the_svd() {
 fn rank_deficient_matrices_of_the_controller_sizes_match_the_svd() {
     let mut rng = Rng(2);
     let mut cod = Cod::new(29, 29);
-    let mut svd = JacobiSvd::new(29, 29);
+    let mut svd = RefSvd::new();
     let mut worst = Errors::default();
     for m in 1..=29 {
         for n in 6..=29 {
@@ -244,7 +420,7 @@ fn rank_deficient_matrices_of_the_controller_sizes_match_the_svd() {
 fn exact_controller_shapes_full_rank_and_deficient() {
     let mut rng = Rng(3);
     let mut cod = Cod::new(29, 29);
-    let mut svd = JacobiSvd::new(29, 29);
+    let mut svd = RefSvd::new();
     for &(m, n) in &CONTROLLER_SHAPES {
         let k = m.min(n);
         for trial in 0..20 {
@@ -277,10 +453,10 @@ fn jacobians_projected_into_a_null_space() {
     // the fully conflicting case J Z ≈ 1e-16 (the absolute floor of the tolerance).
     let mut rng = Rng(4);
     let mut cod = Cod::new(29, 29);
-    let mut svd = JacobiSvd::new(29, 29);
+    let mut svd = RefSvd::new();
     let jc = rng.matrix(12, 29);
-    svd.compute(&jc).unwrap();
-    let z = svd.null_space().clone_owned(); // 29×17
+    svd.compute(&jc);
+    let z = svd.null_space(); // 29×17
     for (m, r_expected) in [(6, 6), (15, 15), (17, 17), (23, 17)] {
         let j = rng.matrix(m, 29);
         let a = &j * &z;
@@ -309,18 +485,18 @@ fn a_dropped_singular_value_above_rounding_perturbs_by_its_size() {
     // solution itself.
     let mut rng = Rng(12);
     let mut cod = Cod::new(29, 29);
-    let mut svd = JacobiSvd::new(29, 29);
+    let mut svd = RefSvd::new();
     for &(m, n) in &[(6, 12), (15, 29), (12, 29), (23, 12)] {
         let mut sv = vec![1.0, 0.3, 0.1, 1e-2, 1e-3];
         sv.resize(m.min(n).min(6), 1e-13);
         let a = with_spectrum(&mut rng, m, n, &sv);
         let b = rng.matrix(m, 1);
         cod.compute(&a).unwrap();
-        svd.compute(&a).unwrap();
+        svd.compute(&a);
         assert_eq!((cod.rank(), svd.rank()), (5, 5), "{m}×{n}");
-        let (mut xc, mut xs) = (DMatrix::zeros(n, 1), DMatrix::zeros(n, 1));
+        let mut xc = DMatrix::zeros(n, 1);
         cod.solve_min_norm(&b, &mut xc).unwrap();
-        svd.solve_min_norm(&b, &mut xs).unwrap();
+        let xs = svd.solve_min_norm(&b);
         let (s_r, s_r1) = (1e-13, 1e-3);
         let c = 10.0 * (m as f64).sqrt();
         let diff = (&xc - &xs).norm();
@@ -330,7 +506,7 @@ fn a_dropped_singular_value_above_rounding_perturbs_by_its_size() {
         );
         assert!(diff <= 1e-6 * xs.norm());
         let nc = cod.null_space().clone_owned();
-        let ns = svd.null_space().clone_owned();
+        let ns = svd.null_space();
         let angle = (&nc * nc.transpose() - &ns * ns.transpose()).norm();
         assert!(angle <= c * s_r / s_r1, "{m}×{n}: {angle:e}");
         println!(
@@ -338,6 +514,133 @@ fn a_dropped_singular_value_above_rounding_perturbs_by_its_size() {
             diff / xs.norm()
         );
     }
+}
+
+#[test]
+fn rank_deficient_products_of_thin_factors() {
+    // Exact construction: (B C)⁺ = C⁺ B⁺ = Cᵀ(C Cᵀ)⁻¹ (BᵀB)⁻¹Bᵀ for full-rank thin factors.
+    let mut rng = Rng(13);
+    let mut cod = Cod::new(40, 40);
+    let mut svd = RefSvd::new();
+    for &(m, n, r) in &[
+        (29, 23, 17),
+        (23, 29, 17),
+        (15, 29, 9),
+        (29, 15, 9),
+        (40, 40, 1),
+        (40, 40, 39),
+        (12, 29, 6),
+        (2, 14, 1),
+        (1, 29, 1),
+        (29, 1, 1),
+        (6, 6, 3),
+    ] {
+        let (b, c) = (rng.matrix(m, r), rng.matrix(r, n));
+        let a = &b * &c;
+        let (rank, _) = compare(&mut cod, &mut svd, &a, (m * 100 + n) as u64);
+        assert_eq!(rank, r, "{m}×{n} of rank {r}");
+        let b_pinv = (b.transpose() * &b)
+            .cholesky()
+            .unwrap()
+            .solve(&b.transpose());
+        let c_pinv = c.transpose() * (&c * c.transpose()).cholesky().unwrap().inverse();
+        let exact = c_pinv * b_pinv;
+        let mut p = DMatrix::zeros(n, m);
+        cod.pinv_into(&mut p).unwrap();
+        let s = svd.singular_values();
+        let kappa = s[0] / s[r - 1];
+        // The normal equations of the exact construction square the factors' condition
+        // numbers: κ² (this tolerance was the Jacobi SVD's).
+        assert!(
+            (&p - &exact).norm() <= 1e-14 * kappa * kappa * exact.norm(),
+            "{m}×{n} of rank {r}: A⁺ vs C⁺B⁺ {:e}",
+            (&p - &exact).norm() / exact.norm()
+        );
+        // The dropped values are at round-off level.
+        assert!(s.iter().skip(r).all(|&x| x < 1e-14 * s[0]), "{s}");
+    }
+}
+
+#[test]
+fn prescribed_spectrum_keeps_1e_6_and_truncates_1e_16() {
+    // 29×23 of rank 17, like N_sᵀSᵀ in double support, but with small genuine values.
+    let mut rng = Rng(14);
+    let mut cod = Cod::new(29, 29);
+    let mut svd = RefSvd::new();
+    let mut spectrum = vec![3.0, 2.0, 1.0, 0.5, 0.2, 0.1, 0.05, 1e-2, 1e-3, 1e-4];
+    spectrum.extend_from_slice(&[1e-5, 3e-6, 2e-6, 1.5e-6, 1.2e-6, 1.1e-6, 1e-6]);
+    spectrum.extend_from_slice(&[1e-16, 5e-17, 3e-16, 1e-17, 2e-16, 0.0]);
+    for &(m, n) in &[(29, 23), (23, 29)] {
+        let a = with_spectrum(&mut rng, m, n, &spectrum);
+        let (rank, _) = compare(&mut cod, &mut svd, &a, 15);
+        assert_eq!(rank, 17, "{m}×{n}");
+    }
+}
+
+#[test]
+fn many_random_shapes_ranks_and_scales() {
+    let mut rng = Rng(15);
+    let mut cod = Cod::new(40, 40).with_tolerance(Tolerance::relative(1e-10));
+    let mut svd = RefSvd::new().with_tolerance(Tolerance::relative(1e-10));
+    for case in 0..150 {
+        let m = 1 + (rng.next_u64() % 40) as usize;
+        let n = 1 + (rng.next_u64() % 40) as usize;
+        let r = (rng.next_u64() % (m.min(n) as u64 + 1)) as usize;
+        let scale = 10f64.powi((rng.next_u64() % 9) as i32 - 4);
+        let a = rng.of_rank(m, n, r) * scale;
+        let (rank, _) = compare(&mut cod, &mut svd, &a, case);
+        assert_eq!(rank, r, "case {case}: {m}×{n} of rank {r}, scale {scale}");
+    }
+}
+
+#[test]
+fn special_matrices() {
+    let mut rng = Rng(16);
+    let mut cod = Cod::new(29, 29);
+    let mut svd = RefSvd::new();
+    // Identity and orthogonal matrices: all σ = 1.
+    for &n in &[1, 6, 29] {
+        assert_eq!(
+            compare(&mut cod, &mut svd, &DMatrix::identity(n, n), 1).0,
+            n
+        );
+        let q = rng.orthonormal(n, n);
+        assert_eq!(compare(&mut cod, &mut svd, &q, 2).0, n);
+        let mut p = DMatrix::zeros(n, n);
+        cod.pinv_into(&mut p).unwrap();
+        assert!((p - q.transpose()).amax() < 1e-14, "Q⁺ = Qᵀ");
+    }
+    // Columns of wildly different norms (σ ≈ 1e8, 1e3, 1, 1e-4, 1e-7): the cut 1e-10·σ₀ drops
+    // the last two, which are far above rounding, so the COD's truncation differs from the
+    // SVD's by their size (see a_dropped_singular_value_above_rounding_perturbs_by_its_size)
+    // and only the reference-free checks apply.
+    let mut a = rng.matrix(12, 5);
+    for (j, f) in [1e8, 1.0, 1e-4, 1e3, 1e-7].iter().enumerate() {
+        a.column_mut(j).scale_mut(*f);
+    }
+    for a in [a.clone(), a.transpose()] {
+        let (m, n) = a.shape();
+        svd.compute(&a);
+        cod.compute(&a).unwrap();
+        assert_eq!((cod.rank(), svd.rank()), (3, 3));
+        let mut p = DMatrix::zeros(n, m);
+        cod.pinv_into(&mut p).unwrap();
+        penrose(&a, &p, 3, svd.singular_values());
+    }
+    // A cluster of equal singular values next to distinct ones.
+    let a = with_spectrum(
+        &mut rng,
+        20,
+        15,
+        &[5.0, 2.0, 2.0, 2.0, 2.0, 1e-3, 1e-3, 1e-9],
+    );
+    assert_eq!(compare(&mut cod, &mut svd, &a, 3).0, 8);
+    // Selection-like matrices, as the actuation matrix S = [0 I].
+    let mut s_mat = DMatrix::zeros(23, 29);
+    s_mat.view_mut((0, 6), (23, 23)).fill_with_identity();
+    assert_eq!(compare(&mut cod, &mut svd, &s_mat, 4).0, 23);
+    let null = cod.null_space().clone_owned();
+    assert!(null.rows(6, 23).norm() < 1e-15);
 }
 
 #[test]
@@ -360,9 +663,9 @@ fn kahan_matrix_hides_its_rank_from_column_pivoting() {
     let a = kahan.transpose();
     let t = Tolerance::relative(1e-3);
     let mut cod = Cod::new(n, n).with_tolerance(t);
-    let mut svd = JacobiSvd::new(n, n).with_tolerance(t);
+    let mut svd = RefSvd::new().with_tolerance(t);
     cod.compute(&a).unwrap();
-    svd.compute(&a).unwrap();
+    svd.compute(&a);
     let sigma_min = svd.singular_values()[n - 1];
     assert!(sigma_min < 1e-4, "σ_min = {sigma_min:e}");
     assert!(cod.r_diagonal().min() > 0.1);
@@ -376,7 +679,7 @@ fn kahan_matrix_hides_its_rank_from_column_pivoting() {
 #[test]
 fn zero_empty_and_single_row_or_column() {
     let mut cod = Cod::new(29, 29);
-    let mut svd = JacobiSvd::new(29, 29);
+    let mut svd = RefSvd::new();
     for &(m, n) in &[(6, 12), (29, 29), (1, 29), (29, 1), (1, 1)] {
         let (r, _) = compare(&mut cod, &mut svd, &DMatrix::zeros(m, n), 1);
         assert_eq!(r, 0);
@@ -460,8 +763,8 @@ fn tolerance_changes_without_recomputation() {
     }
     // The spectrum has gaps of 100 between the values: each cut is in a clear gap, so the
     // ranks are the SVD's.
-    let mut svd = JacobiSvd::new(29, 29);
-    svd.compute(&a).unwrap();
+    let mut svd = RefSvd::new();
+    svd.compute(&a);
     for t in tolerances {
         svd.set_tolerance(t);
         cod.set_tolerance(t);

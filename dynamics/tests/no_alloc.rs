@@ -50,6 +50,11 @@ fn algorithms_do_not_allocate() {
                 update_com_jacobian(&model, &mut data);
                 integrate(&model, &q, &v, &mut q_out);
                 difference(&model, &q, &q_out, &mut v_out);
+                // The simulator's factorisation, in the mass matrix's own buffer.
+                crba(&model, &mut data, &q);
+                tree_cholesky::factor(&mut data.m, &model.parent_dof).unwrap();
+                v_out.copy_from(&v);
+                tree_cholesky::solve(&data.m, &model.parent_dof, &mut v_out);
             }
         });
         assert_eq!(n, 0, "{}: the algorithms allocated {n} times", model.name);

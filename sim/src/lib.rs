@@ -18,7 +18,6 @@ pub mod runner;
 pub mod scenario;
 mod simulator;
 pub mod trace;
-mod tree_cholesky;
 
 pub use contact::{ContactParams, ContactPoint, PairState, Plane, SensorGroup};
 pub use error::SimError;

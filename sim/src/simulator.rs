@@ -1,11 +1,12 @@
 //! The simulator: a floating-base robot with compliant contacts, stepped at a fixed `dt`.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
-use pfc_dynamics::{aba, crba, integrate, nonlinear_effects, update_joint_jacobians, Data, Model};
+use pfc_dynamics::{
+    aba, crba, integrate, nonlinear_effects, tree_cholesky, update_joint_jacobians, Data, Model,
+};
 
 use crate::contact::{ContactParams, ContactPoint, PairState, Plane, SensorGroup};
 use crate::error::SimError;
-use crate::tree_cholesky;
 
 /// Default integration step, s: half the 1 kHz control period (justified by the step-size
 /// convergence test in `sim/tests/physics.rs`).
@@ -403,7 +404,7 @@ impl Simulator {
                 }
             }
         }
-        if !tree_cholesky::factor(&mut self.a, &self.model.parent_dof) {
+        if tree_cholesky::factor(&mut self.a, &self.model.parent_dof).is_err() {
             let finite = |x: &DVector<f64>| x.iter().all(|v| v.is_finite());
             return Err(SimError::Numerical(format!(
                 "the step's system matrix is not positive definite (t = {:.4} s, q finite: {}, \

@@ -35,10 +35,11 @@ pub enum LinalgError {
         /// Columns of the argument.
         cols: usize,
     },
-    /// Cholesky met a pivot that is not strictly positive (or not finite).
+    /// A Cholesky factorisation ([`crate::tree_cholesky::factor`]) met a pivot that is not
+    /// strictly positive (or is NaN).
     #[error("matrix is not positive definite: pivot {pivot} is not strictly positive")]
     NotPositiveDefinite {
-        /// Index of the column whose pivot `a_jj − Σ_k l_jk²` failed.
+        /// Index of the column whose pivot failed.
         pivot: usize,
     },
     /// The input has a NaN or infinite entry.
@@ -46,12 +47,6 @@ pub enum LinalgError {
     NonFinite {
         /// The operation that refused the input.
         what: &'static str,
-    },
-    /// The Jacobi iteration did not converge (not expected for finite input).
-    #[error("Jacobi SVD did not converge in {sweeps} sweeps")]
-    NoConvergence {
-        /// Sweeps performed.
-        sweeps: usize,
     },
     /// A solve was asked of a workspace that holds no valid decomposition.
     #[error("{what}: no valid decomposition (never computed, or the last one failed)")]

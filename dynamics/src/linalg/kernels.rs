@@ -41,40 +41,15 @@ pub(crate) fn scal(alpha: f64, x: &mut [f64]) {
     }
 }
 
-/// Plane rotation of two columns: `[x y] ← [x y]·[c s; −s c]`, i.e.
-/// `x ← c·x − s·y`, `y ← s·x + c·y`.
-#[inline]
-pub(crate) fn rotate(x: &mut [f64], y: &mut [f64], c: f64, s: f64) {
-    for (xi, yi) in x.iter_mut().zip(y.iter_mut()) {
-        let (a, b) = (*xi, *yi);
-        *xi = c * a - s * b;
-        *yi = s * a + c * b;
-    }
-}
-
-/// Columns `i < j` of a column-major buffer with column stride `stride`, each `len` long, borrowed
-/// mutably at the same time.
-#[inline]
-pub(crate) fn two_columns_mut(
-    buf: &mut [f64],
-    stride: usize,
-    len: usize,
-    i: usize,
-    j: usize,
-) -> (&mut [f64], &mut [f64]) {
-    debug_assert!(i < j);
-    let (head, tail) = buf.split_at_mut(j * stride);
-    (&mut head[i * stride..i * stride + len], &mut tail[..len])
-}
-
 /// Swaps columns `i` and `j` (`len` entries each) of a column-major buffer.
 #[inline]
 pub(crate) fn swap_columns(buf: &mut [f64], stride: usize, len: usize, i: usize, j: usize) {
     if i == j {
         return;
     }
-    let (a, b) = two_columns_mut(buf, stride, len, i.min(j), i.max(j));
-    a.swap_with_slice(b);
+    let (i, j) = (i.min(j), i.max(j));
+    let (head, tail) = buf.split_at_mut(j * stride);
+    head[i * stride..i * stride + len].swap_with_slice(&mut tail[..len]);
 }
 
 /// Turns `x` into a Householder vector in place and returns `τ` (LAPACK `dlarfg` convention).
@@ -97,16 +72,63 @@ pub(crate) fn make_householder(x: &mut [f64]) -> f64 {
     (beta - alpha) / beta
 }
 
-/// Applies `H = I − τ·v·vᵀ`, `v = [1; v_tail]`, to the column `y` (same length as `v`).
-#[inline]
-pub(crate) fn apply_householder(v_tail: &[f64], tau: f64, y: &mut [f64]) {
-    if tau == 0.0 {
-        return;
+/// `max |xᵢ|`, and whether every entry is finite (four independent lanes, so that the loop
+/// vectorises).
+pub(crate) fn max_abs(x: &[f64]) -> (f64, bool) {
+    let mut mx = [0.0_f64; 4];
+    // `x·0` is 0 for a finite `x` and NaN otherwise, and NaN propagates through the sums.
+    let mut nan = [0.0_f64; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for l in 0..4 {
+            let a = c[l].abs();
+            mx[l] = if a > mx[l] { a } else { mx[l] };
+            nan[l] += c[l] * 0.0;
+        }
     }
-    let Some((y0, y_tail)) = y.split_first_mut() else {
-        return;
-    };
-    let s = tau * (*y0 + dot(v_tail, y_tail));
-    *y0 -= s;
-    axpy(-s, v_tail, y_tail);
+    for &v in chunks.remainder() {
+        let a = v.abs();
+        mx[0] = if a > mx[0] { a } else { mx[0] };
+        nan[0] += v * 0.0;
+    }
+    let m = mx[0].max(mx[1]).max(mx[2].max(mx[3]));
+    let finite = (nan[0] + nan[1] + nan[2] + nan[3]) == 0.0;
+    (m, finite)
+}
+
+/// Index of the first largest entry (0 for an empty slice).
+pub(crate) fn argmax(x: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &v) in x.iter().enumerate() {
+        if v > x[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// `2^e` for `|e| ≤ 1000`, exactly.
+pub(crate) fn pow2(e: i32) -> f64 {
+    f64::from_bits(((1023 + e) as u64) << 52)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn max_abs_sees_every_entry_and_non_finite_ones() {
+        for len in 0..11 {
+            for at in 0..len {
+                let mut x = vec![0.5; len];
+                x[at] = -3.0;
+                assert_eq!(max_abs(&x), (3.0, true));
+                x[at] = f64::NAN;
+                assert!(!max_abs(&x).1);
+                x[at] = f64::NEG_INFINITY;
+                assert!(!max_abs(&x).1);
+            }
+        }
+        assert_eq!(max_abs(&[]), (0.0, true));
+    }
 }

@@ -1,6 +1,7 @@
-//! The rank decision of the SVD.
+//! The rank decision of the decompositions.
 
-/// When a singular value counts as zero.
+/// When a singular value (or, in [`Cod`](super::Cod), a pivot `|R_kk|` of the rank-revealing
+/// QR, with `|R₀₀|` in the role of `σ_max`) counts as zero.
 ///
 /// `σᵢ` is treated as zero when
 ///
@@ -56,20 +57,26 @@ impl Tolerance {
     pub fn threshold(&self, sigma_max: f64) -> f64 {
         (self.rtol * sigma_max).max(self.atol)
     }
-
-    /// Numerical rank of a spectrum sorted in descending order: how many values exceed
-    /// [`threshold`](Self::threshold)`(sigma[0])`.
-    pub fn rank(&self, sigma_descending: &[f64]) -> usize {
-        let Some(&sigma_max) = sigma_descending.first() else {
-            return 0;
-        };
-        let cut = self.threshold(sigma_max);
-        sigma_descending.iter().take_while(|&&s| s > cut).count()
-    }
 }
 
 impl Default for Tolerance {
     fn default() -> Self {
         Self::DEFAULT
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Tolerance;
+
+    #[test]
+    fn threshold_is_the_larger_of_the_two_parts() {
+        let t = Tolerance::DEFAULT;
+        assert_eq!(t, Tolerance::default());
+        assert_eq!(t.threshold(2.0), 2e-10);
+        assert_eq!(t.threshold(1e-5), 1e-12);
+        assert_eq!(t.threshold(0.0), 1e-12);
+        assert_eq!(Tolerance::relative(0.5).threshold(4.0), 2.0);
+        assert_eq!(Tolerance::new(0.0, 1.0).threshold(1e9), 1.0);
     }
 }

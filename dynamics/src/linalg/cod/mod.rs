@@ -1,16 +1,21 @@
 //! Complete orthogonal decomposition by Householder QR with column pivoting of `Aᵀ`, on
-//! preallocated buffers.
+//! preallocated buffers: the type, its set-up and its products. The QR itself is in `qr.rs`,
+//! the minimum-norm solve (and its RZ step) in `solve.rs`.
+
+mod qr;
+mod solve;
 
 use nalgebra::{DMatrixView, DVectorView, Dim, Matrix, RawStorage, RawStorageMut};
 
 use super::error::{check_capacity, check_dims, LinalgError};
-use super::kernels::{axpy, dot, make_householder, scal, swap_columns};
+use super::kernels::{dot, max_abs, pow2, scal};
+use super::reflect::apply_to_columns;
 use super::tolerance::Tolerance;
 
 /// Complete orthogonal decomposition `A = P Zᵀ [L 0; 0 0] [Q₁ Q₂]ᵀ` of an `m×n` matrix, for the
 /// minimum-norm least-squares solve `x = A⁺ b` and the row- and null-space bases, on buffers
-/// allocated once by [`Cod::new`]. A faster replacement for [`JacobiSvd`](super::JacobiSvd)
-/// where singular values themselves are not needed.
+/// allocated once by [`Cod::new`]: the controller's pseudo-inverses and null spaces, where
+/// singular values themselves are not needed (a rank-revealing QR instead of an SVD).
 ///
 /// # Method
 /// 1. `G = Aᵀ` (`n×m`, so pivoting runs over the rows of `A`); if `max |aᵢⱼ|` is outside
@@ -43,7 +48,7 @@ use super::tolerance::Tolerance;
 ///
 /// with the [`Tolerance`] of the workspace ([`Tolerance::threshold`] applied to `|R₀₀|` instead
 /// of `σ_max`; Eigen's `ColPivHouseholderQR` and `CompleteOrthogonalDecomposition` use the same
-/// rule). As in [`JacobiSvd`](super::JacobiSvd), a trailing block at the rounding level of the
+/// rule). As for a truncated SVD, a trailing block at the rounding level of the
 /// factorisation (`√(m−k)·max‖col‖ ≤ √max(m,n)·ε·|R₀₀|`) counts as zero whatever the tolerance.
 ///
 /// # When it equals the truncated-SVD pseudo-inverse
@@ -71,12 +76,12 @@ use super::tolerance::Tolerance;
 /// even with equal ranks, truncating `R₂₂` is not truncating `σ_r, σ_{r+1}, …`, so the
 /// solutions differ by `O(σ_r/σ_{r−1}²)·‖b‖` — large when `σ_{r−1}` is itself small. A
 /// rank-revealing QR is not an SVD: for a matrix that is ill-conditioned without a gap, or
-/// when the exact truncated-SVD solution (a regularisation) matters, use
-/// [`JacobiSvd`](super::JacobiSvd).
+/// when the exact truncated-SVD solution (a regularisation) matters, use an SVD (nalgebra's
+/// `SVD`, which allocates; the tests compare this type against it).
 ///
 /// # Cost
 /// For `r` QR steps on `G` (`n×m`): about `4nmr − 2(n+m)r² + 4r³/3` flops (`2nm² − 2m³/3` for
-/// full row rank), against `≈ 2nm² + 7m³·sweeps + 4nm²` for the Jacobi SVD; `4n(n−r)(r − r²/2n)`
+/// full row rank), against `≈ 4nm² + 8m³` for a Golub–Kahan SVD with `V`; `4n(n−r)(r − r²/2n)`
 /// for the null-space basis, `2nr² − 2r³/3` for the row-space one; per right-hand side
 /// `≈ r² + 4nr − 2r²`. For `r < m` the RZ step adds `≈ 2r²(m−r)` once and `4r(m−r)` per
 /// right-hand side. The cost is dominated by reflector applications, four columns at a time.
@@ -160,7 +165,7 @@ impl Cod {
     /// A workspace for matrices of up to `max_rows × max_cols`, with the default [`Tolerance`].
     ///
     /// This is the only allocation: about `mn + n² + (m + n)·k` doubles with `m = max_rows`,
-    /// `n = max_cols`, `k = min(m, n)` (≈ 27 KB for 29×29, a third of a `JacobiSvd`'s).
+    /// `n = max_cols`, `k = min(m, n)` (≈ 27 KB for 29×29).
     pub fn new(max_rows: usize, max_cols: usize) -> Self {
         let k = max_rows.min(max_cols);
         Self {
@@ -487,285 +492,6 @@ impl Cod {
             .count();
         self.invalidate();
     }
-
-    /// Continues the QR with column pivoting while the next pivot is above the cut and above
-    /// the rounding level.
-    ///
-    /// The trailing column norms are kept squared and downdated by `‖y‖² ← ‖y‖² − y₀²`
-    /// (no division or square root per column and step); a norm is recomputed when the
-    /// downdated value has fallen to `√ε` of its last recomputed one, which is LAPACK
-    /// `dgeqp3`'s test `(1 − (y₀/‖y‖)²)·(‖y‖/‖y‖_last)² ≤ √ε` written in squares.
-    fn advance(&mut self) {
-        let (m, n) = (self.rows, self.cols);
-        let kmax = m.min(n);
-        if self.steps >= kmax {
-            return;
-        }
-        let inv_scale = 1.0 / self.scale;
-        let cut = self.threshold() * inv_scale;
-        let cut_sq = cut * cut;
-        let noise = (m.max(n) as f64).sqrt() * f64::EPSILON * self.r00 * inv_scale;
-        let noise_sq = noise * noise;
-        let tol3z = f64::EPSILON.sqrt();
-        let g = &mut self.qr[..n * m];
-        let (sq1, sq2) = (&mut self.vn1[..m], &mut self.vn2[..m]);
-        while self.steps < kmax {
-            let k = self.steps;
-            let best = argmax(&sq1[k..]) + k;
-            let pivot_sq = sq1[best];
-            if pivot_sq <= cut_sq || pivot_sq * (m - k) as f64 <= noise_sq {
-                break;
-            }
-            if best != k {
-                swap_columns(g, n, n, k, best);
-                self.perm.swap(k, best);
-                sq1.swap(k, best);
-                sq2.swap(k, best);
-            }
-            let (done, rest) = g.split_at_mut((k + 1) * n);
-            let col = &mut done[k * n + k..];
-            let tau = make_householder(col);
-            self.tau[k] = tau;
-            self.diag[k] = col[0].abs() * self.scale;
-            let v_tail = &col[1..];
-            let trailing = m - k - 1;
-            apply_to_columns(v_tail, tau, &mut rest[..trailing * n], n, k, 0..trailing);
-            for (c, j) in (k + 1..m).enumerate() {
-                let y = &rest[c * n + k..c * n + n];
-                let updated = (sq1[j] - y[0] * y[0]).max(0.0);
-                if updated <= tol3z * sq2[j] {
-                    let fresh = dot(&y[1..], &y[1..]);
-                    sq1[j] = fresh;
-                    sq2[j] = fresh;
-                } else {
-                    sq1[j] = updated;
-                }
-            }
-            self.steps += 1;
-        }
-    }
-
-    /// The RZ step, if `r < m` and not done yet.
-    fn prepare_solve(&mut self) {
-        let (m, n, r) = (self.rows, self.cols, self.rank);
-        if r == m || self.rz_ready {
-            return;
-        }
-        // rz = [R₁₁ R₁₂]ᵀ (m×r): column i is row i of R.
-        let g = &self.qr[..n * m];
-        let rz = &mut self.rz[..m * r];
-        for i in 0..r {
-            let c = &mut rz[i * m..i * m + m];
-            c[..i].fill(0.0);
-            for (j, cj) in c.iter_mut().enumerate().skip(i) {
-                *cj = g[j * n + i];
-            }
-        }
-        // Bottom up: reflector k acts on entries {k} ∪ {r..m} and annihilates rz[r..m, k].
-        for k in (0..r).rev() {
-            let (head, tail) = rz.split_at_mut(k * m);
-            let ck = &mut tail[..m];
-            let (alpha, z) = {
-                let (left, right) = ck.split_at_mut(r);
-                (&mut left[k], right)
-            };
-            let tau = householder_split(alpha, z);
-            self.rz_tau[k] = tau;
-            if tau != 0.0 {
-                // Columns i < k: entry k and entries r..m.
-                let mut quads = head.chunks_exact_mut(4 * m);
-                for quad in &mut quads {
-                    let (c01, c23) = quad.split_at_mut(2 * m);
-                    let (c0, c1) = c01.split_at_mut(m);
-                    let (c2, c3) = c23.split_at_mut(m);
-                    let (l0, t0) = c0.split_at_mut(r);
-                    let (l1, t1) = c1.split_at_mut(r);
-                    let (l2, t2) = c2.split_at_mut(r);
-                    let (l3, t3) = c3.split_at_mut(r);
-                    reflect4(
-                        z,
-                        tau,
-                        [&mut l0[k], &mut l1[k], &mut l2[k], &mut l3[k]],
-                        [t0, t1, t2, t3],
-                    );
-                }
-                for ci in quads.into_remainder().chunks_exact_mut(m) {
-                    let (left, right) = ci.split_at_mut(r);
-                    reflect1(z, tau, &mut left[k], right);
-                }
-            }
-        }
-        self.rz_ready = true;
-    }
-
-    /// `sol = A⁺ b` from `rhs = Pᵀ b` (overwritten).
-    fn solve_rhs(&mut self) {
-        let (m, n, r) = (self.rows, self.cols, self.rank);
-        let c = &mut self.rhs[..m];
-        let g = &self.qr[..n * m];
-        if r == m {
-            // R₁₁ᵀ y = c, row by row: y_j = (c_j − R[0..j, j]ᵀ y[0..j]) / R_jj.
-            for j in 0..r {
-                let rj = &g[j * n..j * n + j + 1];
-                let (done, rest) = c.split_at_mut(j);
-                rest[0] = (rest[0] - dot(&rj[..j], done)) / rj[j];
-            }
-        } else {
-            let rz = &self.rz[..m * r];
-            // c ← Z c = H₀(H₁(…H_{r−1} c)).
-            for k in (0..r).rev() {
-                let tau = self.rz_tau[k];
-                if tau == 0.0 {
-                    continue;
-                }
-                let z = &rz[k * m + r..k * m + m];
-                let (left, right) = c.split_at_mut(r);
-                let s = tau * (left[k] + dot(z, right));
-                left[k] -= s;
-                axpy(-s, z, right);
-            }
-            // Tᵀ y = c[0..r], column by column: column i of Tᵀ is rz[i..r, i].
-            for i in 0..r {
-                let li = &rz[i * m + i..i * m + r];
-                let yi = c[i] / li[0];
-                c[i] = yi;
-                axpy(-yi, &li[1..], &mut c[i + 1..r]);
-            }
-        }
-        // x = 2^(−e)·Q₁ y = 2^(−e)·H₀…H_{r−1} [y; 0].
-        let sol = &mut self.sol[..n];
-        sol[..r].copy_from_slice(&c[..r]);
-        sol[r..].fill(0.0);
-        for j in (0..r).rev() {
-            let tau = self.tau[j];
-            if tau == 0.0 {
-                continue;
-            }
-            let v_tail = &g[j * n + j + 1..j * n + n];
-            let y = &mut sol[j..];
-            let s = tau * (y[0] + dot(v_tail, &y[1..]));
-            y[0] -= s;
-            axpy(-s, v_tail, &mut y[1..]);
-        }
-        if self.scale != 1.0 {
-            scal(1.0 / self.scale, sol);
-        }
-    }
-}
-
-/// Applies `H = I − τ·v·vᵀ`, `v = [1; v_tail]` acting on rows `k..k + 1 + v_tail.len()`, to the
-/// columns `cols` of the column-major buffer `buf` (column stride `stride`), four columns at a
-/// time so that each entry of `v` is loaded once per four columns.
-fn apply_to_columns(
-    v_tail: &[f64],
-    tau: f64,
-    buf: &mut [f64],
-    stride: usize,
-    k: usize,
-    cols: std::ops::Range<usize>,
-) {
-    if tau == 0.0 || cols.is_empty() {
-        return;
-    }
-    let end = k + 1 + v_tail.len();
-    let block = &mut buf[cols.start * stride..cols.end * stride];
-    let mut quads = block.chunks_exact_mut(4 * stride);
-    for quad in &mut quads {
-        let (c01, c23) = quad.split_at_mut(2 * stride);
-        let (c0, c1) = c01.split_at_mut(stride);
-        let (c2, c3) = c23.split_at_mut(stride);
-        let (h0, t0) = c0[k..end].split_first_mut().expect("k < end");
-        let (h1, t1) = c1[k..end].split_first_mut().expect("k < end");
-        let (h2, t2) = c2[k..end].split_first_mut().expect("k < end");
-        let (h3, t3) = c3[k..end].split_first_mut().expect("k < end");
-        reflect4(v_tail, tau, [h0, h1, h2, h3], [t0, t1, t2, t3]);
-    }
-    for col in quads.into_remainder().chunks_exact_mut(stride) {
-        let (h, t) = col[k..end].split_first_mut().expect("k < end");
-        reflect1(v_tail, tau, h, t);
-    }
-}
-
-/// `[h; t] ← (I − τ·v·vᵀ) [h; t]` for one column, `v = [1; v_tail]`, `t.len() = v_tail.len()`.
-#[inline]
-fn reflect1(v_tail: &[f64], tau: f64, h: &mut f64, t: &mut [f64]) {
-    let s = tau * (*h + dot(v_tail, t));
-    *h -= s;
-    axpy(-s, v_tail, t);
-}
-
-/// [`reflect1`] on four columns at once.
-#[inline]
-fn reflect4(v_tail: &[f64], tau: f64, h: [&mut f64; 4], t: [&mut [f64]; 4]) {
-    let len = v_tail.len();
-    let [h0, h1, h2, h3] = h;
-    let [t0, t1, t2, t3] = t;
-    let (t0, t1, t2, t3) = (
-        &mut t0[..len],
-        &mut t1[..len],
-        &mut t2[..len],
-        &mut t3[..len],
-    );
-    // Four lanes per column (quads of entries), sixteen independent chains in all: two SSE2
-    // or one AVX register per column.
-    let mut acc = [[0.0_f64; 4]; 4];
-    let quads = len / 4 * 4;
-    for (((v, a0), (a1, a2)), a3) in v_tail[..quads]
-        .chunks_exact(4)
-        .zip(t0[..quads].chunks_exact(4))
-        .zip(t1[..quads].chunks_exact(4).zip(t2[..quads].chunks_exact(4)))
-        .zip(t3[..quads].chunks_exact(4))
-    {
-        for l in 0..4 {
-            acc[0][l] += v[l] * a0[l];
-            acc[1][l] += v[l] * a1[l];
-            acc[2][l] += v[l] * a2[l];
-            acc[3][l] += v[l] * a3[l];
-        }
-    }
-    let mut s = [0.0_f64; 4];
-    for (sc, ac) in s.iter_mut().zip(&acc) {
-        *sc = (ac[0] + ac[2]) + (ac[1] + ac[3]);
-    }
-    for i in quads..len {
-        let v = v_tail[i];
-        s[0] += v * t0[i];
-        s[1] += v * t1[i];
-        s[2] += v * t2[i];
-        s[3] += v * t3[i];
-    }
-    let s = [
-        tau * (*h0 + s[0]),
-        tau * (*h1 + s[1]),
-        tau * (*h2 + s[2]),
-        tau * (*h3 + s[3]),
-    ];
-    *h0 -= s[0];
-    *h1 -= s[1];
-    *h2 -= s[2];
-    *h3 -= s[3];
-    for i in 0..len {
-        let v = v_tail[i];
-        t0[i] -= s[0] * v;
-        t1[i] -= s[1] * v;
-        t2[i] -= s[2] * v;
-        t3[i] -= s[3] * v;
-    }
-}
-
-/// [`make_householder`] for `x = [alpha; tail]` stored apart: on return `alpha` holds `β` and
-/// `tail` the reflector's tail; returns `τ`.
-fn householder_split(alpha: &mut f64, tail: &mut [f64]) -> f64 {
-    let a = *alpha;
-    let tail_sq = dot(tail, tail);
-    if tail_sq == 0.0 {
-        return 0.0;
-    }
-    let norm = (a * a + tail_sq).sqrt();
-    let beta = if a >= 0.0 { -norm } else { norm };
-    scal(1.0 / (a - beta), tail);
-    *alpha = beta;
-    (beta - a) / beta
 }
 
 fn copy_into<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(
@@ -779,159 +505,13 @@ fn copy_into<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(
     }
 }
 
-/// `max |xᵢ|`, and whether every entry is finite (four independent lanes, so that the loop
-/// vectorises).
-fn max_abs(x: &[f64]) -> (f64, bool) {
-    let mut mx = [0.0_f64; 4];
-    // `x·0` is 0 for a finite `x` and NaN otherwise, and NaN propagates through the sums.
-    let mut nan = [0.0_f64; 4];
-    let mut chunks = x.chunks_exact(4);
-    for c in &mut chunks {
-        for l in 0..4 {
-            let a = c[l].abs();
-            mx[l] = if a > mx[l] { a } else { mx[l] };
-            nan[l] += c[l] * 0.0;
-        }
-    }
-    for &v in chunks.remainder() {
-        let a = v.abs();
-        mx[0] = if a > mx[0] { a } else { mx[0] };
-        nan[0] += v * 0.0;
-    }
-    let m = mx[0].max(mx[1]).max(mx[2].max(mx[3]));
-    let finite = (nan[0] + nan[1] + nan[2] + nan[3]) == 0.0;
-    (m, finite)
-}
-
-/// Index of the first largest entry (0 for an empty slice).
-fn argmax(x: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &v) in x.iter().enumerate() {
-        if v > x[best] {
-            best = i;
-        }
-    }
-    best
-}
-
-/// `2^e` for `|e| ≤ 1000`, exactly.
-fn pow2(e: i32) -> f64 {
-    f64::from_bits(((1023 + e) as u64) << 52)
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use nalgebra::DMatrix;
-
-    fn pseudo_random(m: usize, n: usize, seed: u64) -> DMatrix<f64> {
-        let mut state = seed;
-        DMatrix::from_fn(m, n, |_, _| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        })
-    }
-
-    #[test]
-    fn split_householder_matches_the_contiguous_one() {
-        let x = [0.3, -1.2, 0.7, 2.5, -0.1];
-        let mut contiguous = x;
-        let tau = make_householder(&mut contiguous);
-        let mut alpha = x[0];
-        let mut tail = [x[1], x[2], x[3], x[4]];
-        assert_eq!(householder_split(&mut alpha, &mut tail), tau);
-        assert_eq!(alpha, contiguous[0]);
-        assert_eq!(tail, contiguous[1..]);
-        // A zero tail: H = I, alpha untouched.
-        let mut alpha = -2.0;
-        assert_eq!(householder_split(&mut alpha, &mut [0.0; 3]), 0.0);
-        assert_eq!(alpha, -2.0);
-    }
-
-    #[test]
-    fn four_column_reflection_matches_one_at_a_time() {
-        for len in [0, 1, 2, 3, 4, 5, 8, 13, 28] {
-            let v: Vec<f64> = (0..len).map(|i| (i as f64 * 0.37).sin()).collect();
-            let tau = 1.3;
-            let cols = pseudo_random(len + 1, 6, len as u64);
-            let mut one = cols.clone();
-            for mut c in one.column_iter_mut() {
-                let (h, t) = c.as_mut_slice().split_first_mut().unwrap();
-                reflect1(&v, tau, h, t);
-            }
-            let mut four = cols.clone();
-            apply_to_columns(&v, tau, four.as_mut_slice(), len + 1, 0, 0..6);
-            assert!((&one - &four).amax() <= 1e-14, "len {len}");
-        }
-    }
-
-    #[test]
-    fn max_abs_sees_every_entry_and_non_finite_ones() {
-        for len in 0..11 {
-            for at in 0..len {
-                let mut x = vec![0.5; len];
-                x[at] = -3.0;
-                assert_eq!(max_abs(&x), (3.0, true));
-                x[at] = f64::NAN;
-                assert!(!max_abs(&x).1);
-                x[at] = f64::NEG_INFINITY;
-                assert!(!max_abs(&x).1);
-            }
-        }
-        assert_eq!(max_abs(&[]), (0.0, true));
-    }
-
-    /// `[R₁₁ R₁₂] = [T 0] Z` with `Z = H₀…H_{r−1}` from the stored RZ reflectors, and the QR
-    /// itself: `G P = Q R` on the kept block.
-    #[test]
-    fn rz_step_reproduces_the_trapezoid() {
-        for &(m, n, r) in &[(23, 12, 12), (15, 29, 9), (6, 6, 3), (29, 12, 5), (8, 3, 3)] {
-            let a = pseudo_random(m, r, 1) * pseudo_random(r, n, 2);
-            let mut cod = Cod::new(m, n);
-            cod.compute(&a).unwrap();
-            assert_eq!(cod.rank(), r);
-            cod.prepare_solve();
-            let g = &cod.qr[..n * m];
-            let rz = &cod.rz[..m * r];
-            let trapezoid = DMatrix::from_fn(r, m, |i, j| if j >= i { g[j * n + i] } else { 0.0 });
-            let mut w = DMatrix::from_fn(
-                r,
-                m,
-                |i, j| if j >= i && j < r { rz[i * m + j] } else { 0.0 },
-            );
-            // W ← W H₀ H₁ … H_{r−1}, each H_k = I − τ u uᵀ with u = e_k + Σ_{j≥r} z_j e_j.
-            for k in 0..r {
-                let tau = cod.rz_tau[k];
-                let z = &rz[k * m + r..k * m + m];
-                for i in 0..r {
-                    let s =
-                        tau * (w[(i, k)] + (0..m - r).map(|j| w[(i, r + j)] * z[j]).sum::<f64>());
-                    w[(i, k)] -= s;
-                    for j in 0..m - r {
-                        w[(i, r + j)] -= s * z[j];
-                    }
-                }
-            }
-            let scale = trapezoid.amax();
-            assert!(
-                (&w - &trapezoid).amax() <= 1e-13 * scale,
-                "{m}×{n} rank {r}"
-            );
-        }
-    }
-
-    #[test]
-    fn noise_costs_no_qr_step() {
-        let a = pseudo_random(6, 17, 3) * 1e-17;
-        let mut cod = Cod::new(6, 17);
-        cod.compute(&a).unwrap();
-        assert_eq!((cod.rank(), cod.r_diagonal().len()), (0, 0));
-        // A relative tolerance makes the same matrix full rank: the QR resumes.
-        cod.set_tolerance(Tolerance::relative(1e-10));
-        assert_eq!((cod.rank(), cod.r_diagonal().len()), (6, 6));
-        cod.set_tolerance(Tolerance::DEFAULT);
-        assert_eq!((cod.rank(), cod.r_diagonal().len()), (0, 6));
-    }
+pub(super) fn pseudo_random(m: usize, n: usize, seed: u64) -> nalgebra::DMatrix<f64> {
+    let mut state = seed;
+    nalgebra::DMatrix::from_fn(m, n, |_, _| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    })
 }
