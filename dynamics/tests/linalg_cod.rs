@@ -160,7 +160,7 @@ impl RefSvd {
     fn null_space(&self) -> DMatrix<f64> {
         let (n, r) = (self.v.nrows(), self.rank());
         let vr = self.v.columns(0, r);
-        let p = DMatrix::identity(n, n) - &vr * vr.transpose();
+        let p = DMatrix::identity(n, n) - vr * vr.transpose();
         let eig = p.symmetric_eigen();
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i]));
