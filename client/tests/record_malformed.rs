@@ -10,6 +10,7 @@ use std::time::Duration;
 use pfc_client::record::{Bridge, Kind, RecordOptions, Recorder, Sink};
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::*;
+use pfc_tests::loopback::{ep, peer};
 use record_support::*;
 
 fn trace(seq: u64, t: f64, q: Vec<f64>) -> Trace {

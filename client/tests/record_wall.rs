@@ -10,6 +10,7 @@ use std::time::Duration;
 
 use pfc_client::record::{Bridge, RecordOptions, Sink};
 use pfc_proto::keys::Keys;
+use pfc_tests::loopback::{ep, peer};
 use record_support::*;
 
 const DURATION: f64 = 4.6;

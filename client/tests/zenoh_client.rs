@@ -3,9 +3,6 @@
 //! keeps `coman23` standing in lock-step: changes are acknowledged or refused with a clear
 //! message, status and diagnostics come through.
 
-#[path = "../../service/tests/zenoh_support/mod.rs"]
-mod zenoh_support;
-
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -15,7 +12,9 @@ use pfc_client::net::{ClientConfig, ClientError, PfcClient, ZenohArgs};
 use pfc_proto::config::{ContactConfig, ContactKind, ForceRow, FrameRef};
 use pfc_proto::messages::*;
 use pfc_service::node::{self, NodeConfig};
-use zenoh_support::*;
+use pfc_tests::fake_sim::*;
+use pfc_tests::fixtures::*;
+use pfc_tests::loopback::*;
 
 const PREFIX: &str = "pfc/coman23";
 

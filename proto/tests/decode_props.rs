@@ -14,8 +14,8 @@ use std::fmt::Debug;
 
 use pfc_proto::config::*;
 use pfc_proto::messages::*;
+use pfc_tests::props::runner;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use serde_json::Value;
 
 /// Valid examples of each message, the seeds of the mutations.
@@ -62,8 +62,20 @@ fn corpus(kind: &str) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
 }
 
+/// The status of the wire-format tests, holding, with a contact breaking and settings.
 fn status() -> StatusReply {
-    let settings = ControllerSettings {
+    let mut s = pfc_tests::fixtures::status_reply();
+    s.health = Health::Holding;
+    s.counters = Counters {
+        states: 1000,
+        ..Counters::default()
+    };
+    s.last_error = Some("state seq 5: invalid".into());
+    let config = s.config.as_mut().expect("the fixture has a configuration");
+    let foot = &mut config.contacts[0];
+    foot.phase = PhaseView::Breaking;
+    foot.rows.remove(0);
+    config.settings = ControllerSettings {
         max_torque: Some(TorqueLimit::PerJoint(vec![40.0, 60.5])),
         com_bounds: Some(ComBounds {
             min: [-0.1, -0.1, 0.3],
@@ -71,59 +83,7 @@ fn status() -> StatusReply {
         }),
         ..ControllerSettings::default()
     };
-    StatusReply {
-        version: PROTOCOL_VERSION,
-        robot: "coman23".into(),
-        prefix: "pfc/coman23".into(),
-        health: Health::Holding,
-        stale: false,
-        stale_after_ms: 100,
-        last_state: Some(LastState {
-            seq: 1000,
-            t: 1.0,
-            age_ms: 0.4,
-        }),
-        config: Some(ConfigView {
-            contacts: vec![ContactView {
-                name: "l_foot".into(),
-                frame: "l_sole".into(),
-                kind: ContactKind::Surface,
-                phase: PhaseView::Breaking,
-                rows: vec![RowView {
-                    row: 2,
-                    mode: RowModeView::Force,
-                    target: Some(50.0),
-                    goal: Some(100.0),
-                }],
-            }],
-            pending_contacts: vec!["r_hand".into()],
-            tasks: vec![TaskView {
-                name: "com".into(),
-                kind: "com".into(),
-                kp: 100.0,
-                kd: 20.0,
-                target: Some([0.0, 0.0, 0.52]),
-            }],
-            settings,
-        }),
-        generation: 2,
-        counters: Counters {
-            states: 1000,
-            ..Counters::default()
-        },
-        rejected: Rejections {
-            state_invalid: 1,
-            ..Rejections::default()
-        },
-        timing: Timing {
-            samples: 1000,
-            p50_us: 21.5,
-            p99_us: 30.25,
-            max_us: 61.0,
-        },
-        last_error: Some("state seq 5: invalid".into()),
-        uptime_s: 12.5,
-    }
+    s
 }
 
 /// Every JSON number in `v` (a message re-encoded) is finite.
@@ -365,30 +325,6 @@ fn apply(doc: &[u8], m: &Mutation) -> Vec<u8> {
         (Mutation::Chain(ms), _) => ms.iter().fold(doc.to_vec(), |d, m| apply(&d, m)),
         _ => doc.to_vec(),
     }
-}
-
-fn scale() -> u32 {
-    std::env::var("PFC_PROPTEST_SCALE")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1)
-}
-
-/// A runner with a fixed seed, so that a CI run is repeatable; `PFC_PROPTEST_SEED=N` tries
-/// other inputs.
-fn runner(cases: u32) -> TestRunner {
-    let seed: u64 = std::env::var("PFC_PROPTEST_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(2026);
-    let mut bytes = [0u8; 32];
-    bytes[..8].copy_from_slice(&seed.to_le_bytes());
-    let config = Config {
-        cases: cases * scale(),
-        failure_persistence: None,
-        ..Config::default()
-    };
-    TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes))
 }
 
 /// Runs the three families of inputs on `decode::<M>`; returns the number of inputs tried.

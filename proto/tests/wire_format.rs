@@ -63,75 +63,9 @@ fn config_reply_round_trip() {
     );
 }
 
-fn status() -> StatusReply {
-    StatusReply {
-        version: PROTOCOL_VERSION,
-        robot: "coman23".into(),
-        prefix: "pfc/coman23".into(),
-        health: Health::Ok,
-        stale: false,
-        stale_after_ms: 100,
-        last_state: Some(LastState {
-            seq: 1000,
-            t: 1.0,
-            age_ms: 0.4,
-        }),
-        config: Some(ConfigView {
-            contacts: vec![ContactView {
-                name: "l_foot".into(),
-                frame: "l_sole".into(),
-                kind: ContactKind::Surface,
-                phase: PhaseView::Active,
-                rows: vec![
-                    RowView {
-                        row: 0,
-                        mode: RowModeView::Supporting,
-                        target: None,
-                        goal: None,
-                    },
-                    RowView {
-                        row: 2,
-                        mode: RowModeView::Force,
-                        target: Some(50.0),
-                        goal: Some(100.0),
-                    },
-                ],
-            }],
-            pending_contacts: vec!["r_hand".into()],
-            tasks: vec![TaskView {
-                name: "com".into(),
-                kind: "com".into(),
-                kp: 100.0,
-                kd: 20.0,
-                target: Some([0.0, 0.0, 0.52]),
-            }],
-            settings: ControllerSettings::default(),
-        }),
-        generation: 2,
-        counters: Counters {
-            states: 1000,
-            torques: 999,
-            holds: 1,
-            ..Counters::default()
-        },
-        rejected: Rejections {
-            state_invalid: 1,
-            ..Rejections::default()
-        },
-        timing: Timing {
-            samples: 1000,
-            p50_us: 21.5,
-            p99_us: 30.25,
-            max_us: 61.0,
-        },
-        last_error: Some("state seq 5: invalid state: q: expected 30 values, got 29".into()),
-        uptime_s: 12.5,
-    }
-}
-
 #[test]
 fn status_round_trip() {
-    let s = status();
+    let s = pfc_tests::fixtures::status_reply();
     let json = String::from_utf8(encode(&s)).unwrap();
     let back: StatusReply = round_trip(&json);
     assert_eq!(back, s);

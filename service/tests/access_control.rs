@@ -13,8 +13,6 @@
 //! - The same run with `access_control.enabled = false` lets every one of these through, so
 //!   the first test fails without the rules.
 
-mod zenoh_support;
-
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -22,8 +20,9 @@ use std::time::Duration;
 
 use pfc_proto::messages::*;
 use pfc_service::node::{self, NodeConfig, ZenohArgs};
+use pfc_tests::fixtures::*;
+use pfc_tests::loopback::*;
 use zenoh::query::{ConsolidationMode, QueryTarget};
-use zenoh_support::*;
 
 const PREFIX: &str = "pfc/coman23";
 /// How long the test waits for something that must not come.
@@ -213,15 +212,7 @@ async fn run(port: u16, acl: bool) -> Findings {
     }
 
     // Without credentials, or with a wrong password: no session.
-    let mut anonymous = zenoh::Config::default();
-    anonymous.insert_json5("mode", "\"client\"").unwrap();
-    anonymous
-        .insert_json5("scouting/multicast/enabled", "false")
-        .unwrap();
-    anonymous
-        .insert_json5("connect/endpoints", &format!("[\"{}\"]", ep(port)))
-        .unwrap();
-    let anonymous = zenoh::open(anonymous).await;
+    let anonymous = zenoh::open(client(&[ep(port)])).await;
     let wrong = open_as("operator", port, "not-the-password").await;
     let unauthenticated_connected = anonymous.is_ok() || wrong.is_ok();
     if let Ok(s) = anonymous {

@@ -15,8 +15,6 @@
 //! Each test prints how many inputs it tried (`-- --nocapture`); `PFC_PROPTEST_SCALE`
 //! multiplies the counts.
 
-mod zenoh_support;
-
 use std::cell::Cell;
 use std::time::Instant;
 
@@ -25,8 +23,9 @@ use pfc_proto::config::*;
 use pfc_proto::messages::*;
 use pfc_service::node::{default_stack, Core, CoreSettings, StateOutcome};
 use pfc_service::Controller;
+use pfc_tests::fixtures;
+use pfc_tests::props::{runner, scale};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 // ------------------------------------------------------------------------------------------
 // Strategies.
@@ -266,30 +265,6 @@ fn change() -> impl Strategy<Value = ConfigChange> {
 // ------------------------------------------------------------------------------------------
 // The properties.
 
-fn scale() -> u32 {
-    std::env::var("PFC_PROPTEST_SCALE")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1)
-}
-
-/// A runner with a fixed seed, so that a CI run is repeatable; `PFC_PROPTEST_SEED=N` tries
-/// other inputs.
-fn runner(cases: u32) -> TestRunner {
-    let seed: u64 = std::env::var("PFC_PROPTEST_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(2026);
-    let mut bytes = [0u8; 32];
-    bytes[..8].copy_from_slice(&seed.to_le_bytes());
-    let config = Config {
-        cases: cases * scale(),
-        failure_persistence: None,
-        ..Config::default()
-    };
-    TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes))
-}
-
 /// What a refusal must leave unchanged.
 fn snapshot(
     c: &Controller,
@@ -323,7 +298,7 @@ fn bump(c: &Cell<u64>) {
 #[test]
 fn random_changes_on_the_controller() {
     let model = pfc_dynamics::models::coman23();
-    let (q, v, w) = zenoh_support::standing(&model);
+    let (q, v, w) = fixtures::standing(&model);
     let (q, v) = (DVector::from_vec(q), DVector::from_vec(v));
     let mut base = Controller::new(model, &default_stack(), &q, &v, 0.0).unwrap();
     base.step(0.0, &q, &v, &w).unwrap();
@@ -396,7 +371,7 @@ enum Damage {
 #[test]
 fn random_requests_on_the_core() {
     let model = pfc_dynamics::models::coman23();
-    let (q, v, w) = zenoh_support::standing(&model);
+    let (q, v, w) = fixtures::standing(&model);
     let now = Instant::now();
     let settings = CoreSettings {
         config_rate: 1e12,
@@ -412,7 +387,7 @@ fn random_requests_on_the_core() {
         now,
     );
     let mut seq = 1u64;
-    let answer = core.on_state(&encode(&zenoh_support::state(seq, &q, &v, &w)), now);
+    let answer = core.on_state(&encode(&fixtures::state(seq, &q, &v, &w)), now);
     assert!(matches!(answer, StateOutcome::Answer { .. }));
     let id = Cell::new(0u64);
     let (tried, accepted, refused, holds) = (
@@ -473,7 +448,7 @@ fn random_requests_on_the_core() {
                     );
                 }
                 **seq += 1;
-                let state = zenoh_support::state(**seq, &q, &v, &w);
+                let state = fixtures::state(**seq, &q, &v, &w);
                 match core.on_state(&encode(&state), now) {
                     StateOutcome::Answer { torque, .. } => {
                         prop_assert!(torque.tau.iter().all(|x| x.is_finite()));

@@ -8,6 +8,7 @@ use pfc_dynamics::*;
 use pfc_proto::config::*;
 use pfc_service::{ControlError, Controller};
 
+use pfc_tests::fixtures::surface;
 use pfc_tests::rng::SplitMix64 as Rng;
 
 /// A random state near standing: joints within ±0.4 rad, a tilted base, random velocities.
@@ -29,17 +30,6 @@ fn random_state(model: &Model, rng: &mut Rng) -> (DVector<f64>, DVector<f64>) {
     }
     let v = DVector::from_fn(model.nv, |_, _| 0.5 * rng.uniform());
     (q, v)
-}
-
-fn surface(name: &str, frame: &str) -> ContactConfig {
-    ContactConfig {
-        name: name.into(),
-        frame: FrameRef::Named(frame.into()),
-        kind: ContactKind::Surface,
-        directions: None,
-        normal: None,
-        force_control: vec![],
-    }
 }
 
 fn hand(force_rows: &[(usize, f64)]) -> ContactConfig {

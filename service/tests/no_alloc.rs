@@ -14,20 +14,10 @@ use pfc_proto::ContactWrench;
 use pfc_service::contact::RowMode;
 use pfc_service::Controller;
 use pfc_tests::alloc::{allocations_during, CountingAllocator};
+use pfc_tests::fixtures::surface;
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
-
-fn surface(name: &str, frame: &str) -> ContactConfig {
-    ContactConfig {
-        name: name.into(),
-        frame: FrameRef::Named(frame.into()),
-        kind: ContactKind::Surface,
-        directions: None,
-        normal: None,
-        force_control: vec![],
-    }
-}
 
 fn point(name: &str, frame: &str, force_control: Vec<ForceRow>) -> ContactConfig {
     ContactConfig {
@@ -190,10 +180,5 @@ fn control_steps_with_transitions_do_not_allocate() {
 
 #[test]
 fn the_counter_counts() {
-    // Guard against a counter that cannot fail.
-    let n = allocations_during(|| {
-        let v: Vec<u8> = Vec::with_capacity(16);
-        std::hint::black_box(v);
-    });
-    assert_eq!(n, 1);
+    pfc_tests::alloc::assert_the_counter_counts();
 }

@@ -6,8 +6,6 @@
 //! with. The same refusals through the node's core (`Core::on_config`) reach the client's
 //! reply.
 
-mod zenoh_support;
-
 use std::time::Instant;
 
 use nalgebra::DVector;
@@ -15,6 +13,7 @@ use pfc_proto::config::*;
 use pfc_proto::messages::*;
 use pfc_service::node::{default_stack, Core, CoreSettings};
 use pfc_service::{ControlError, Controller};
+use pfc_tests::fixtures;
 
 struct Standing {
     q: DVector<f64>,
@@ -23,7 +22,7 @@ struct Standing {
 }
 
 fn standing() -> Standing {
-    let (q, v, w) = zenoh_support::standing(&pfc_dynamics::models::coman23());
+    let (q, v, w) = fixtures::standing(&pfc_dynamics::models::coman23());
     Standing {
         q: DVector::from_vec(q),
         v: DVector::from_vec(v),
@@ -398,15 +397,15 @@ fn the_reply_names_the_bound() {
         CoreSettings::default(),
         now,
     );
-    let (q, v, w) = zenoh_support::standing(&model);
-    let answer = core.on_state(&encode(&zenoh_support::state(1, &q, &v, &w)), now);
+    let (q, v, w) = fixtures::standing(&model);
+    let answer = core.on_state(&encode(&fixtures::state(1, &q, &v, &w)), now);
     assert!(matches!(
         answer,
         pfc_service::node::StateOutcome::Answer { .. }
     ));
     let before = core.status(now).config;
     let reply = core.on_config(
-        zenoh_support::request(
+        fixtures::request(
             "c",
             1,
             r#"{"op":"set_force","contact":"r_foot","row":2,"target":151,"duration":1}"#,
@@ -425,7 +424,7 @@ fn the_reply_names_the_bound() {
     assert_eq!(core.status(now).config, before);
     // Loosening through set_stack: refused, naming the setting.
     let reply = core.on_config(
-        zenoh_support::request(
+        fixtures::request(
             "c",
             2,
             r#"{"op":"set_stack","stack":{"contacts":[{"name":"l_foot","frame":"l_sole","kind":"surface"},{"name":"r_foot","frame":"r_sole","kind":"surface"}],"tasks":[]}}"#,

@@ -5,15 +5,15 @@
 //! `PFC_LATENCY_N=20000 PFC_LATENCY_JSON=latency.json cargo test --release -p pfc-service
 //! --test zenoh_e2e latency -- --nocapture` measures more round trips and writes the summary.
 
-mod zenoh_support;
-
 use std::io::Read;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use pfc_proto::messages::*;
+use pfc_tests::fake_sim::*;
+use pfc_tests::fixtures::*;
+use pfc_tests::loopback::*;
 use zenoh::Wait;
-use zenoh_support::*;
 
 const BIN: &str = env!("CARGO_BIN_EXE_pfc-service");
 

@@ -3,13 +3,13 @@
 //! still; every kind of bad input goes over the wire and gets its documented answer, and the
 //! loop keeps answering states afterwards.
 
-mod zenoh_support;
-
 use std::time::Duration;
 
 use pfc_proto::messages::*;
 use pfc_service::node::{self, CoreSettings, Node, NodeConfig, ZenohArgs};
-use zenoh_support::*;
+use pfc_tests::fake_sim::*;
+use pfc_tests::fixtures::*;
+use pfc_tests::loopback::*;
 
 const PREFIX: &str = "pfc/coman23";
 

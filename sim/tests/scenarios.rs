@@ -69,8 +69,7 @@ fn halving_the_step_changes_a_two_second_run_by_less_than_the_tolerance() {
     // The wall scenario's first 2 s (standing, then the hand moving out), closed loop, at the
     // default step and at half of it: the COM within 0.05 mm, the contact normal forces
     // within 1 N (of 150 N per foot), the joint torques within 0.1 N·m.
-    let mut a = Scenario::load("wall").unwrap();
-    a.duration = 2.0;
+    let a = pfc_tests::link::wall(2.0);
     let mut b = a.clone();
     b.sim_dt = a.sim_dt / 2.0;
     let series = |s: &Scenario| {

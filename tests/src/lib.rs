@@ -1,8 +1,43 @@
-//! Shared test support of pfc, and the cross-crate integration tests in `tests/tests/`.
+//! The one home of pfc's test helpers, which every crate's integration tests use as a
+//! dev-dependency, and the cross-crate integration tests in `tests/tests/`.
 //!
-//! [`alloc`] is the counting allocator the no-allocation tests of every crate install.
+//! Always there (no Zenoh, `pfc-proto` only):
+//! - [`alloc`]: the counting allocator the no-allocation tests of every crate install;
+//! - [`rng`]: a tiny deterministic generator;
+//! - [`procs`]: the workspace's binaries as child processes, free ports, endpoints;
+//! - [`relay`]: a fault-injecting tcp relay;
+//! - [`fixtures`]: messages and configurations several tests build;
+//! - [`wait_until`].
+//!
+//! Behind features (see `Cargo.toml`): `props`, the seeded proptest runner ([`props`]);
+//! `robot`, fixtures on a model; `zenoh`, loopback session configurations and raw queries
+//! ([`loopback`]) and a sim played by the test ([`fake_sim`]); `sim`, a scenario run over a
+//! link with a tap on every step ([`link`]).
 
+use std::time::{Duration, Instant};
+
+#[cfg(feature = "zenoh")]
+pub mod fake_sim;
+pub mod fixtures;
+#[cfg(feature = "sim")]
+pub mod link;
+#[cfg(feature = "zenoh")]
+pub mod loopback;
+#[cfg(feature = "props")]
+pub mod props;
 pub mod relay;
+
+/// Polls `f` every 5 ms until it is true, at most `timeout`.
+///
+/// # Panics
+/// If `f` is still false after `timeout`, naming `what` it waited for.
+pub fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !f() {
+        assert!(start.elapsed() < timeout, "waited {timeout:?} for {what}");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
 
 pub mod alloc {
     //! A counting global allocator: a test binary installs it with
@@ -68,6 +103,20 @@ pub mod alloc {
     /// Allocations made on this thread while `f` runs.
     pub fn allocations_during(f: impl FnOnce()) -> usize {
         allocations_in(f).0
+    }
+
+    /// Guards against a counter that cannot fail: one allocation counts as one. A
+    /// no-allocation test binary calls it from a test of its own (the allocator is the
+    /// binary's).
+    ///
+    /// # Panics
+    /// If the counter does not see the allocation.
+    pub fn assert_the_counter_counts() {
+        let n = allocations_during(|| {
+            let v: Vec<u8> = Vec::with_capacity(16);
+            std::hint::black_box(v);
+        });
+        assert_eq!(n, 1);
     }
 }
 

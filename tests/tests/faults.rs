@@ -6,75 +6,46 @@
 
 use std::time::{Duration, Instant};
 
-use nalgebra::DVector;
 use pfc_client::net::DemoService;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::{
     decode, encode, ConfigReply, ConfigRequest, RejectKind, StatusReply, PROTOCOL_VERSION,
 };
-use pfc_proto::ContactWrench;
-use pfc_sim::node::{LinkConfig, Mode, Pacing, RealTime, ZenohArgs, ZenohLink};
-use pfc_sim::runner::{run_with, ControlLink, LinkError, LinkSummary, Series, StepReport, Summary};
+use pfc_sim::node::{LinkConfig, Mode, ZenohArgs, ZenohLink};
+use pfc_sim::runner::{ControlLink, LinkError, StepReport, Summary};
 use pfc_sim::scenario::Scenario;
-use pfc_sim::Simulator;
+use pfc_tests::link::{real_time, run_over_link, wall, StepCall, Watch};
+use pfc_tests::loopback::session_to;
 use pfc_tests::procs::{endpoint, free_port, run, wait_listening, Proc};
 use pfc_tests::relay::{Dir, Relay};
+use pfc_tests::wait_until;
 use zenoh::Wait;
 
 /// Whether each step applied the fallback.
-struct Steps<'a> {
-    link: &'a mut ZenohLink,
-    fell_back: Vec<bool>,
-    report: StepReport,
-}
+#[derive(Default)]
+struct FellBack(Vec<bool>);
 
-impl ControlLink for Steps<'_> {
-    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
-        self.link.apply(change, t)
-    }
-
-    fn step(
+impl Watch<ZenohLink> for FellBack {
+    fn stepped(
         &mut self,
-        t: f64,
-        q: &DVector<f64>,
-        v: &DVector<f64>,
-        wrenches: &[ContactWrench],
-    ) -> Result<&StepReport, LinkError> {
-        let result = match self.link.step(t, q, v, wrenches) {
-            Ok(r) => {
-                self.report.clone_from(r);
-                Ok(())
-            }
-            Err(e) => Err(e),
-        };
-        let f = self.link.last_step_fell_back();
-        if std::env::var_os("PFC_FAULTS_DEBUG").is_some() && self.fell_back.last() != Some(&f) {
-            let l = self.link.summary().unwrap();
+        link: &ZenohLink,
+        step: StepCall<'_>,
+        _: Result<&StepReport, &LinkError>,
+    ) {
+        let f = link.last_step_fell_back();
+        if std::env::var_os("PFC_FAULTS_DEBUG").is_some() && self.0.last() != Some(&f) {
+            let l = link.summary().unwrap();
             eprintln!(
-                "step {} t {t:.3}: fallback {f} (holds {}, resumes {})",
-                self.fell_back.len(),
+                "step {} t {:.3}: fallback {f} (holds {}, resumes {})",
+                self.0.len(),
+                step.t,
                 l.holds,
                 l.resumes
             );
         }
-        self.fell_back.push(f);
-        result.map(|()| &self.report)
+        self.0.push(f);
     }
-
-    fn observe(&mut self, sim: &Simulator, k: usize, n: usize, t: f64, tau: &[f64]) {
-        self.link.observe(sim, k, n, t, tau);
-    }
-
-    fn summary(&self) -> Option<LinkSummary> {
-        self.link.summary()
-    }
-}
-
-fn wall(duration: f64) -> Scenario {
-    let mut s = Scenario::load("wall").unwrap();
-    s.duration = duration;
-    s
 }
 
 /// The wall scenario's robot standing, without its events: a resumed run replays the changes
@@ -89,29 +60,8 @@ fn standing(duration: f64) -> Scenario {
 /// Runs `scenario` over `cfg` (its pacing as given) on a thread, calling `during` on this
 /// one meanwhile; the summary and, per step, whether it fell back.
 fn run_link(scenario: &Scenario, cfg: LinkConfig, during: impl FnOnce()) -> (Summary, Vec<bool>) {
-    let (sim, q0, v0) = scenario.build().unwrap();
-    let scenario2 = scenario.clone();
-    let handle = std::thread::spawn(move || {
-        let mut link = ZenohLink::connect(cfg, &scenario2, &sim, &q0, &v0).unwrap();
-        let mut steps = Steps {
-            link: &mut link,
-            fell_back: Vec::new(),
-            report: StepReport::default(),
-        };
-        let summary = run_with(&scenario2, sim, &mut steps, Series(None));
-        let fell_back = steps.fell_back;
-        let summary = summary
-            .unwrap_or_else(|e| panic!("the run failed: {e}; link so far: {:?}", link.summary()));
-        link.close();
-        (summary, fell_back)
-    });
-    during();
-    handle.join().expect("the sim thread")
-}
-
-fn real_time(mut cfg: LinkConfig) -> LinkConfig {
-    cfg.pacing = Pacing::RealTime(RealTime::default());
-    cfg
+    let (summary, fell_back) = run_over_link(scenario, cfg, FellBack::default(), during);
+    (summary, fell_back.0)
 }
 
 /// A link configuration reaching `endpoint` in `mode`.
@@ -124,15 +74,6 @@ fn link_to(endpoint: &str, mode: Option<Mode>) -> LinkConfig {
     let mut cfg = LinkConfig::new(Keys::for_robot("coman23").unwrap(), zenoh);
     cfg.name = format!("pfc-faults-sim-{}", std::process::id());
     cfg
-}
-
-/// Polls `f` every 5 ms until it is true, at most `timeout`.
-fn wait_until(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
-    let start = Instant::now();
-    while !f() {
-        assert!(start.elapsed() < timeout, "waited {timeout:?} for {what}");
-        std::thread::sleep(Duration::from_millis(5));
-    }
 }
 
 fn status(service: &DemoService) -> StatusReply {
@@ -419,15 +360,6 @@ fn in_lock_step_a_delay_only_slows_the_loop() {
 // ------------------------------------------------------------------------------------------
 // (d) A client disconnects in the middle of a request.
 
-fn session(endpoint: &str) -> zenoh::Session {
-    let args = ZenohArgs {
-        mode: Some(Mode::Client),
-        connect: vec![endpoint.to_string()],
-        ..ZenohArgs::default()
-    };
-    zenoh::open(args.build().unwrap()).wait().unwrap()
-}
-
 fn wait_for_service(s: &zenoh::Session, keys: &Keys) {
     wait_until("the service's token", Duration::from_secs(5), || {
         let replies = s
@@ -487,7 +419,7 @@ fn a_client_vanishing_mid_request_leaves_the_service_serving() {
         // A client through the relay sends a request; its reply is held back by the relay,
         // and the connection is cut (the client gone) before the reply gets through.
         let relay = Relay::to_port(service.port());
-        let a = session(&relay.endpoint());
+        let a = session_to(&relay.endpoint());
         wait_for_service(&a, &keys);
         relay.set_stall(Dir::Down, true);
         let pending = a
@@ -518,7 +450,7 @@ fn a_client_vanishing_mid_request_leaves_the_service_serving() {
 
         // The same client, back: its retry is recognised (applied once, not twice), its
         // next request is applied.
-        let b = session(service.endpoint());
+        let b = session_to(service.endpoint());
         wait_for_service(&b, &keys);
         let retry = configure(&b, &keys, request("flaky", 1, 26.0));
         assert_eq!(retry.len(), 1);
@@ -532,7 +464,7 @@ fn a_client_vanishing_mid_request_leaves_the_service_serving() {
         assert_eq!(next.len(), 1);
         assert!(next[0].accepted, "{:?}", next[0]);
         // And another client.
-        let c = session(service.endpoint());
+        let c = session_to(service.endpoint());
         wait_for_service(&c, &keys);
         let other = configure(&c, &keys, request("other", 1, 25.0));
         assert!(other.len() == 1 && other[0].accepted, "{other:?}");

@@ -9,7 +9,7 @@
 //!
 //! ```sh
 //! PFC_LOAD_SECS=10 PFC_LOAD_JSON=load.json \
-//!   cargo test --release -p pfc-tests --test load -- --nocapture
+//!   cargo test --release --workspace --test load -- --nocapture
 //! ```
 //!
 //! The service runs with its defaults, a rate limit of 1000 requests/s with a burst of 200:
@@ -27,23 +27,15 @@ use pfc_proto::keys::Keys;
 use pfc_proto::messages::{
     decode, encode, ConfigReply, ConfigRequest, Diagnostics, RejectKind, PROTOCOL_VERSION,
 };
-use pfc_sim::node::{Mode, Pacing, RealTime, ZenohArgs, ZenohLink};
+use pfc_sim::node::ZenohLink;
 use pfc_sim::runner::{run_with, Series};
-use pfc_sim::scenario::Scenario;
+use pfc_tests::link::{real_time, wall};
+use pfc_tests::loopback::session_to;
 use zenoh::Wait;
 
 const WATCHERS: usize = 50;
 const WRITERS: usize = 10;
 const WRITE_HZ: f64 = 100.0;
-
-fn session(endpoint: &str) -> zenoh::Session {
-    let args = ZenohArgs {
-        mode: Some(Mode::Client),
-        connect: vec![endpoint.to_string()],
-        ..ZenohArgs::default()
-    };
-    zenoh::open(args.build().unwrap()).wait().unwrap()
-}
 
 /// What one writer saw.
 #[derive(Default)]
@@ -71,7 +63,7 @@ fn writer(
     stop: Arc<AtomicBool>,
     start: Arc<std::sync::Barrier>,
 ) -> WriterBook {
-    let s = session(&endpoint);
+    let s = session_to(&endpoint);
     let name = format!("load-writer-{k}");
     let mut book = WriterBook::default();
     let period = Duration::from_secs_f64(1.0 / WRITE_HZ);
@@ -149,8 +141,7 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(3.0);
-    let mut scenario = Scenario::load("wall").unwrap();
-    scenario.duration = secs;
+    let scenario = wall(secs);
     let (sim, q0, v0) = scenario.build().unwrap();
     let service = DemoService::start(&scenario, &sim).unwrap();
     let keys = Keys::for_robot("coman23").unwrap();
@@ -162,7 +153,7 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     let bad = Arc::new(AtomicU64::new(0));
     let mut watchers = Vec::new();
     for w in 0..WATCHERS {
-        let s = session(&ep);
+        let s = session_to(&ep);
         let (received, bad) = (received.clone(), bad.clone());
         let sub = s
             .declare_subscriber(keys.diagnostics())
@@ -179,8 +170,7 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     }
 
     // The sim, real-time at 1 kHz.
-    let mut cfg = service.link_config();
-    cfg.pacing = Pacing::RealTime(RealTime::default());
+    let cfg = real_time(service.link_config());
     let sim_thread = {
         let scenario = scenario.clone();
         std::thread::spawn(move || {

@@ -1,16 +1,11 @@
 //! Lock-step over Zenoh is the in-process run, bit for bit: the same states reach the
 //! controller and the same torques reach the simulator at every control step.
 
-use nalgebra::DVector;
 use pfc_client::net::DemoService;
-use pfc_proto::config::ConfigChange;
-use pfc_proto::ContactWrench;
 use pfc_sim::node::ZenohLink;
-use pfc_sim::runner::{
-    run_with, ControlLink, InProcess, LinkError, LinkSummary, Series, StepReport,
-};
+use pfc_sim::runner::{run_with, ControlLink, InProcess, LinkError, Series, StepReport};
 use pfc_sim::scenario::Scenario;
-use pfc_sim::Simulator;
+use pfc_tests::link::{StepCall, Tap, Watch};
 
 /// Every f64 the controller saw and gave at one step, as bits.
 #[derive(Debug, PartialEq)]
@@ -29,49 +24,37 @@ fn bits(x: &[f64]) -> Vec<u64> {
 /// A change's time (bits) and whether it was accepted.
 type Applied = (u64, Result<(), ()>);
 
-/// A link that records what passes through it.
-struct Recording<'a> {
-    inner: &'a mut dyn ControlLink,
+/// What passes through a link.
+#[derive(Default)]
+struct Recording {
     steps: Vec<StepBits>,
     applied: Vec<Applied>,
 }
 
-impl ControlLink for Recording<'_> {
-    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
-        let r = self.inner.apply(change, t);
+impl Watch<dyn ControlLink> for Recording {
+    fn applied(&mut self, t: f64, r: &Result<(), LinkError>) {
         self.applied
             .push((t.to_bits(), r.as_ref().map(|_| ()).map_err(|_| ())));
-        r
     }
 
-    fn step(
+    fn stepped(
         &mut self,
-        t: f64,
-        q: &DVector<f64>,
-        v: &DVector<f64>,
-        wrenches: &[ContactWrench],
-    ) -> Result<&StepReport, LinkError> {
-        let r = self.inner.step(t, q, v, wrenches);
+        _: &dyn ControlLink,
+        s: StepCall<'_>,
+        r: Result<&StepReport, &LinkError>,
+    ) {
         self.steps.push(StepBits {
-            t: t.to_bits(),
-            q: bits(q.as_slice()),
-            v: bits(v.as_slice()),
-            wrenches: wrenches
+            t: s.t.to_bits(),
+            q: bits(s.q.as_slice()),
+            v: bits(s.v.as_slice()),
+            wrenches: s
+                .wrenches
                 .iter()
                 .flat_map(|w| w.force.iter().chain(&w.moment))
                 .map(|x| x.to_bits())
                 .collect(),
-            tau: r.as_ref().map(|rep| bits(&rep.tau)).map_err(|_| ()),
+            tau: r.map(|rep| bits(&rep.tau)).map_err(|_| ()),
         });
-        r
-    }
-
-    fn observe(&mut self, sim: &Simulator, k: usize, n: usize, t: f64, tau: &[f64]) {
-        self.inner.observe(sim, k, n, t, tau);
-    }
-
-    fn summary(&self) -> Option<LinkSummary> {
-        self.inner.summary()
     }
 }
 
@@ -86,12 +69,9 @@ fn recorded(scenario: &Scenario, zenoh: bool) -> (Vec<StepBits>, Vec<Applied>) {
     } else {
         Box::new(InProcess::new(scenario, sim.model(), &q0, &v0).unwrap())
     };
-    let mut rec = Recording {
-        inner: link.as_mut(),
-        steps: Vec::new(),
-        applied: Vec::new(),
-    };
-    let summary = run_with(scenario, sim, &mut rec, Series(None)).unwrap();
+    let mut tap = Tap::new(link.as_mut(), Recording::default());
+    let summary = run_with(scenario, sim, &mut tap, Series(None)).unwrap();
+    let rec = tap.watch;
     assert!(summary.passed, "{:?}", summary.failures);
     if let Some(l) = &summary.link {
         assert_eq!(l.mode, "lock_step");

@@ -4,79 +4,34 @@
 
 use std::time::{Duration, Instant};
 
-use nalgebra::DVector;
 use pfc_client::net::DemoService;
-use pfc_proto::config::ConfigChange;
-use pfc_proto::ContactWrench;
-use pfc_sim::node::{LinkConfig, Pacing, RealTime, ZenohLink};
-use pfc_sim::runner::{run_with, ControlLink, LinkError, LinkSummary, Series, StepReport, Summary};
+use pfc_sim::node::{LinkConfig, ZenohLink};
+use pfc_sim::runner::{LinkError, StepReport, Summary};
 use pfc_sim::scenario::Scenario;
-use pfc_sim::Simulator;
+use pfc_tests::link::{real_time, run_over_link, wall, StepCall, Watch};
 
 /// The torque applied at each step, and whether it was the fallback.
-struct Taus<'a> {
-    link: &'a mut ZenohLink,
-    taus: Vec<(Vec<f64>, bool)>,
-    report: StepReport,
-}
+#[derive(Default)]
+struct Taus(Vec<(Vec<f64>, bool)>);
 
-impl ControlLink for Taus<'_> {
-    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
-        self.link.apply(change, t)
+impl Watch<ZenohLink> for Taus {
+    fn stepped(&mut self, link: &ZenohLink, _: StepCall<'_>, r: Result<&StepReport, &LinkError>) {
+        if let Ok(report) = r {
+            self.0
+                .push((report.tau.clone(), link.last_step_fell_back()));
+        }
     }
-
-    fn step(
-        &mut self,
-        t: f64,
-        q: &DVector<f64>,
-        v: &DVector<f64>,
-        wrenches: &[ContactWrench],
-    ) -> Result<&StepReport, LinkError> {
-        self.report.clone_from(self.link.step(t, q, v, wrenches)?);
-        let fell_back = self.link.last_step_fell_back();
-        self.taus.push((self.report.tau.clone(), fell_back));
-        Ok(&self.report)
-    }
-
-    fn observe(&mut self, sim: &Simulator, k: usize, n: usize, t: f64, tau: &[f64]) {
-        self.link.observe(sim, k, n, t, tau);
-    }
-
-    fn summary(&self) -> Option<LinkSummary> {
-        self.link.summary()
-    }
-}
-
-fn wall(duration: f64) -> Scenario {
-    let mut s = Scenario::load("wall").unwrap();
-    s.duration = duration;
-    s
 }
 
 /// Runs `scenario` in real time against `service`, calling `during` on this thread while
 /// it runs.
 fn run_real_time(
     scenario: &Scenario,
-    mut cfg: LinkConfig,
+    cfg: LinkConfig,
     during: impl FnOnce(),
 ) -> (Summary, Vec<(Vec<f64>, bool)>) {
-    let (sim, q0, v0) = scenario.build().unwrap();
-    cfg.pacing = Pacing::RealTime(RealTime::default());
-    let scenario2 = scenario.clone();
-    let handle = std::thread::spawn(move || {
-        let mut link = ZenohLink::connect(cfg, &scenario2, &sim, &q0, &v0).unwrap();
-        let mut taus = Taus {
-            link: &mut link,
-            taus: Vec::new(),
-            report: StepReport::default(),
-        };
-        let summary = run_with(&scenario2, sim, &mut taus, Series(None)).unwrap();
-        let taus = taus.taus;
-        link.close();
-        (summary, taus)
-    });
-    during();
-    handle.join().unwrap()
+    let (summary, taus) = run_over_link(scenario, real_time(cfg), Taus::default(), during);
+    (summary, taus.0)
 }
 
 #[test]

@@ -19,27 +19,6 @@ use pfc_sim::scenario::Scenario;
 use pfc_sim::Simulator;
 use zenoh::Wait;
 
-/// Peer-mode configuration with explicit tcp endpoints and multicast scouting off.
-pub fn peer(listen: &[String], connect: &[String]) -> zenoh::Config {
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"peer\"").unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false")
-        .unwrap();
-    c.insert_json5("listen/endpoints", &serde_json::to_string(listen).unwrap())
-        .unwrap();
-    c.insert_json5(
-        "connect/endpoints",
-        &serde_json::to_string(connect).unwrap(),
-    )
-    .unwrap();
-    c
-}
-
-/// `tcp/127.0.0.1:<port>`.
-pub fn ep(port: u16) -> String {
-    format!("tcp/127.0.0.1:{port}")
-}
-
 /// What a run published.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
 pub struct Published {
