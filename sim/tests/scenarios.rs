@@ -112,8 +112,7 @@ fn halving_the_step_changes_a_two_second_run_by_less_than_the_tolerance() {
     // default against its half within 0.05 mm (COM), 1 N (normal forces, of 150 N per foot),
     // 0.1 N·m (torques), and the half against the quarter closer still (the differences
     // shrink as the step does).
-    let mut a = Scenario::load("wall").unwrap();
-    a.duration = 2.0;
+    let a = pfc_tests::link::wall(2.0);
     let mut b = a.clone();
     b.sim_dt = a.sim_dt / 2.0;
     let mut c = a.clone();
