@@ -64,9 +64,5 @@ fn algorithms_do_not_allocate() {
 #[test]
 fn the_counter_counts() {
     // Guard against a counter that cannot fail.
-    let n = allocations_during(|| {
-        let v: Vec<u8> = Vec::with_capacity(16);
-        std::hint::black_box(v);
-    });
-    assert_eq!(n, 1);
+    pfc_tests::alloc::assert_the_counter_counts();
 }
