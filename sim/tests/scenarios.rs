@@ -105,6 +105,28 @@ fn series(s: &Scenario) -> Vec<serde_json::Value> {
         .collect()
 }
 
+/// The differences (COM m, normal force N, torque N·m) between `a` at its step and at half
+/// of it, and between the half and the quarter, printed under `what`.
+fn step_halvings(a: &Scenario, what: &str) -> ((f64, f64, f64), (f64, f64, f64)) {
+    let mut b = a.clone();
+    b.sim_dt = a.sim_dt / 2.0;
+    let mut c = a.clone();
+    c.sim_dt = a.sim_dt / 4.0;
+    let (ra, rb, rc) = (series(a), series(&b), series(&c));
+    let (d1, d2) = (series_differences(&ra, &rb), series_differences(&rb, &rc));
+    for ((x, y), (com, force, tau)) in [((a, &b), d1), ((&b, &c), d2)] {
+        eprintln!(
+            "{what}: dt {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m",
+            x.sim_dt,
+            y.sim_dt,
+            com * 1e3,
+            force,
+            tau
+        );
+    }
+    (d1, d2)
+}
+
 #[test]
 fn halving_the_step_changes_a_two_second_run_by_less_than_the_tolerance() {
     // The wall scenario's first 2 s (standing, then the hand moving out), closed loop, at the
@@ -112,28 +134,8 @@ fn halving_the_step_changes_a_two_second_run_by_less_than_the_tolerance() {
     // default against its half within 0.05 mm (COM), 1 N (normal forces, of 150 N per foot),
     // 0.1 N·m (torques), and the half against the quarter closer still (the differences
     // shrink as the step does).
-    let a = pfc_tests::link::wall(2.0);
-    let mut b = a.clone();
-    b.sim_dt = a.sim_dt / 2.0;
-    let mut c = a.clone();
-    c.sim_dt = a.sim_dt / 4.0;
-    let (ra, rb, rc) = (series(&a), series(&b), series(&c));
-    let (com, force, tau) = series_differences(&ra, &rb);
-    let (com2, force2, tau2) = series_differences(&rb, &rc);
-    eprintln!(
-        "first 2 s: dt {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m; \
-         {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m",
-        a.sim_dt,
-        b.sim_dt,
-        com * 1e3,
-        force,
-        tau,
-        b.sim_dt,
-        c.sim_dt,
-        com2 * 1e3,
-        force2,
-        tau2
-    );
+    let ((com, force, tau), (com2, force2, tau2)) =
+        step_halvings(&pfc_tests::link::wall(2.0), "first 2 s");
     assert!(com < 5e-5, "COM differs by {com} m");
     assert!(force < 1.0, "normal forces differ by {force} N");
     assert!(tau < 0.1, "torques differ by {tau} N·m");
@@ -151,28 +153,8 @@ fn halving_the_step_changes_the_whole_wall_run_by_less_than_the_tolerance() {
     // (its force peaks at about 6 N within one control period, and a shift of its instant
     // within the period shows as a difference of that size); the half against the quarter
     // closer in the COM and the forces.
-    let a = Scenario::load("wall").unwrap();
-    let mut b = a.clone();
-    b.sim_dt = a.sim_dt / 2.0;
-    let mut c = a.clone();
-    c.sim_dt = a.sim_dt / 4.0;
-    let (ra, rb, rc) = (series(&a), series(&b), series(&c));
-    let (com, force, tau) = series_differences(&ra, &rb);
-    let (com2, force2, tau2) = series_differences(&rb, &rc);
-    eprintln!(
-        "whole wall: dt {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m; \
-         {} vs {}: COM {:.2e} mm, normal force {:.3} N, torque {:.3} N·m",
-        a.sim_dt,
-        b.sim_dt,
-        com * 1e3,
-        force,
-        tau,
-        b.sim_dt,
-        c.sim_dt,
-        com2 * 1e3,
-        force2,
-        tau2
-    );
+    let ((com, force, tau), (com2, force2, _)) =
+        step_halvings(&Scenario::load("wall").unwrap(), "whole wall");
     assert!(com < 1e-5, "COM differs by {com} m");
     assert!(force < 6.0, "normal forces differ by {force} N");
     assert!(tau < 1.0, "torques differ by {tau} N·m");
