@@ -145,6 +145,7 @@ mod tests {
             id,
             changes: vec![],
             t: None,
+            token: None,
         }
     }
 

@@ -37,6 +37,7 @@ class Link:
         self.prefix = prefix
         self.name = name or f"pfc-mujoco-{os.getpid()}"
         self.request_timeout = request_timeout
+        self.run_token = None
         self.session = zenoh.open(zenoh_config(list(connect), list(listen), mode))
         self.torques = queue.Queue()
         self.diagnostics = queue.Queue()
@@ -104,6 +105,9 @@ class Link:
                 r = json.loads(reply.ok.payload.to_bytes())
                 if not r["accepted"]:
                     raise LinkError(f"run refused: {r.get('error')}")
+                # The run's token goes into every state and request (the service ignores
+                # states without it once a run is started).
+                self.run_token = r.get("token")
                 if r["subscribed"] and self._matching():
                     return r
             time.sleep(0.01)
@@ -119,6 +123,8 @@ class Link:
             "wrenches": wrenches,
             "stamp_us": time.time_ns() // 1000,
         }
+        if self.run_token is not None:
+            msg["token"] = self.run_token
         self.state_pub.put(encode(msg))
         return msg["stamp_us"]
 
@@ -155,6 +161,8 @@ class Link:
             "changes": [change],
             "t": t,
         }
+        if self.run_token is not None:
+            request["token"] = self.run_token
         self.next_id += 1
         what = json.dumps(change, separators=(",", ":"))
         error = None

@@ -210,6 +210,7 @@ fn built_messages_round_trip() {
             moment: [0.0; 3],
         }],
         stamp_us: Some(1_781_000_000_000_000),
+        token: Some(u64::MAX),
     };
     let json = String::from_utf8(encode(&s)).unwrap();
     assert_eq!(round_trip::<State>(&json), s);
@@ -325,6 +326,7 @@ fn floats_round_trip_bit_for_bit() {
         v: vec![],
         wrenches: vec![],
         stamp_us: None,
+        token: None,
     };
     let back: State = decode(&encode(&s)).unwrap();
     for (a, b) in values.iter().zip(&back.q) {

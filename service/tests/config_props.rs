@@ -444,6 +444,7 @@ fn random_requests_on_the_core() {
                     id: id.get(),
                     changes,
                     t: t.map(|x| x + **seq as f64 * 1e-3),
+                    token: None,
                 };
                 let mut payload = encode(&req);
                 match damage {

@@ -589,8 +589,14 @@ async fn run_requests_restart_the_controller_or_say_why_not() {
         .await;
     assert!(reply.accepted, "{reply:?}");
     rig.seq = 0;
+    assert!(r.token.is_some(), "the run has a token");
+    // A state without the run's token is another session's: ignored and counted.
+    let stranger = state(100, &rig.q, &rig.v, &rig.w);
+    rig.sim.send(&stranger).await;
+    rig.sim.expect_silence(Duration::from_millis(200)).await;
     for k in 0..5 {
-        let s = state(k, &rig.q, &rig.v, &rig.w);
+        let mut s = state(k, &rig.q, &rig.v, &rig.w);
+        s.token = r.token;
         let t = rig.sim.step(&s).await;
         assert_eq!(t.status, TorqueStatus::Ok);
     }
@@ -607,6 +613,7 @@ async fn run_requests_restart_the_controller_or_say_why_not() {
     let status = rig.sim.status().await;
     assert_eq!(status.counters.runs, 1);
     assert_eq!(status.last_state.unwrap().seq, 4);
+    assert_eq!(status.rejected.state_foreign, 1);
     rig.close().await;
 }
 

@@ -452,6 +452,7 @@ fn request(client: &str, id: u64, kp: f64) -> Vec<u8> {
             duration: 0.1,
         }],
         t: None,
+        token: None,
     })
 }
 
@@ -563,9 +564,11 @@ fn a_client_vanishing_mid_request_leaves_the_service_serving() {
     assert_eq!(l.resumes, 0, "the sim's session was not disturbed");
     // Our status query travels on its own connection and may overtake the sim's last states
     // (a loaded machine queues them): every one of them is counted once it is through.
-    wait_until("the service to count every state", Duration::from_secs(10), || {
-        status(&service).counters.states >= 2000
-    });
+    wait_until(
+        "the service to count every state",
+        Duration::from_secs(10),
+        || status(&service).counters.states >= 2000,
+    );
     assert_eq!(status(&service).counters.states, 2000);
     service.stop();
 }

@@ -98,6 +98,7 @@ fn writer(
                 duration: 0.05,
             }],
             t: None,
+            token: None,
         });
         let sent = Instant::now();
         let replies = s

@@ -13,16 +13,26 @@ pub struct RouterArgs {
     pub zenoh: ZenohCli,
 }
 
-/// Runs the router until Ctrl-C or SIGTERM.
-pub fn run(args: RouterArgs) -> anyhow::Result<()> {
+/// The router's Zenoh configuration: the layers of `args` (e.g. `--config
+/// deploy/zenoh/router.json5`), in router mode. [`run`] opens a session on it; the tests open
+/// the same one.
+pub fn zenoh_config(args: RouterArgs) -> anyhow::Result<zenoh::Config> {
     let mut zenoh = args.zenoh;
     zenoh.mode = Some(Mode::Router);
     if zenoh.listen.is_empty() && zenoh.config.is_none() {
         zenoh.listen.push(DEFAULT_ENDPOINT.to_string());
     }
-    let listen = zenoh.listen.clone();
     let zenoh = zenoh.layers(DefaultEndpoint::Listen(DEFAULT_ENDPOINT));
-    let config = zenoh.build()?;
+    Ok(zenoh.build()?)
+}
+
+/// Runs the router until Ctrl-C or SIGTERM.
+pub fn run(args: RouterArgs) -> anyhow::Result<()> {
+    let mut listen = args.zenoh.listen.clone();
+    if listen.is_empty() && args.zenoh.config.is_none() {
+        listen.push(DEFAULT_ENDPOINT.to_string());
+    }
+    let config = zenoh_config(args)?;
     crate::net::args::block_on(async move {
         let session = zenoh::open(config)
             .await

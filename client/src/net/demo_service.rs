@@ -30,15 +30,21 @@ impl DemoService {
 
     /// The same on 127.0.0.1:`port`.
     pub fn start_on(scenario: &Scenario, sim: &Simulator, port: u16) -> anyhow::Result<Self> {
+        let address = format!("127.0.0.1:{port}");
+        let mut config = NodeConfig::new(sim.model().clone(), scenario.stack.clone());
+        config.zenoh = ZenohArgs::tcp(&[&address], &[]);
+        Self::start_node(config, format!("tcp/{address}"))
+    }
+
+    /// The service node of `config` (its own Zenoh layers, e.g. a client of a router with
+    /// credentials), in this process; `endpoint` is where [`DemoService::link_config`]
+    /// connects.
+    pub fn start_node(config: NodeConfig, endpoint: String) -> anyhow::Result<Self> {
         let rt = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(2)
             .enable_all()
             .build()
             .context("starting the tokio runtime")?;
-        let address = format!("127.0.0.1:{port}");
-        let mut config = NodeConfig::new(sim.model().clone(), scenario.stack.clone());
-        config.zenoh = ZenohArgs::tcp(&[&address], &[]);
-        let endpoint = format!("tcp/{address}");
         let keys = config.keys.clone();
         let node = rt
             .block_on(node::start(config))

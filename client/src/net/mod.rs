@@ -229,6 +229,7 @@ impl PfcClient {
             id: self.next_id.fetch_add(1, Ordering::Relaxed),
             changes,
             t,
+            token: None,
         };
         let reply =
             pfc_net::config_request_async(&self.session, &self.keys, &request, self.timeout)

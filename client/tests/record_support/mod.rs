@@ -117,6 +117,7 @@ impl ControlLink for PublishingLink {
             id: self.next_id,
             changes: vec![change.clone()],
             t: Some(t),
+            token: None,
         };
         self.next_id += 1;
         let reply = self.core.on_config(&encode(&request), Instant::now());
@@ -158,6 +159,7 @@ impl ControlLink for PublishingLink {
             v: v.iter().copied().collect(),
             wrenches: wrenches.to_vec(),
             stamp_us: None,
+            token: None,
         };
         let started = Instant::now();
         match self.core.on_state(&encode(&state), Instant::now()) {

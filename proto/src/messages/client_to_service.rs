@@ -28,5 +28,12 @@ pub struct ConfigRequest {
     /// lock-step sim passes the time of its next state, as an in-process run would.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub t: Option<f64>,
+    /// The run token of the [`RunReply`](super::RunReply) that started the current run, sent
+    /// by the run's sim only: its requests are then limited by a rate bucket of their own
+    /// (that no other client's flood can drain) and their ids are the run's own books. Any
+    /// other request leaves it out (a request with another token is an ordinary client's). Added without a
+    /// version bump: it is optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub token: Option<u64>,
 }
 message!(ConfigRequest, "ConfigRequest");

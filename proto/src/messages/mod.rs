@@ -30,7 +30,7 @@
 //!
 //! ```
 //! use pfc_proto::messages::{decode, encode, State, PROTOCOL_VERSION};
-//! let s = State { version: PROTOCOL_VERSION, seq: 7, t: 0.007, q: vec![0.0; 3], v: vec![], wrenches: vec![], stamp_us: None };
+//! let s = State { version: PROTOCOL_VERSION, seq: 7, t: 0.007, q: vec![0.0; 3], v: vec![], wrenches: vec![], stamp_us: None, token: None };
 //! let bytes = encode(&s);
 //! assert_eq!(std::str::from_utf8(&bytes).unwrap(),
 //!            r#"{"version":1,"seq":7,"t":0.007,"q":[0.0,0.0,0.0],"v":[],"wrenches":[]}"#);

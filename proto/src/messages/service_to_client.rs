@@ -217,6 +217,10 @@ pub struct Rejections {
     /// Run requests refused (malformed, another robot, a bad stack).
     #[serde(default)]
     pub run_refused: u64,
+    /// States without the current run's token, from a session other than the run's sim
+    /// (ignored, no torque).
+    #[serde(default)]
+    pub state_foreign: u64,
 }
 
 /// Timing of the control step (`Controller::step` alone), over the last `samples` steps.

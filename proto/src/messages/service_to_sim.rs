@@ -68,5 +68,11 @@ pub struct RunReply {
     /// declared its subscribers repeats the request until it does, so that the answer
     /// to its first state is not published before its subscriber is known.
     pub subscribed: bool,
+    /// The run's token (a random number, new at each accepted run): the sim puts it in each
+    /// [`State`](super::State) and in its configuration requests. It tells the run's sim from
+    /// another session on the same keys; it is no authentication (the router's access
+    /// control is). Added without a version bump: it is optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub token: Option<u64>,
 }
 message!(RunReply, "RunReply");

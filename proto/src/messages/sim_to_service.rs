@@ -29,6 +29,14 @@ pub struct State {
     /// one-way latency; meaningful across machines only with synchronised clocks).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stamp_us: Option<u64>,
+    /// The run token of the [`RunReply`](super::RunReply) that started the current run.
+    /// Once a run was started by a [`RunRequest`], a state without the run's token comes from
+    /// another session (a second, misconfigured sim): it is ignored and counted
+    /// (`rejected.state_foreign`), so it cannot take the loop over; a new `RunRequest` is
+    /// the way to take over. Before any run request, states need no token. Added without a
+    /// version bump: it is optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub token: Option<u64>,
 }
 message!(State, "State");
 

@@ -198,6 +198,7 @@ pub fn state(k: u64, q: &[f64], v: &[f64], w: &[ContactWrench]) -> State {
         v: v.to_vec(),
         wrenches: w.to_vec(),
         stamp_us: None,
+        token: None,
     }
 }
 

@@ -99,6 +99,7 @@ impl ZenohLink {
                 v: Vec::with_capacity(model.nv),
                 wrenches: Vec::new(),
                 stamp_us: None,
+                token: None,
             },
             trace: crate::trace::new_trace(sim),
             report: StepReport {

@@ -50,6 +50,7 @@ pub use link::ZenohLink;
 /// The Zenoh configuration layers (one set of rules for every participant: [`pfc_net`]).
 pub use pfc_net::{DefaultEndpoint, Mode, ZenohArgs, ZenohCli};
 use pfc_proto::keys::Keys;
+pub use run::RATE_LIMIT_RETRY;
 
 /// How the sim paces its steps.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,19 +1,30 @@
 //! The link's run protocol: wait for the service, start a run (and repeat the request until
 //! both sides see each other's subscribers), resume on a restarted service, and apply the
-//! scenario's changes as configuration requests.
+//! scenario's changes as configuration requests (retried while the service refuses them as
+//! rate-limited, up to [`RATE_LIMIT_RETRY`]).
 
 use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
 use pfc_net::QueryError;
 use pfc_proto::config::ConfigChange;
-use pfc_proto::messages::{decode, encode, ConfigRequest, RunReply, RunRequest, PROTOCOL_VERSION};
+use pfc_proto::messages::{
+    decode, encode, ConfigReply, ConfigRequest, RejectKind, RunReply, RunRequest, PROTOCOL_VERSION,
+};
 use zenoh::Wait;
 
 use super::link::ZenohLink;
 use super::session::zerr;
 use super::ConnectError;
 use crate::runner::LinkError;
+
+/// How long (wall clock) a scenario change refused as `rate_limited` is retried, with the
+/// same request id, before the change is given up as refused (the run then fails, naming
+/// it). The run's sim has a rate bucket of its own on the service (see the service's
+/// `core/limits.rs`), so a refusal only comes from the sim's own excess; its bucket refills
+/// within 1 / `config_rate` s (1 ms by default), well inside this bound. The sim's time stands
+/// still meanwhile (lock-step or real time, the change is applied before the step at its time).
+pub const RATE_LIMIT_RETRY: Duration = Duration::from_secs(2);
 
 impl ZenohLink {
     /// Waits (up to the connect timeout) for the service's liveliness token.
@@ -100,6 +111,8 @@ impl ZenohLink {
         if !r.accepted {
             return Err(ConnectError::Refused(r.error.unwrap_or_default()));
         }
+        // Our states and requests carry the run's token from now on.
+        self.state.token = r.token;
         Ok(r.subscribed && self.net.state_seen())
     }
 
@@ -133,7 +146,8 @@ impl ZenohLink {
         }
     }
 
-    /// Applies `change` at sim time `t` with one configuration request, and reports it on
+    /// Applies `change` at sim time `t` with one configuration request (retried with the same
+    /// id while refused as rate-limited, up to [`RATE_LIMIT_RETRY`]), and reports it on
     /// `<prefix>/events`; an accepted change is kept to be replayed on a resumed run.
     pub(super) fn request(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
         let request = ConfigRequest {
@@ -142,29 +156,48 @@ impl ZenohLink {
             id: self.next_id,
             changes: vec![change.clone()],
             t: Some(t),
+            token: self.state.token,
         };
         self.next_id += 1;
         let what = serde_json::to_string(change).unwrap_or_default();
-        let result = pfc_net::config_request(
-            &self.net.session,
-            &self.cfg.keys,
-            &request,
-            self.cfg.request_timeout,
-        )
-        .map_err(|e| match e {
-            QueryError::Timeout { .. } => LinkError::Timeout(e.to_string()),
-            QueryError::ErrorReply { .. } => LinkError::Control(e.to_string()),
-            _ => LinkError::Disconnected(e.to_string()),
-        })
-        .and_then(|r| {
-            if r.accepted {
-                Ok(())
-            } else {
-                Err(LinkError::Control(
-                    r.error.unwrap_or_else(|| "refused".into()),
-                ))
+        let start = Instant::now();
+        let mut tries = 0u32;
+        let mut pause = Duration::from_millis(1);
+        let result = loop {
+            tries += 1;
+            let reply = pfc_net::config_request(
+                &self.net.session,
+                &self.cfg.keys,
+                &request,
+                self.cfg.request_timeout,
+            )
+            .map_err(|e| match e {
+                QueryError::Timeout { .. } => LinkError::Timeout(e.to_string()),
+                QueryError::ErrorReply { .. } => LinkError::Control(e.to_string()),
+                _ => LinkError::Disconnected(e.to_string()),
+            });
+            match reply {
+                Ok(ConfigReply { accepted: true, .. }) => break Ok(()),
+                Ok(r) if r.kind == Some(RejectKind::RateLimited) => {
+                    let why = r.error.unwrap_or_else(|| "rate limited".into());
+                    if start.elapsed() >= RATE_LIMIT_RETRY {
+                        break Err(LinkError::Control(format!(
+                            "the scenario's change {what} at t = {t} s (request id {}) was still refused as rate-limited after {tries} tries over {:.1} s: {why}",
+                            request.id,
+                            RATE_LIMIT_RETRY.as_secs_f64()
+                        )));
+                    }
+                    std::thread::sleep(pause);
+                    pause = (pause * 2).min(Duration::from_millis(50));
+                }
+                Ok(r) => {
+                    break Err(LinkError::Control(
+                        r.error.unwrap_or_else(|| "refused".into()),
+                    ))
+                }
+                Err(e) => break Err(e),
             }
-        });
+        };
         match &result {
             Ok(()) => {
                 self.applied.push(change.clone());

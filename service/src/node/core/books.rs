@@ -1,5 +1,6 @@
-//! The node's books that are not the controller's: the token bucket limiting configuration
-//! requests and the window of step durations behind the timing statistics.
+//! The node's books that are not the controller's: the token bucket behind the limits of
+//! configuration requests (`limits.rs`) and the window of step durations behind the timing
+//! statistics.
 
 use std::time::Instant;
 
@@ -27,16 +28,27 @@ impl RateLimiter {
         }
     }
 
+    /// Takes a token if there is one (after refilling up to `now`).
     pub(super) fn allow(&mut self, now: Instant) -> bool {
-        let dt = now.saturating_duration_since(self.last).as_secs_f64();
-        self.last = now;
-        self.tokens = (self.tokens + dt * self.rate).min(self.burst);
-        if self.tokens >= 1.0 {
-            self.tokens -= 1.0;
+        if self.has_token(now) {
+            self.take();
             true
         } else {
             false
         }
+    }
+
+    /// Refills up to `now` and says whether a token is there, without taking it.
+    pub(super) fn has_token(&mut self, now: Instant) -> bool {
+        let dt = now.saturating_duration_since(self.last).as_secs_f64();
+        self.last = self.last.max(now);
+        self.tokens = (self.tokens + dt * self.rate).min(self.burst);
+        self.tokens >= 1.0
+    }
+
+    /// Takes the token [`RateLimiter::has_token`] found.
+    pub(super) fn take(&mut self) {
+        self.tokens -= 1.0;
     }
 }
 

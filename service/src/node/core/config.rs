@@ -1,11 +1,13 @@
-//! Configuration requests: size and rate limits, one increasing id per client, the changes
-//! applied at the last state's time as one transaction.
+//! Configuration requests: size and rate limits (`limits.rs`), one increasing id per client
+//! (the run's sim, known by its run token, has books of its own), the changes applied at the
+//! last state's time as one transaction.
 
 use std::time::Instant;
 
 use pfc_proto::config::ConfigChange;
 use pfc_proto::messages::*;
 
+use super::limits::Limited;
 use super::{Core, MAX_CONFIG_BYTES};
 
 /// Largest number of clients whose last request id is remembered.
@@ -64,20 +66,42 @@ impl Core {
                 "'client' must be 1 to 128 characters".into(),
             );
         }
-        if !self.limiter.allow(now) {
+        // The run's sim: its own bucket and id books, which no other client can drain.
+        let run_sim = req.token.is_some() && req.token == self.run_token;
+        let limited = if run_sim {
+            self.limits.allow_run(now)
+        } else {
+            self.limits.allow_client(&req.client, now)
+        };
+        if let Err(which) = limited {
             self.rejected.config_rate_limited += 1;
+            let (rate, burst) = (self.settings.config_rate, self.settings.config_burst);
+            let f = super::limits::TOTAL_FACTOR;
+            let who = match which {
+                Limited::Own if run_sim => {
+                    format!("the run's sim '{}' sent more than {rate}", req.client)
+                }
+                Limited::Own => format!("client '{}' sent more than {rate}", req.client),
+                Limited::Shared => format!("all clients together sent more than {}", rate * f),
+            };
+            let burst = if which == Limited::Shared {
+                burst * f
+            } else {
+                burst
+            };
             return self.refuse(
                 reply,
                 RejectKind::RateLimited,
-                format!(
-                    "more than {} requests per second (burst {}): retry later with the same id",
-                    self.settings.config_rate, self.settings.config_burst
-                ),
+                format!("{who} requests per second (burst {burst}): retry later with the same id"),
             );
         }
-        if let Some((last, _)) = self.clients.get(&req.client) {
-            if req.id <= *last {
-                let last = *last;
+        let last = if run_sim {
+            self.run_last_id
+        } else {
+            self.clients.get(&req.client).map(|(last, _)| *last)
+        };
+        if let Some(last) = last {
+            if req.id <= last {
                 self.rejected.config_out_of_order += 1;
                 return self.refuse(
                     reply,
@@ -97,7 +121,11 @@ impl Core {
                 "no state received yet: the controller starts with the first state".into(),
             );
         }
-        self.remember_client(&req.client, req.id, now);
+        if run_sim {
+            self.run_last_id = Some(req.id);
+        } else {
+            self.remember_client(&req.client, req.id, now);
+        }
         if req.changes.is_empty() {
             self.rejected.config_refused += 1;
             return self.refuse(

@@ -4,9 +4,10 @@
 //! - this file: the [`Core`] type, its settings and books;
 //! - `state`: a state payload in, a torque (τ* or a hold) and diagnostics out;
 //! - `run`: a sim's run request (a new controller, the books reset);
-//! - `config`: configuration requests (rate limit, client ids, one transaction);
+//! - `config`: configuration requests (rate limits, client ids, one transaction);
+//! - `limits`: the rate limits of configuration requests (per client, shared, the run's sim);
 //! - `status`: the status reply;
-//! - `books`: the rate limiter and the timing statistics.
+//! - `books`: the token bucket and the timing statistics.
 //!
 //! The node checks what is its own (the `seq`, the time, the sizes of its buffers); the
 //! controller checks the rest of a state, and its [`ControlError`](crate::ControlError) is
@@ -14,6 +15,7 @@
 
 mod books;
 mod config;
+mod limits;
 mod run;
 mod state;
 mod status;
@@ -26,8 +28,9 @@ use pfc_dynamics::Model;
 use pfc_proto::config::StackConfig;
 use pfc_proto::messages::*;
 
-use self::books::{RateLimiter, TimingWindow};
+use self::books::TimingWindow;
 pub use self::config::op_name;
+use self::limits::ConfigLimits;
 pub use crate::controller::validate::check_stack;
 use crate::Controller;
 
@@ -41,9 +44,11 @@ pub struct CoreSettings {
     pub stale_after: Duration,
     /// Publish diagnostics every this many successful steps (0: never).
     pub diagnostics_every: u64,
-    /// Configuration requests accepted per second, sustained.
+    /// Configuration requests accepted per second, sustained, per client (the run's sim has
+    /// its own reserve of as many; all other clients together get 4 times as many: see
+    /// `core/limits.rs`).
     pub config_rate: f64,
-    /// Configuration requests accepted in a burst.
+    /// Configuration requests accepted in a burst, per client (likewise).
     pub config_burst: f64,
 }
 
@@ -96,7 +101,12 @@ pub struct Core {
     timing: TimingWindow,
     last_error: Option<String>,
     clients: HashMap<String, (u64, Instant)>,
-    limiter: RateLimiter,
+    limits: ConfigLimits,
+    /// The current run's token, once a run request started one: states without it are
+    /// foreign, and configuration requests with it are the run's sim's.
+    run_token: Option<u64>,
+    /// The last request id of the run's sim in the current run.
+    run_last_id: Option<u64>,
     started: Instant,
     steps_ok: u64,
     /// Diagnostics every this many steps in the current run.
@@ -125,7 +135,9 @@ impl Core {
             prefix,
             ceiling: stack.settings.clone(),
             initial_stack: stack,
-            limiter: RateLimiter::new(settings.config_rate, settings.config_burst, now),
+            limits: ConfigLimits::new(settings.config_rate, settings.config_burst, now),
+            run_token: None,
+            run_last_id: None,
             diagnostics_every: settings.diagnostics_every,
             received_us: 0,
             settings,

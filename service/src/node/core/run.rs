@@ -19,6 +19,7 @@ impl Core {
             error: None,
             run: self.counters.runs,
             subscribed: false,
+            token: None,
         };
         let refuse = |this: &mut Self, mut reply: RunReply, why: String| {
             this.rejected.run_refused += 1;
@@ -93,11 +94,26 @@ impl Core {
         self.steps_ok = 0;
         self.generation += 1;
         self.counters.runs += 1;
+        self.run_token = Some(new_token(self.counters.runs));
+        self.run_last_id = None;
+        self.limits.new_run(std::time::Instant::now());
+        reply.token = self.run_token;
         reply.accepted = true;
         reply.run = self.counters.runs;
         reply.subscribed = subscribed(self.diagnostics_every == 1);
         reply
     }
+}
+
+/// A run token: a random number (std's randomly keyed hasher over the run count and the
+/// clock), new at each run. It tells the run's sim from other sessions; it is no secret
+/// against a session that can read the state key (the router's access control is).
+fn new_token(run: u64) -> u64 {
+    use std::hash::{BuildHasher, Hasher};
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u64(run);
+    h.write_u64(pfc_net::wall_clock_us());
+    h.finish()
 }
 
 /// Why a run's initial state is refused, in the controller's words.

@@ -28,6 +28,16 @@ impl Core {
                 return StateOutcome::Ignored;
             }
         };
+        if let Some(token) = self.run_token {
+            if state.token != Some(token) {
+                self.rejected.state_foreign += 1;
+                self.last_error = Some(format!(
+                    "state seq {} ignored: it has not the current run's token (another session than the run's sim; a new run request takes over)",
+                    state.seq
+                ));
+                return StateOutcome::Ignored;
+            }
+        }
         if let Some(last) = self.last_seq {
             if state.seq <= last {
                 self.rejected.state_stale_seq += 1;

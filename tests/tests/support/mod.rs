@@ -1,0 +1,157 @@
+//! Shared by the lock-step tests that compare a networked run with the in-process one, bit
+//! for bit (as `lockstep_identity.rs` does): a link that records every f64 passing through
+//! it, and the comparison.
+
+#![allow(dead_code)]
+
+use nalgebra::DVector;
+use pfc_proto::config::ConfigChange;
+use pfc_proto::ContactWrench;
+use pfc_sim::runner::{
+    run_with, ControlLink, InProcess, LinkError, LinkSummary, Series, StepReport, Summary,
+};
+use pfc_sim::scenario::Scenario;
+use pfc_sim::Simulator;
+
+/// Every f64 the controller saw and gave at one step, as bits.
+#[derive(Debug, PartialEq)]
+pub struct StepBits {
+    t: u64,
+    q: Vec<u64>,
+    v: Vec<u64>,
+    wrenches: Vec<u64>,
+    tau: Result<Vec<u64>, ()>,
+}
+
+fn bits(x: &[f64]) -> Vec<u64> {
+    x.iter().map(|x| x.to_bits()).collect()
+}
+
+/// A change's time (bits) and whether it was accepted.
+pub type Applied = (u64, Result<(), ()>);
+
+/// What a run did: every step, every scenario change, and its summary.
+pub struct Recorded {
+    pub steps: Vec<StepBits>,
+    pub applied: Vec<Applied>,
+    pub summary: Summary,
+}
+
+/// A link that records what passes through it.
+struct Recording<'a> {
+    inner: &'a mut dyn ControlLink,
+    steps: Vec<StepBits>,
+    applied: Vec<Applied>,
+}
+
+impl ControlLink for Recording<'_> {
+    fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
+        let r = self.inner.apply(change, t);
+        self.applied
+            .push((t.to_bits(), r.as_ref().map(|_| ()).map_err(|_| ())));
+        r
+    }
+
+    fn step(
+        &mut self,
+        t: f64,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+        wrenches: &[ContactWrench],
+    ) -> Result<&StepReport, LinkError> {
+        let r = self.inner.step(t, q, v, wrenches);
+        self.steps.push(StepBits {
+            t: t.to_bits(),
+            q: bits(q.as_slice()),
+            v: bits(v.as_slice()),
+            wrenches: wrenches
+                .iter()
+                .flat_map(|w| w.force.iter().chain(&w.moment))
+                .map(|x| x.to_bits())
+                .collect(),
+            tau: r.as_ref().map(|rep| bits(&rep.tau)).map_err(|_| ()),
+        });
+        r
+    }
+
+    fn observe(&mut self, sim: &Simulator, k: usize, n: usize, t: f64, tau: &[f64]) {
+        self.inner.observe(sim, k, n, t, tau);
+    }
+
+    fn summary(&self) -> Option<LinkSummary> {
+        self.inner.summary()
+    }
+}
+
+/// Runs `scenario` on `sim` through `link`, recording it.
+pub fn record(scenario: &Scenario, sim: Simulator, link: &mut dyn ControlLink) -> Recorded {
+    let mut rec = Recording {
+        inner: link,
+        steps: Vec::new(),
+        applied: Vec::new(),
+    };
+    let summary = run_with(scenario, sim, &mut rec, Series(None)).unwrap();
+    Recorded {
+        steps: rec.steps,
+        applied: rec.applied,
+        summary,
+    }
+}
+
+/// The undisturbed in-process run of `scenario`.
+pub fn in_process(scenario: &Scenario) -> Recorded {
+    let (sim, q0, v0) = scenario.build().unwrap();
+    let mut link = InProcess::new(scenario, sim.model(), &q0, &v0).unwrap();
+    let r = record(scenario, sim, &mut link);
+    assert!(r.summary.passed, "{:?}", r.summary.failures);
+    r
+}
+
+/// Asserts that the lock-step run `remote` is the in-process run `local`, bit for bit: every
+/// step's state and torque, every change (its time and its acceptance), and the summary's
+/// figures.
+pub fn assert_identical(name: &str, local: &Recorded, remote: &Recorded) {
+    let s = &remote.summary;
+    assert!(
+        s.passed,
+        "{name}: {:?} (refused events: {:?})",
+        s.failures, s.refused_events
+    );
+    assert!(s.refused_events.is_empty(), "{:?}", s.refused_events);
+    let l = s.link.as_ref().expect("a networked run has a link summary");
+    assert_eq!(l.mode, "lock_step");
+    assert_eq!(l.missing_reports, 0, "every step had its diagnostics");
+    assert_eq!(l.torques as usize, s.steps);
+    assert_eq!(local.steps.len(), remote.steps.len());
+    assert!(!local.applied.is_empty(), "{name} has events");
+    assert!(local.applied.iter().all(|(_, r)| r.is_ok()));
+    assert_eq!(local.applied, remote.applied, "{name}: the events differ");
+    for (k, (a, b)) in local.steps.iter().zip(&remote.steps).enumerate() {
+        assert_eq!(a, b, "{name}: step {k} differs");
+    }
+    let moving = local
+        .steps
+        .iter()
+        .filter(|s| s.tau.as_ref().is_ok_and(|t| t.iter().any(|&x| x != 0)))
+        .count();
+    assert_eq!(moving, local.steps.len());
+    let (a, b) = (&local.summary, &remote.summary);
+    for (what, x, y) in [
+        ("force RMSE", a.force_rmse_n, b.force_rmse_n),
+        ("COM RMSE", a.com_rmse_mm, b.com_rmse_mm),
+        ("max force jump", a.max_force_jump_n, b.max_force_jump_n),
+        (
+            "max torque jump",
+            a.max_torque_jump_nm,
+            b.max_torque_jump_nm,
+        ),
+        (
+            "min corner force",
+            a.min_corner_force_n,
+            b.min_corner_force_n,
+        ),
+        ("max foot slip", a.max_foot_slip_mm, b.max_foot_slip_mm),
+    ] {
+        assert_eq!(x.to_bits(), y.to_bits(), "{name}: {what}: {x} vs {y}");
+    }
+}
