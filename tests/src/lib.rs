@@ -20,6 +20,8 @@ use std::time::{Duration, Instant};
 pub mod fake_sim;
 pub mod fixtures;
 #[cfg(feature = "sim")]
+pub mod identity;
+#[cfg(feature = "sim")]
 pub mod link;
 #[cfg(feature = "zenoh")]
 pub mod loopback;

@@ -384,6 +384,7 @@ fn request(client: &str, id: u64, kp: f64) -> Vec<u8> {
             duration: 0.1,
         }],
         t: None,
+        token: None,
     })
 }
 

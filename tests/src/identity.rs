@@ -1,0 +1,149 @@
+//! Bit-for-bit comparison of a networked lock-step run with the in-process one (feature
+//! `sim`): a [`Watch`] that records every f64 passing through a link, and the comparison.
+
+use pfc_sim::runner::{run_with, ControlLink, InProcess, LinkError, Series, StepReport, Summary};
+use pfc_sim::scenario::Scenario;
+use pfc_sim::Simulator;
+
+use crate::link::{StepCall, Tap, Watch};
+
+/// Every f64 the controller saw and gave at one step, as bits.
+#[derive(Debug, PartialEq)]
+pub struct StepBits {
+    t: u64,
+    q: Vec<u64>,
+    v: Vec<u64>,
+    wrenches: Vec<u64>,
+    tau: Result<Vec<u64>, ()>,
+}
+
+impl StepBits {
+    /// Whether the step's torque is not all zero.
+    pub fn moves(&self) -> bool {
+        self.tau.as_ref().is_ok_and(|t| t.iter().any(|&x| x != 0))
+    }
+}
+
+fn bits(x: &[f64]) -> Vec<u64> {
+    x.iter().map(|x| x.to_bits()).collect()
+}
+
+/// A change's time (bits) and whether it was accepted.
+pub type Applied = (u64, Result<(), ()>);
+
+/// What a run did: every step, every scenario change, and its summary.
+pub struct Recorded {
+    /// Every step's state and torque.
+    pub steps: Vec<StepBits>,
+    /// Every change applied.
+    pub applied: Vec<Applied>,
+    /// The run's summary.
+    pub summary: Summary,
+}
+
+/// The [`Watch`] that records the bits.
+#[derive(Default)]
+struct Bits {
+    steps: Vec<StepBits>,
+    applied: Vec<Applied>,
+}
+
+impl Watch<dyn ControlLink + '_> for Bits {
+    fn applied(&mut self, t: f64, r: &Result<(), LinkError>) {
+        self.applied
+            .push((t.to_bits(), r.as_ref().map(|_| ()).map_err(|_| ())));
+    }
+
+    fn stepped(
+        &mut self,
+        _: &(dyn ControlLink + '_),
+        s: StepCall<'_>,
+        r: Result<&StepReport, &LinkError>,
+    ) {
+        self.steps.push(StepBits {
+            t: s.t.to_bits(),
+            q: bits(s.q.as_slice()),
+            v: bits(s.v.as_slice()),
+            wrenches: s
+                .wrenches
+                .iter()
+                .flat_map(|w| w.force.iter().chain(&w.moment))
+                .map(|x| x.to_bits())
+                .collect(),
+            tau: r.map(|rep| bits(&rep.tau)).map_err(|_| ()),
+        });
+    }
+}
+
+/// Runs `scenario` on `sim` through `link`, recording it.
+///
+/// # Panics
+/// If the run fails.
+pub fn record(scenario: &Scenario, sim: Simulator, link: &mut dyn ControlLink) -> Recorded {
+    let mut tap = Tap::new(link, Bits::default());
+    let summary = run_with(scenario, sim, &mut tap, Series(None)).unwrap();
+    Recorded {
+        steps: tap.watch.steps,
+        applied: tap.watch.applied,
+        summary,
+    }
+}
+
+/// The undisturbed in-process run of `scenario`.
+///
+/// # Panics
+/// If it does not pass.
+pub fn in_process(scenario: &Scenario) -> Recorded {
+    let (sim, q0, v0) = scenario.build().unwrap();
+    let mut link = InProcess::new(scenario, sim.model(), &q0, &v0).unwrap();
+    let r = record(scenario, sim, &mut link);
+    assert!(r.summary.passed, "{:?}", r.summary.failures);
+    r
+}
+
+/// Asserts that the lock-step run `remote` is the in-process run `local`, bit for bit: every
+/// step's state and torque, every change (its time and its acceptance), and the summary's
+/// figures; and that the comparison compared something (events, and torques not all zero).
+pub fn assert_identical(name: &str, local: &Recorded, remote: &Recorded) {
+    let s = &remote.summary;
+    assert!(
+        s.passed,
+        "{name}: {:?} (refused events: {:?})",
+        s.failures, s.refused_events
+    );
+    assert!(s.refused_events.is_empty(), "{:?}", s.refused_events);
+    let l = s.link.as_ref().expect("a networked run has a link summary");
+    assert_eq!(l.mode, "lock_step");
+    assert_eq!(l.missing_reports, 0, "every step had its diagnostics");
+    assert_eq!(l.torques as usize, s.steps);
+    assert_eq!(local.steps.len(), remote.steps.len());
+    assert!(!local.applied.is_empty(), "{name} has events");
+    assert!(local.applied.iter().all(|(_, r)| r.is_ok()));
+    assert_eq!(local.applied, remote.applied, "{name}: the events differ");
+    for (k, (a, b)) in local.steps.iter().zip(&remote.steps).enumerate() {
+        assert_eq!(a, b, "{name}: step {k} differs");
+    }
+    assert!(
+        local.steps.iter().all(StepBits::moves),
+        "{name}: a zero torque"
+    );
+    let (a, b) = (&local.summary, &remote.summary);
+    for (what, x, y) in [
+        ("force RMSE", a.force_rmse_n, b.force_rmse_n),
+        ("COM RMSE", a.com_rmse_mm, b.com_rmse_mm),
+        ("max force jump", a.max_force_jump_n, b.max_force_jump_n),
+        (
+            "max torque jump",
+            a.max_torque_jump_nm,
+            b.max_torque_jump_nm,
+        ),
+        (
+            "min corner force",
+            a.min_corner_force_n,
+            b.min_corner_force_n,
+        ),
+        ("max foot slip", a.max_foot_slip_mm, b.max_foot_slip_mm),
+    ] {
+        assert_eq!(x.to_bits(), y.to_bits(), "{name}: {what}: {x} vs {y}");
+    }
+}
