@@ -155,7 +155,7 @@ fn a_restarted_sim_gets_a_new_run_and_its_sequence_numbers_are_answered() {
 // (b) The router restarts mid-run.
 
 #[test]
-#[ignore = "real-time timing fails on this machine since 2026-12-16 (one-way Zenoh latency p50 130-170 us, round trip 473 us, 16 % stale steps; cause not yet isolated: the zenoh tls/unixsock features, the refactor, or the machine); run with --ignored; see issue 17"]
+#[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn a_router_restart_is_bridged_by_the_fallback_and_the_run_resumes() {
     let port = free_port();
     let router_ep = endpoint(port);
@@ -222,7 +222,7 @@ fn a_router_restart_is_bridged_by_the_fallback_and_the_run_resumes() {
 // (c) Delayed, stalled and cut connections, through a relay.
 
 #[test]
-#[ignore = "real-time timing fails on this machine since 2026-12-16 (one-way Zenoh latency p50 130-170 us, round trip 473 us, 16 % stale steps; cause not yet isolated: the zenoh tls/unixsock features, the refactor, or the machine); run with --ignored; see issue 17"]
+#[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn delays_beyond_the_deadline_are_counted_stale_then_fallback_and_a_stall_too() {
     let scenario = wall(2.5);
     let (sim, _, _) = scenario.build().unwrap();
@@ -273,7 +273,7 @@ fn delays_beyond_the_deadline_are_counted_stale_then_fallback_and_a_stall_too() 
 }
 
 #[test]
-#[ignore = "real-time timing fails on this machine since 2026-12-16 (one-way Zenoh latency p50 130-170 us, round trip 473 us, 16 % stale steps; cause not yet isolated: the zenoh tls/unixsock features, the refactor, or the machine); run with --ignored; see issue 17"]
+#[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn a_cut_connection_is_reconnected_and_the_run_resumes() {
     let scenario = standing(2.5);
     let (sim, _, _) = scenario.build().unwrap();

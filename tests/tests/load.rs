@@ -136,7 +136,7 @@ fn percentile(x: &mut [f64], p: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "real-time timing fails on this machine since 2026-12-16 (one-way Zenoh latency p50 130-170 us, round trip 473 us, 16 % stale steps; cause not yet isolated: the zenoh tls/unixsock features, the refactor, or the machine); run with --ignored; see issues 16 item 7 and 17"]
+#[ignore = "deadlines under load on 2 cores (issue 16 item 7, issue 17): with 50 watchers and 10 writers the 1 kHz loop missed 99.9 % of its deadlines on 2026-12-16 20:41 (beside a build), 34-45 % when the test was written; run with --ignored"]
 fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     let secs: f64 = std::env::var("PFC_LOAD_SECS")
         .ok()

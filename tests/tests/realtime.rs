@@ -35,7 +35,7 @@ fn run_real_time(
 }
 
 #[test]
-#[ignore = "real-time timing fails on this machine since 2026-12-16 (one-way Zenoh latency p50 130-170 us, round trip 473 us, 16 % stale steps; cause not yet isolated: the zenoh tls/unixsock features, the refactor, or the machine); run with --ignored; see issue 17"]
+#[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn real_time_keeps_the_wall_clock() {
     let scenario = wall(2.0);
     let (sim, _, _) = scenario.build().unwrap();
@@ -73,7 +73,7 @@ fn largest_jump(taus: &[(Vec<f64>, bool)], from: usize) -> f64 {
 }
 
 #[test]
-#[ignore = "real-time timing fails on this machine since 2026-12-16 (one-way Zenoh latency p50 130-170 us, round trip 473 us, 16 % stale steps; cause not yet isolated: the zenoh tls/unixsock features, the refactor, or the machine); run with --ignored; see issue 17"]
+#[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn a_service_restart_is_bridged_by_the_fallback_and_blended_back() {
     let scenario = wall(4.0);
     let (sim, _, _) = scenario.build().unwrap();
