@@ -13,13 +13,13 @@
 //! - The same run with `access_control.enabled = false` lets every one of these through, so
 //!   the first test fails without the rules.
 
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
 use pfc_proto::messages::*;
 use pfc_service::node::{self, NodeConfig, ZenohArgs};
+use pfc_tests::credentials::{deploy, Credentials};
 use pfc_tests::fixtures::*;
 use pfc_tests::loopback::*;
 use zenoh::query::{ConsolidationMode, QueryTarget};
@@ -27,49 +27,6 @@ use zenoh::query::{ConsolidationMode, QueryTarget};
 const PREFIX: &str = "pfc/coman23";
 /// How long the test waits for something that must not come.
 const SILENCE: Duration = Duration::from_millis(700);
-
-fn deploy(file: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../deploy/zenoh")
-        .join(file)
-}
-
-/// A dictionary file of random passwords for the four users, in a fresh directory.
-struct Credentials {
-    dictionary: PathBuf,
-    passwords: Vec<(&'static str, String)>,
-}
-
-impl Credentials {
-    fn new(tag: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("pfc-acl-{tag}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let seed = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos() as u64
-            ^ u64::from(std::process::id());
-        let mut rng = pfc_tests::rng::SplitMix64(seed);
-        let passwords: Vec<_> = ["service", "sim", "operator", "observer"]
-            .into_iter()
-            .map(|u| (u, format!("{:016x}{:016x}", rng.next_u64(), rng.next_u64())))
-            .collect();
-        let text: String = passwords
-            .iter()
-            .map(|(u, p)| format!("{u}:{p}\n"))
-            .collect();
-        let dictionary = dir.join("credentials.txt");
-        std::fs::write(&dictionary, text).unwrap();
-        Self {
-            dictionary,
-            passwords,
-        }
-    }
-
-    fn password(&self, user: &str) -> &str {
-        &self.passwords.iter().find(|(u, _)| *u == user).unwrap().1
-    }
-}
 
 /// The router of `deploy/zenoh/router.json5` on `port`, with the test's dictionary.
 async fn router(port: u16, creds: &Credentials, acl: bool) -> zenoh::Session {

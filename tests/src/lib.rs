@@ -7,15 +7,18 @@
 //! - [`procs`]: the workspace's binaries as child processes, free ports, endpoints;
 //! - [`relay`]: a fault-injecting tcp relay;
 //! - [`fixtures`]: messages and configurations several tests build;
+//! - [`credentials`]: the files of `deploy/zenoh/` and random passwords for its users;
 //! - [`wait_until`].
 //!
 //! Behind features (see `Cargo.toml`): `props`, the seeded proptest runner ([`props`]);
 //! `robot`, fixtures on a model; `zenoh`, loopback session configurations and raw queries
 //! ([`loopback`]) and a sim played by the test ([`fake_sim`]); `sim`, a scenario run over a
-//! link with a tap on every step ([`link`]).
+//! link with a tap on every step ([`link`]) and the bit-for-bit comparison of a networked
+//! run with the in-process one ([`identity`]).
 
 use std::time::{Duration, Instant};
 
+pub mod credentials;
 #[cfg(feature = "zenoh")]
 pub mod fake_sim;
 pub mod fixtures;

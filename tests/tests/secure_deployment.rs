@@ -15,58 +15,14 @@
 //! The run passes with each of its scenario events accepted, and it is the in-process run bit
 //! for bit.
 
-use std::path::PathBuf;
-
 use pfc_client::commands::router::{zenoh_config, RouterArgs};
 use pfc_client::net::DemoService;
 use pfc_service::node::NodeConfig;
 use pfc_sim::node::{LinkConfig, ZenohArgs, ZenohCli, ZenohLink};
 use pfc_sim::scenario::Scenario;
+use pfc_tests::credentials::{deploy, Credentials};
 use pfc_tests::identity;
 use zenoh::Wait;
-
-fn deploy(file: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../deploy/zenoh")
-        .join(file)
-}
-
-/// A dictionary file of random passwords for the four users, in a fresh directory.
-struct Credentials {
-    dictionary: PathBuf,
-    passwords: Vec<(&'static str, String)>,
-}
-
-impl Credentials {
-    fn new() -> Self {
-        let dir = std::env::temp_dir().join(format!("pfc-secure-run-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let seed = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos() as u64
-            ^ u64::from(std::process::id());
-        let mut rng = pfc_tests::rng::SplitMix64(seed);
-        let passwords: Vec<_> = ["service", "sim", "operator", "observer"]
-            .into_iter()
-            .map(|u| (u, format!("{:016x}{:016x}", rng.next_u64(), rng.next_u64())))
-            .collect();
-        let text: String = passwords
-            .iter()
-            .map(|(u, p)| format!("{u}:{p}\n"))
-            .collect();
-        let dictionary = dir.join("credentials.txt");
-        std::fs::write(&dictionary, text).unwrap();
-        Self {
-            dictionary,
-            passwords,
-        }
-    }
-
-    fn password(&self, user: &str) -> &str {
-        &self.passwords.iter().find(|(u, _)| *u == user).unwrap().1
-    }
-}
 
 /// The layers a deployed `role` uses: `deploy/zenoh/client.json5`, the router's endpoint, and
 /// the credentials as the `--cfg "$(auth ROLE)"` of docs/safety.md.
@@ -86,7 +42,7 @@ fn wall_runs_through_the_router_with_the_access_rules_on() {
     let scenario = Scenario::load("wall").unwrap();
     let local = identity::in_process(&scenario);
 
-    let creds = Credentials::new();
+    let creds = Credentials::new("secure-run");
     let port = std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
