@@ -78,6 +78,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         } => {
             let model = pfc_dynamics::models::load(&robot)
                 .with_context(|| format!("loading robot '{robot}'"))?;
+            for w in &model.warnings {
+                eprintln!("pfc: warning: {w}");
+            }
             let text = std::fs::read_to_string(&input)
                 .with_context(|| format!("reading {}", input.display()))?;
             let doc: commands::dynamics::DynamicsInput = serde_json::from_str(&text)

@@ -57,11 +57,6 @@ pub enum ModelError {
     /// The whole robot has no mass.
     #[error("the robot has no mass")]
     Massless,
-    /// A joint moves a subtree without inertia along its axis: the mass matrix would be singular.
-    #[error(
-        "joint '{0}' moves nothing with inertia about its axis (the mass matrix would be singular)"
-    )]
-    SingularJoint(String),
     /// Two joints or two frames of one kind share a name.
     #[error("the name '{0}' is used twice")]
     DuplicateName(String),
@@ -79,4 +74,63 @@ pub enum ModelError {
     /// A non-finite number in the model description.
     #[error("non-finite number in {0}")]
     NonFinite(String),
+}
+
+/// Something a model has that no physical robot has, but that the algorithms compute with (as
+/// Pinocchio does): the loader accepts the model and says so in
+/// [`Model::warnings`](crate::Model::warnings). The rule is in [`crate::check_inertia`]'s
+/// module, `inertia_check`.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ModelWarning {
+    /// The principal moments violate the triangle inequality beyond round-off.
+    #[error(
+        "link or body '{body}': principal moments ({:.4e}, {:.4e}, {:.4e}) kg·m² violate the \
+         triangle inequality (the largest exceeds the sum of the others by {excess:.3e}): no \
+         mass distribution has them",
+        .moments[0],
+        .moments[1],
+        .moments[2]
+    )]
+    TriangleInequality {
+        /// Link or body name.
+        body: String,
+        /// Principal moments, ascending, kg·m².
+        moments: [f64; 3],
+        /// `λ₃ − (λ₁ + λ₂)`, kg·m².
+        excess: f64,
+    },
+    /// A rotational inertia without mass.
+    #[error("link or body '{body}' has a rotational inertia (largest moment {largest_moment:.4e} kg·m²) but no mass")]
+    InertiaWithoutMass {
+        /// Link or body name.
+        body: String,
+        /// The largest principal moment, kg·m².
+        largest_moment: f64,
+    },
+    /// A link's own rotational inertia is not positive semi-definite, but the body it is
+    /// welded into (by fixed joints) is.
+    #[error(
+        "link '{link}': its rotational inertia is not positive semi-definite (smallest \
+         principal moment {smallest_moment:.4e} kg·m², tolerance {tolerance:.1e}), but the body \
+         '{body}' it is welded into is"
+    )]
+    LinkNotPositiveSemiDefinite {
+        /// The link.
+        link: String,
+        /// The body (joint name) carrying it.
+        body: String,
+        /// Its smallest principal moment, kg·m².
+        smallest_moment: f64,
+        /// The round-off tolerance, kg·m².
+        tolerance: f64,
+    },
+    /// A joint moves nothing with inertia about its axis ([`crate::Model::singular_joints`]):
+    /// the mass matrix `M` is singular. Pinocchio loads such a model and RNEA, CRBA and the
+    /// controller compute with it, but a simulator that solves with `M` cannot.
+    #[error(
+        "joint '{0}' moves nothing with inertia about its axis: the mass matrix is singular (the \
+         model computes, but cannot be simulated)"
+    )]
+    SingularJoint(String),
 }

@@ -32,6 +32,7 @@ mod data;
 mod error;
 mod frame_point;
 mod frames;
+mod inertia_check;
 mod joint;
 mod kinematics;
 pub mod linalg;
@@ -48,15 +49,16 @@ pub use com::{center_of_mass, com_from_kinematics, jacobian_center_of_mass, upda
 pub use configuration::{difference, integrate, normalize};
 pub use crba::crba;
 pub use data::Data;
-pub use error::ModelError;
+pub use error::{ModelError, ModelWarning};
 pub use frame_point::FramePoint;
 pub use frames::{
     compute_joint_jacobians, frame_acceleration, frame_classical_acceleration, frame_jacobian,
     frame_velocity, kinematics_for_control, update_frame_placement, update_frame_placements,
     update_joint_jacobians, ReferenceFrame,
 };
+pub use inertia_check::{check_inertia, inertia_warnings, INERTIA_RTOL};
 pub use joint::{axis_angle, JointKind, JointLimits, JointModel};
 pub use kinematics::{forward_kinematics, forward_kinematics_acc, forward_kinematics_vel};
-pub use model::{check_inertia, Frame, FrameKind, Joint, Model, STANDARD_GRAVITY};
+pub use model::{Frame, FrameKind, Joint, Model, STANDARD_GRAVITY};
 pub use rnea::{generalized_gravity, nonlinear_effects, rnea, rnea_no_gravity};
 pub use spatial::{Force, Inertia, Motion, Se3};

@@ -2,7 +2,8 @@
 
 use nalgebra::Vector3;
 
-use crate::error::ModelError;
+use crate::error::{ModelError, ModelWarning};
+use crate::inertia_check::check_inertia;
 use crate::joint::{JointKind, JointLimits, JointModel};
 use crate::spatial::{Inertia, Motion, Se3};
 
@@ -80,6 +81,9 @@ pub struct Model {
     /// For each joint, the number of velocity indices it and its descendants span (its subtree
     /// is `idx_v .. idx_v + nv_subtree`).
     pub nv_subtree: Vec<usize>,
+    /// What the loader accepted that no physical robot has (Pinocchio accepts it too): see
+    /// [`ModelWarning`]. Empty for a model built in code.
+    pub warnings: Vec<ModelWarning>,
 }
 
 /// Standard gravity, m/s².
@@ -113,6 +117,7 @@ impl Model {
             gravity: Motion::new(Vector3::new(0.0, 0.0, -STANDARD_GRAVITY), Vector3::zeros()),
             parent_dof: Vec::new(),
             nv_subtree: vec![0],
+            warnings: Vec::new(),
         }
     }
 
@@ -290,9 +295,10 @@ impl Model {
         self.nv_subtree[0] = self.nv;
     }
 
-    /// Checks that the model can be simulated: a positive total mass, physically valid
-    /// inertias, and no joint whose subtree has no inertia along its axis (which would make
-    /// the mass matrix singular).
+    /// Checks that the model can be computed with: at least one moving joint, body inertias
+    /// that pass [`check_inertia`] (the rule and its round-off tolerance are documented there)
+    /// and a positive total mass. A joint that moves nothing with inertia about its axis is not
+    /// refused here: see [`Model::singular_joints`].
     pub fn validate(&self) -> Result<(), ModelError> {
         if self.joints.len() < 2 {
             return Err(ModelError::NoJoints);
@@ -303,7 +309,16 @@ impl Model {
         if self.total_mass() <= 0.0 {
             return Err(ModelError::Massless);
         }
-        // Composite inertia of each subtree at q = 0, in the joint frame.
+        Ok(())
+    }
+
+    /// The joints that move nothing with inertia about their axis (`Sᵀ·Ic·S ≤ 1e-12` with `Ic`
+    /// the composite inertia of the joint's subtree at `q = 0`, in the joint frame; for a free
+    /// joint, `min(m, λ_min)`): they make the mass matrix `M` singular. Pinocchio loads such
+    /// models and RNEA, CRBA and the controller compute with them, but a simulator that solves
+    /// with `M` (ABA, a Cholesky factorisation) cannot; the URDF loader reports them as
+    /// [`ModelWarning::SingularJoint`](crate::ModelWarning::SingularJoint).
+    pub fn singular_joints(&self) -> Vec<String> {
         let n = self.joints.len();
         let mut composite = self.inertias.clone();
         for i in (1..n).rev() {
@@ -313,6 +328,7 @@ impl Model {
                 composite[p] = composite[p].combined(&c);
             }
         }
+        let mut singular = Vec::new();
         for (j, c) in self.joints.iter().zip(&composite).skip(1) {
             let weight = match j.model.axis_motion() {
                 Some(s) => s.dot(&c.mul_motion(&s)),
@@ -320,10 +336,10 @@ impl Model {
             };
             // (NaN counts as singular.)
             if weight.is_nan() || weight <= 1e-12 {
-                return Err(ModelError::SingularJoint(j.name.clone()));
+                singular.push(j.name.clone());
             }
         }
-        Ok(())
+        singular
     }
 }
 
@@ -333,40 +349,4 @@ fn unit_axis(joint: &str, axis: Vector3<f64>) -> Result<Vector3<f64>, ModelError
         return Err(ModelError::BadAxis(joint.to_string()));
     }
     Ok(axis / norm)
-}
-
-/// Checks a rigid-body inertia: finite, non-negative mass, symmetric positive semi-definite
-/// rotational inertia (no rotational inertia without mass).
-///
-/// The triangle inequality of the principal moments is *not* enforced: public models violate
-/// it (Romeo's shoulder links by 60%) and Pinocchio accepts them; the algorithms only need a
-/// positive semi-definite inertia.
-pub fn check_inertia(body: &str, inertia: &Inertia) -> Result<(), ModelError> {
-    let bad = |why: &str| ModelError::BadInertia {
-        body: body.to_string(),
-        why: why.to_string(),
-    };
-    let i = &inertia.rotational;
-    if !inertia.mass.is_finite() || !inertia.lever.iter().all(|x| x.is_finite()) {
-        return Err(bad("non-finite mass or centre of mass"));
-    }
-    if !i.iter().all(|x| x.is_finite()) {
-        return Err(bad("non-finite rotational inertia"));
-    }
-    if inertia.mass < 0.0 {
-        return Err(bad("negative mass"));
-    }
-    let scale = i.norm().max(1e-300);
-    if (i - i.transpose()).norm() > 1e-9 * scale {
-        return Err(bad("rotational inertia is not symmetric"));
-    }
-    let e = i.symmetric_eigenvalues();
-    let tol = 1e-9 * scale;
-    if e.iter().any(|&x| x < -tol) {
-        return Err(bad("rotational inertia is not positive semi-definite"));
-    }
-    if inertia.mass == 0.0 && e.iter().any(|&x| x > tol) {
-        return Err(bad("rotational inertia without mass"));
-    }
-    Ok(())
 }

@@ -18,9 +18,11 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::ModelError;
+use crate::inertia_check::{check_inertia, inertia_warnings, negative_moment};
 use crate::joint::{JointKind, JointLimits, JointModel};
-use crate::model::{check_inertia, FrameKind, Model};
+use crate::model::{FrameKind, Model};
 use crate::spatial::{Inertia, Se3};
+use crate::ModelWarning;
 
 /// How the root link is attached to the world.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -134,15 +136,47 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, root: RootJoint) -> Result<Model,
         children: &children,
         model,
         visited: 0,
+        negative_links: Vec::new(),
     };
     builder.add_link(root_link, root_body, Se3::identity())?;
-    let Builder { model, visited, .. } = builder;
+    let Builder {
+        mut model,
+        visited,
+        negative_links,
+        ..
+    } = builder;
     if visited != robot.links.len() {
         return Err(ModelError::NotATree(
             "some links are not connected to the root (a cycle among them)".into(),
         ));
     }
+    // A link whose own inertia is not positive semi-definite is refused (named) if the body
+    // it is welded into is not either; otherwise it is a warning.
+    for (link, body, ..) in &negative_links {
+        if let Err(ModelError::BadInertia { why, .. }) =
+            check_inertia(&model.joints[*body].name, &model.inertias[*body])
+        {
+            return Err(ModelError::BadInertia {
+                body: link.clone(),
+                why,
+            });
+        }
+    }
     model.validate()?;
+    let singular = model.singular_joints();
+    for (link, body, smallest_moment, tolerance) in negative_links {
+        model
+            .warnings
+            .push(ModelWarning::LinkNotPositiveSemiDefinite {
+                link,
+                body: model.joints[body].name.clone(),
+                smallest_moment,
+                tolerance,
+            });
+    }
+    model
+        .warnings
+        .extend(singular.into_iter().map(ModelWarning::SingularJoint));
     Ok(model)
 }
 
@@ -151,6 +185,8 @@ struct Builder<'a> {
     children: &'a [Vec<usize>],
     model: Model,
     visited: usize,
+    /// Links whose own inertia is not positive semi-definite: name, body, `λ₁`, tolerance.
+    negative_links: Vec<(String, usize, f64, f64)>,
 }
 
 impl Builder<'_> {
@@ -161,11 +197,17 @@ impl Builder<'_> {
         let l = &self.robot.links[link];
         self.model
             .add_frame(l.name.clone(), body, placement, FrameKind::Body)?;
-        if let Some(inertia) = link_inertia(l)? {
+        let found = link_inertia(l)?;
+        if let Some(inertia) = found.inertia {
             if body > 0 {
                 self.model
                     .append_body_inertia(body, &inertia.transformed(&placement));
             }
+        }
+        self.model.warnings.extend(found.warning);
+        if let Some((smallest_moment, tolerance)) = found.negative {
+            self.negative_links
+                .push((l.name.clone(), body, smallest_moment, tolerance));
         }
         for &k in &self.children[link] {
             let joint = &self.robot.joints[k];
@@ -249,8 +291,11 @@ fn limits(joint: &urdf_rs::Joint, kind: JointKind) -> JointLimits {
     }
 }
 
-/// The inertia of a link in its own frame, or `None` for a link without mass.
-fn link_inertia(link: &urdf_rs::Link) -> Result<Option<Inertia>, ModelError> {
+/// The inertia of a link in its own frame (`None` for a link with neither mass nor rotational
+/// inertia), and what is not physical about it. A rotational inertia that is not positive
+/// semi-definite is refused later, by [`Model::validate`], if the body it is welded into is not
+/// either; here it is only noted (the caller turns it into a warning).
+fn link_inertia(link: &urdf_rs::Link) -> Result<LinkInertia, ModelError> {
     let i = &link.inertial;
     let t = &i.inertia;
     let origin = pose(&i.origin, &link.name)?;
@@ -258,9 +303,34 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<Option<Inertia>, ModelError> {
         t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
     );
     let local = Inertia::new(i.mass.value, Vector3::zeros(), rot);
-    check_inertia(&link.name, &local)?;
-    if i.mass.value == 0.0 {
-        return Ok(None);
-    }
-    Ok(Some(local.transformed(&origin)))
+    let negative = match check_inertia(&link.name, &local) {
+        Ok(()) => None,
+        // Not positive semi-definite (and nothing else wrong): the body decides.
+        Err(e) => match negative_moment(&local) {
+            Some(found) if local.mass >= 0.0 => Some(found),
+            _ => return Err(e),
+        },
+    };
+    let warning = match negative {
+        None => inertia_warnings(&link.name, &local),
+        Some(_) => None,
+    };
+    let inertia = if i.mass.value == 0.0 && rot == Matrix3::zeros() {
+        None
+    } else {
+        Some(local.transformed(&origin))
+    };
+    Ok(LinkInertia {
+        inertia,
+        negative,
+        warning,
+    })
+}
+
+/// What [`link_inertia`] found.
+struct LinkInertia {
+    inertia: Option<Inertia>,
+    /// `(λ₁, tol)` if the link's rotational inertia is not positive semi-definite.
+    negative: Option<(f64, f64)>,
+    warning: Option<ModelWarning>,
 }

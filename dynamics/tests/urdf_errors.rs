@@ -1,12 +1,15 @@
 //! Every `ModelError` the URDF loader can return, each from a small URDF that has exactly that
 //! fault, with a message that names the culprit; and the corner cases that must load (a
-//! massless link without `<inertial>`, principal moments that violate the triangle inequality,
-//! IIT's CoMan with its massless root link).
+//! massless link without `<inertial>`, a round-off of 1e-20 in an inertia, and, with a
+//! warning, principal moments that violate the triangle inequality, a rotational inertia
+//! without mass, a link that is not positive semi-definite in a body that is; IIT's CoMan with
+//! its massless root link).
 
 use nalgebra::{Matrix3, Vector3};
 use pfc_dynamics::urdf::{load_urdf_file, load_urdf_str, load_urdf_str_with, RootJoint};
 use pfc_dynamics::{
-    check_inertia, Inertia, JointKind, JointLimits, JointModel, Model, ModelError, Se3,
+    check_inertia, Inertia, JointKind, JointLimits, JointModel, Model, ModelError, ModelWarning,
+    Se3,
 };
 
 /// A link with a valid inertia (a 1 kg box of 0.1 × 0.2 × 0.3 m).
@@ -257,14 +260,12 @@ fn assert_bad_inertia(mass: &str, inertia: &str, why: &str) {
         joint("shoulder", "base", "arm"),
     ]);
     let (e, message) = error_of(&urdf);
-    assert_eq!(
-        e,
-        ModelError::BadInertia {
-            body: "arm".into(),
-            why: why.into()
-        },
-        "mass {mass}, inertia {inertia}"
-    );
+    match &e {
+        ModelError::BadInertia { body, why: w } if body == "arm" && w.starts_with(why) => {}
+        other => {
+            panic!("mass {mass}, inertia {inertia}: expected a bad inertia ({why}), got {other:?}")
+        }
+    }
     assert_mentions(&message, &["'arm'", "invalid inertia", why]);
 }
 
@@ -307,32 +308,155 @@ fn a_rotational_inertia_that_is_not_positive_semi_definite_is_refused() {
     );
 }
 
+/// A two-link robot whose arm has `mass` and `inertia`, loaded.
+fn load_arm(mass: &str, inertia: &str) -> Result<Model, ModelError> {
+    load_urdf_str(&robot(&[
+        link("base"),
+        link_with("arm", mass, inertia),
+        joint("shoulder", "base", "arm"),
+    ]))
+}
+
 #[test]
-fn principal_moments_violating_the_triangle_inequality_load_as_in_pinocchio() {
-    // 0.01 + 0.01 < 0.03: no mass distribution has these moments, but public models do
-    // (Romeo's shoulders), Pinocchio accepts them and the algorithms only need a positive
-    // semi-definite inertia, so the loader accepts them too (see `check_inertia`).
+fn a_round_off_of_1e_20_on_a_point_mass_is_zero() {
+    // iCub's l_ankle_2 (icub_reduced.urdf, example-robot-data): a 0.2675 kg point mass written
+    // with ixz = 1.35525e-20, hence principal moments ±1.4e-20. The tolerance is
+    // 1e-9·max(m·1 m², |λ|) = 2.7e-10 kg·m²: it loads, as in Pinocchio, without an inertia
+    // warning. (Here the point mass sits on the shoulder's axis, so the shoulder moves no
+    // inertia about it: that, not the round-off, is the one warning. In iCub it is not alone.)
+    let model = load_arm(
+        "0.2675",
+        r#"ixx="0" ixy="0" ixz="1.35525e-20" iyy="0" iyz="0" izz="0""#,
+    )
+    .expect("a round-off is zero");
+    assert_eq!(
+        model.warnings,
+        vec![ModelWarning::SingularJoint("shoulder".into())]
+    );
+    // The same off-diagonal round-off on a body with moments: nothing either.
+    let model = load_arm(
+        "1",
+        r#"ixx="0.01" ixy="1e-20" ixz="0" iyy="0.01" iyz="-1e-20" izz="0.01""#,
+    )
+    .unwrap();
+    assert!(model.warnings.is_empty());
+}
+
+#[test]
+fn the_psd_tolerance_is_1e_9_of_the_inertias_scale() {
+    // m = 1 kg, moments ≤ 0.02: the scale is max(m·1 m², |λ|) = 1, the tolerance 1e-9 kg·m².
+    let within = r#"ixx="-0.9e-9" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#;
+    let beyond = r#"ixx="-1.1e-9" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#;
+    load_arm("1", within).expect("−0.9e-9 is round-off on a 1 kg body");
+    assert_bad_inertia(
+        "1",
+        beyond,
+        "rotational inertia is not positive semi-definite",
+    );
+    // On a 1 g body the same −0.9e-9 kg·m² is real (tolerance 1e-12): refused.
+    assert_bad_inertia(
+        "0.001",
+        r#"ixx="-0.9e-9" ixy="0" ixz="0" iyy="1e-7" iyz="0" izz="1e-7""#,
+        "rotational inertia is not positive semi-definite",
+    );
+    // A heavy body's scale is its largest moment when that exceeds m·1 m².
+    let heavy = r#"ixx="-1.9e-9" ixy="0" ixz="0" iyy="2" iyz="0" izz="2""#;
+    load_arm("1", heavy).expect("tolerance 2e-9 against moments of 2 kg·m²");
+    // The message gives the moment and the tolerance.
+    let e = load_arm("1", beyond).unwrap_err();
+    assert_mentions(&e.to_string(), &["-1.1000e-9 kg·m²", "1.0e-9"]);
+}
+
+#[test]
+fn a_link_that_is_not_psd_welded_into_a_body_that_is_is_a_warning() {
+    // The link "cover" (−1e-4 about x) is welded to "arm" (0.01 about every axis): the body
+    // is physical, so the model loads, with a warning naming the link and its body.
     let urdf = robot(&[
         link("base"),
         link_with(
             "arm",
             "1",
-            r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.03""#,
+            r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
+        ),
+        link_with(
+            "cover",
+            "0.1",
+            r#"ixx="-1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4""#,
         ),
         joint("shoulder", "base", "arm"),
+        joint_full("weld", "fixed", "arm", "cover", "0 0 1", "0 0 0"),
     ]);
-    let model = load_urdf_str(&urdf).expect("accepted, as in Pinocchio");
-    let arm = model.joint_id("shoulder").unwrap();
-    assert!((model.inertias[arm].rotational.m33 - 0.03).abs() < 1e-15);
+    let model = load_urdf_str(&urdf).expect("the body is positive semi-definite");
+    assert_eq!(model.warnings.len(), 1, "{:?}", model.warnings);
+    match &model.warnings[0] {
+        ModelWarning::LinkNotPositiveSemiDefinite {
+            link,
+            body,
+            smallest_moment,
+            ..
+        } => {
+            assert_eq!((link.as_str(), body.as_str()), ("cover", "shoulder"));
+            assert!((smallest_moment + 1e-4).abs() < 1e-15, "{smallest_moment}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_mentions(&model.warnings[0].to_string(), &["'cover'", "'shoulder'"]);
+    // Welded into a body it makes non-PSD (−0.02 + 0.01 < 0): refused, naming the link.
+    let urdf = urdf.replace(r#"ixx="-1e-4""#, r#"ixx="-0.02""#);
+    let (e, _) = error_of(&urdf);
+    assert!(
+        matches!(&e, ModelError::BadInertia { body, why }
+            if body == "cover" && why.starts_with("rotational inertia is not positive semi-definite")),
+        "{e:?}"
+    );
 }
 
 #[test]
-fn a_rotational_inertia_without_mass_is_refused() {
-    assert_bad_inertia(
+fn principal_moments_violating_the_triangle_inequality_load_with_a_warning() {
+    // 0.01 + 0.01 < 0.03: no mass distribution has these moments, but public models do
+    // (Romeo's shoulders), Pinocchio accepts them and the algorithms only need a positive
+    // semi-definite inertia: the model loads, with a warning.
+    let model = load_arm(
+        "1",
+        r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.03""#,
+    )
+    .expect("accepted, as in Pinocchio");
+    let arm = model.joint_id("shoulder").unwrap();
+    assert!((model.inertias[arm].rotational.m33 - 0.03).abs() < 1e-15);
+    assert_eq!(model.warnings.len(), 1);
+    match &model.warnings[0] {
+        ModelWarning::TriangleInequality { body, excess, .. } => {
+            assert_eq!(body, "arm");
+            assert!((excess - 0.01).abs() < 1e-15);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_mentions(&model.warnings[0].to_string(), &["'arm'", "triangle"]);
+    // Equality (a flat plate, 0.01 + 0.02 = 0.03) and a violation within round-off: no warning.
+    for izz in ["0.03", "0.0300000005"] {
+        let inertia = format!(r#"ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="{izz}""#);
+        assert!(
+            load_arm("1", &inertia).unwrap().warnings.is_empty(),
+            "{izz}"
+        );
+    }
+}
+
+#[test]
+fn a_rotational_inertia_without_mass_loads_with_a_warning() {
+    // Pinocchio keeps such an inertia; so does the loader, and says it is not physical.
+    let model = load_arm(
         "0",
         r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
-        "rotational inertia without mass",
-    );
+    )
+    .expect("accepted, as in Pinocchio");
+    let arm = model.joint_id("shoulder").unwrap();
+    assert_eq!(model.inertias[arm].mass, 0.0);
+    assert!((model.inertias[arm].rotational.m33 - 0.01).abs() < 1e-15);
+    assert!(matches!(
+        &model.warnings[..],
+        [ModelWarning::InertiaWithoutMass { body, .. }] if body == "arm"
+    ));
 }
 
 #[test]
@@ -364,7 +488,7 @@ fn a_robot_without_mass_is_refused() {
 }
 
 #[test]
-fn a_joint_moving_a_massless_subtree_is_refused() {
+fn a_joint_moving_a_massless_subtree_loads_with_a_warning() {
     // `arm` and its fixed child `tip` carry nothing: M would have a zero row for `shoulder`.
     let urdf = robot(&[
         link("base"),
@@ -373,13 +497,17 @@ fn a_joint_moving_a_massless_subtree_is_refused() {
         joint("shoulder", "base", "arm"),
         joint_full("tip_joint", "fixed", "arm", "tip", "1 0 0", "0.1 0 0"),
     ]);
-    let (e, message) = error_of(&urdf);
-    assert_eq!(e, ModelError::SingularJoint("shoulder".into()));
-    assert_mentions(&message, &["'shoulder'", "singular"]);
+    // Pinocchio loads it; pfc warns (the model computes but cannot be simulated).
+    let model = load_urdf_str(&urdf).unwrap();
+    assert_eq!(
+        model.warnings,
+        vec![ModelWarning::SingularJoint("shoulder".into())]
+    );
+    assert_mentions(&model.warnings[0].to_string(), &["'shoulder'", "singular"]);
 }
 
 #[test]
-fn a_point_mass_spinning_on_its_own_axis_is_refused() {
+fn a_point_mass_spinning_on_its_own_axis_loads_with_a_warning() {
     // A mass with no rotational inertia, on the axis of the joint that spins it: the joint
     // moves mass, but no inertia about its axis.
     let urdf = robot(&[
@@ -391,8 +519,11 @@ fn a_point_mass_spinning_on_its_own_axis_is_refused() {
         ),
         joint("spin", "base", "rotor"),
     ]);
-    let (e, _) = error_of(&urdf);
-    assert_eq!(e, ModelError::SingularJoint("spin".into()));
+    let model = load_urdf_str(&urdf).unwrap();
+    assert_eq!(
+        model.warnings,
+        vec![ModelWarning::SingularJoint("spin".into())]
+    );
 }
 
 #[test]
@@ -552,4 +683,52 @@ fn iit_coman_loads_when_present() {
     let model = load_urdf_file(path).expect("IIT's CoMan loads");
     assert_eq!((model.nq, model.nv), (30, 29));
     assert!(model.total_mass() > 20.0 && model.total_mass() < 40.0);
+}
+
+/// The humanoids of example-robot-data (pip `example-robot-data`, 6.0.0), when the environment
+/// variable `EXAMPLE_ROBOT_DATA` names its `robots` folder (e.g.
+/// `$VENV/lib/python3.11/site-packages/cmeel.prefix/share/example-robot-data/robots`): every one
+/// loads, warnings aside, except `romeo_laas_small.urdf`, whose base body has a principal moment
+/// of −0.021 kg·m² (5.1 kg, moments up to 0.099 kg·m²: not a round-off), which is refused.
+/// `scripts/check_pfc_dynamics.py` then compares them with Pinocchio.
+#[test]
+fn example_robot_data_humanoids_load_when_present() {
+    let Ok(root) = std::env::var("EXAMPLE_ROBOT_DATA") else {
+        eprintln!("EXAMPLE_ROBOT_DATA not set: skipped");
+        return;
+    };
+    let robots = [
+        "talos_data/robots/talos_reduced.urdf",
+        "talos_data/robots/talos_reduced_box.urdf",
+        "talos_data/robots/talos_reduced_corrected.urdf",
+        "talos_data/robots/talos_full_v2.urdf",
+        "talos_data/robots/talos_full_v2_box.urdf",
+        "icub_description/robots/icub.urdf",
+        "icub_description/robots/icub_reduced.urdf",
+        "romeo_description/urdf/romeo.urdf",
+        "romeo_description/urdf/romeo_small.urdf",
+        "simple_humanoid_description/urdf/simple_humanoid.urdf",
+        "simple_humanoid_description/urdf/simple_humanoid_classical.urdf",
+        "human_description/robots/human.urdf",
+        "g1_description/urdf/g1_29dof_rev_1_0.urdf",
+        "g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf",
+        "alexander_description/urdf/alexander_v1.lowerBodyOnly.urdf",
+    ];
+    for r in robots {
+        let path = std::path::Path::new(&root).join(r);
+        let model = load_urdf_file(&path).unwrap_or_else(|e| panic!("{r}: {e}"));
+        eprintln!(
+            "{r}: nq {}, nv {}, {:.2} kg",
+            model.nq,
+            model.nv,
+            model.total_mass()
+        );
+        for w in &model.warnings {
+            eprintln!("  warning: {w}");
+        }
+    }
+    let laas = std::path::Path::new(&root).join("romeo_description/urdf/romeo_laas_small.urdf");
+    let e = load_urdf_file(laas).expect_err("a base body that is not positive semi-definite");
+    eprintln!("romeo_laas_small.urdf: {e}");
+    assert!(matches!(e, ModelError::BadInertia { .. }), "{e:?}");
 }
