@@ -98,26 +98,22 @@ class Report:
             print(f"{'ok  ' if err <= self.tol else 'FAIL'} {field:<45} max scaled error {err:.2e} (state {st})")
 
 
-def main():
-    ap = argparse.ArgumentParser(description="Check `pfc dynamics` against Pinocchio.")
-    ap.add_argument("urdf")
-    ap.add_argument("--states", type=int, default=20, help="number of random states (default 20)")
-    ap.add_argument("--frames", help="comma-separated frame names (default: soles, hands, root link)")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--tol", type=float, default=1e-9)
-    ap.add_argument("--dry-run", action="store_true", help="only generate the states and Pinocchio's reference")
-    ap.add_argument("--out-dir", help="where to write states.json and reference.json (default: a temp dir)")
-    args = ap.parse_args()
+def check(urdf, n_states=20, frames=None, seed=0, tol=1e-9, out_dir=None, dry_run=False, verbose=True):
+    """Runs `pfc dynamics` on `n_states` random states of `urdf` and compares it with Pinocchio.
 
-    robot = ref.Robot(args.urdf)
-    frames = args.frames.split(",") if args.frames else default_frames(robot)
+    Returns a dict: "status" ("pass", "fail", "error" when pfc did not run, "dry-run"), "nq",
+    "nv", "frames", "worst" ({field: max scaled error}), "problems", "warnings" (what pfc printed
+    as warnings on stderr), "pinocchio" (its version)."""
+    log = print if verbose else (lambda *a, **k: None)
+    robot = ref.Robot(urdf)
+    frames = frames or default_frames(robot)
     for name in frames:
         robot.frame_id(name)
-    states = ref.random_states(robot, args.states, args.seed)
+    states = ref.random_states(robot, n_states, seed)
     inputs = {"states": [{k: ref._vec(st[k]) for k in ("q", "v", "a", "tau")} for st in states]}
     want = [ref.reference(robot, st, frames, full=False) for st in states]
 
-    out_dir = args.out_dir or tempfile.mkdtemp(prefix="pfc_check_")
+    out_dir = out_dir or tempfile.mkdtemp(prefix="pfc_check_")
     os.makedirs(out_dir, exist_ok=True)
     states_path = os.path.join(out_dir, "states.json")
     with open(states_path, "w") as fh:
@@ -127,29 +123,32 @@ def main():
                    "results": want}, fh)
 
     pfc = os.environ.get("PFC_BIN", "target/release/pfc")
-    cmd = [pfc, "dynamics", "--robot", args.urdf, "--input", states_path, "--frames", ",".join(frames)]
-    print(f"{args.urdf}: nq {robot.nq} nv {robot.nv}, {len(robot.joint_names)} joints, "
-          f"{args.states} states, frames {','.join(frames)}")
-    print(f"states and Pinocchio reference in {out_dir}")
-    if args.dry_run:
-        print("dry run; would run: " + " ".join(cmd))
-        return 0
+    cmd = [pfc, "dynamics", "--robot", urdf, "--input", states_path, "--frames", ",".join(frames)]
+    log(f"{urdf}: nq {robot.nq} nv {robot.nv}, {len(robot.joint_names)} joints, "
+        f"{n_states} states, frames {','.join(frames)}")
+    log(f"states and Pinocchio reference in {out_dir}")
+    out = {"nq": robot.nq, "nv": robot.nv, "frames": frames, "worst": {}, "problems": [],
+           "warnings": [], "pinocchio": ref.pin.__version__}
+    if dry_run:
+        log("dry run; would run: " + " ".join(cmd))
+        return {**out, "status": "dry-run"}
 
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     except OSError as e:
-        print(f"FAIL cannot run {pfc}: {e}")
-        return 2
+        log(f"FAIL cannot run {pfc}: {e}")
+        return {**out, "status": "error", "problems": [f"cannot run {pfc}: {e}"]}
+    out["warnings"] = [line.split("warning: ", 1)[1] for line in proc.stderr.splitlines() if "warning: " in line]
     if proc.returncode != 0:
-        print(f"FAIL {' '.join(cmd)} exited with {proc.returncode}:\n{proc.stderr}")
-        return 2
+        log(f"FAIL {' '.join(cmd)} exited with {proc.returncode}:\n{proc.stderr}")
+        return {**out, "status": "error", "problems": [proc.stderr.strip()]}
     try:
         got = json.loads(proc.stdout)
     except json.JSONDecodeError as e:
-        print(f"FAIL pfc's output is not JSON: {e}")
-        return 2
+        log(f"FAIL pfc's output is not JSON: {e}")
+        return {**out, "status": "error", "problems": [f"output is not JSON: {e}"]}
 
-    rep = Report(args.tol)
+    rep = Report(tol)
     for key, value in (("nq", robot.nq), ("nv", robot.nv), ("joint_names", robot.joint_names), ("frames", frames)):
         if got.get(key) != value:
             rep.problems.append(f"{key}: pfc {got.get(key)!r}, Pinocchio {value!r}")
@@ -172,13 +171,30 @@ def main():
                     rep.problems.append(f"state {i}: frame {name}: {field} missing")
                     continue
                 rep.compare(f"frames.{name}.{field}", i, gf[field], w["frames"][name][field])
-    rep.print()
+    if verbose:
+        rep.print()
+    out["worst"] = {field: err for field, (err, _) in rep.worst.items()}
+    out["problems"] = rep.problems
     if rep.failed():
-        print(f"FAIL: pfc dynamics differs from Pinocchio {ref.pin.__version__} (tolerance {args.tol:g})")
-        return 1
-    print(f"PASS: pfc dynamics matches Pinocchio {ref.pin.__version__} within {args.tol:g} "
-          f"on {len(want)} states")
-    return 0
+        log(f"FAIL: pfc dynamics differs from Pinocchio {ref.pin.__version__} (tolerance {tol:g})")
+        return {**out, "status": "fail"}
+    log(f"PASS: pfc dynamics matches Pinocchio {ref.pin.__version__} within {tol:g} on {len(want)} states")
+    return {**out, "status": "pass"}
+
+
+def main():
+    ap = argparse.ArgumentParser(description="Check `pfc dynamics` against Pinocchio.")
+    ap.add_argument("urdf")
+    ap.add_argument("--states", type=int, default=20, help="number of random states (default 20)")
+    ap.add_argument("--frames", help="comma-separated frame names (default: soles, hands, root link)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--tol", type=float, default=1e-9)
+    ap.add_argument("--dry-run", action="store_true", help="only generate the states and Pinocchio's reference")
+    ap.add_argument("--out-dir", help="where to write states.json and reference.json (default: a temp dir)")
+    args = ap.parse_args()
+    frames = args.frames.split(",") if args.frames else None
+    result = check(args.urdf, args.states, frames, args.seed, args.tol, args.out_dir, args.dry_run)
+    return {"pass": 0, "dry-run": 0, "fail": 1, "error": 2}[result["status"]]
 
 
 if __name__ == "__main__":

@@ -83,6 +83,35 @@ pub enum ModelError {
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum ModelWarning {
+    /// A link with a negative mass.
+    #[error(
+        "link '{link}' has a negative mass ({mass} kg): some motion of it has a negative kinetic \
+         energy (the model computes, but cannot be simulated)"
+    )]
+    NegativeMass {
+        /// The link.
+        link: String,
+        /// Its mass, kg.
+        mass: f64,
+    },
+    /// A body's rotational inertia (its links welded together by fixed joints) has a principal
+    /// moment below zero beyond round-off.
+    #[error(
+        "body '{body}' (links {links:?}): its rotational inertia is not positive semi-definite \
+         (smallest principal moment {smallest_moment:.4e} kg·m², below the round-off tolerance \
+         −{tolerance:.1e}): some rotation of it has a negative kinetic energy (the model \
+         computes, but cannot be simulated)"
+    )]
+    NotPositiveSemiDefinite {
+        /// The body (the name of the joint carrying it).
+        body: String,
+        /// Its links whose own rotational inertia is not positive semi-definite.
+        links: Vec<String>,
+        /// Its smallest principal moment, kg·m².
+        smallest_moment: f64,
+        /// The round-off tolerance, kg·m².
+        tolerance: f64,
+    },
     /// The principal moments violate the triangle inequality beyond round-off.
     #[error(
         "link or body '{body}': principal moments ({:.4e}, {:.4e}, {:.4e}) kg·m² violate the \
@@ -133,4 +162,17 @@ pub enum ModelWarning {
          model computes, but cannot be simulated)"
     )]
     SingularJoint(String),
+}
+
+impl ModelWarning {
+    /// Whether the model cannot be simulated with this: a negative mass or a body that is not
+    /// positive semi-definite (the kinetic energy can be negative, `M` can be indefinite), or a
+    /// singular joint (`M` is singular). A simulator refuses such a model up front; the other
+    /// warnings leave `M` positive definite.
+    pub fn prevents_simulation(&self) -> bool {
+        matches!(
+            self,
+            Self::NegativeMass { .. } | Self::NotPositiveSemiDefinite { .. } | Self::SingularJoint(_)
+        )
+    }
 }

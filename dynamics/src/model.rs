@@ -296,8 +296,9 @@ impl Model {
     }
 
     /// Checks that the model can be computed with: at least one moving joint, body inertias
-    /// that pass [`check_inertia`] (the rule and its round-off tolerance are documented there)
-    /// and a positive total mass. A joint that moves nothing with inertia about its axis is not
+    /// that pass [`check_inertia`] (finite and symmetric; the rule and its round-off tolerance
+    /// are documented there) and a positive total mass. What is computable but not physical is
+    /// a [`ModelWarning`](crate::ModelWarning) of the URDF loader, not a refusal. A joint that moves nothing with inertia about its axis is not
     /// refused here: see [`Model::singular_joints`].
     pub fn validate(&self) -> Result<(), ModelError> {
         if self.joints.len() < 2 {

@@ -150,29 +150,36 @@ pub fn model_from_urdf(robot: &urdf_rs::Robot, root: RootJoint) -> Result<Model,
             "some links are not connected to the root (a cycle among them)".into(),
         ));
     }
-    // A link whose own inertia is not positive semi-definite is refused (named) if the body
-    // it is welded into is not either; otherwise it is a warning.
-    for (link, body, ..) in &negative_links {
-        if let Err(ModelError::BadInertia { why, .. }) =
-            check_inertia(&model.joints[*body].name, &model.inertias[*body])
-        {
-            return Err(ModelError::BadInertia {
-                body: link.clone(),
-                why,
-            });
-        }
-    }
     model.validate()?;
-    let singular = model.singular_joints();
-    for (link, body, smallest_moment, tolerance) in negative_links {
-        model
-            .warnings
-            .push(ModelWarning::LinkNotPositiveSemiDefinite {
-                link,
+    // A body that is not positive semi-definite is a warning naming its links that are not
+    // either; a link that is not, welded into a body that is, a warning of its own.
+    for body in 1..model.joints.len() {
+        if let Some((smallest_moment, tolerance)) = negative_moment(&model.inertias[body]) {
+            let links = negative_links
+                .iter()
+                .filter(|(_, b, ..)| *b == body)
+                .map(|(link, ..)| link.clone())
+                .collect();
+            model.warnings.push(ModelWarning::NotPositiveSemiDefinite {
                 body: model.joints[body].name.clone(),
+                links,
                 smallest_moment,
                 tolerance,
             });
+        }
+    }
+    let singular = model.singular_joints();
+    for (link, body, smallest_moment, tolerance) in negative_links {
+        if negative_moment(&model.inertias[body]).is_none() {
+            model
+                .warnings
+                .push(ModelWarning::LinkNotPositiveSemiDefinite {
+                    link,
+                    body: model.joints[body].name.clone(),
+                    smallest_moment,
+                    tolerance,
+                });
+        }
     }
     model
         .warnings
@@ -293,8 +300,8 @@ fn limits(joint: &urdf_rs::Joint, kind: JointKind) -> JointLimits {
 
 /// The inertia of a link in its own frame (`None` for a link with neither mass nor rotational
 /// inertia), and what is not physical about it. A rotational inertia that is not positive
-/// semi-definite is refused later, by [`Model::validate`], if the body it is welded into is not
-/// either; here it is only noted (the caller turns it into a warning).
+/// semi-definite is only noted: whether it is a warning of its own or part of its body's
+/// depends on the body it is welded into (the caller decides).
 fn link_inertia(link: &urdf_rs::Link) -> Result<LinkInertia, ModelError> {
     let i = &link.inertial;
     let t = &i.inertia;
@@ -303,17 +310,11 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<LinkInertia, ModelError> {
         t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
     );
     let local = Inertia::new(i.mass.value, Vector3::zeros(), rot);
-    let negative = match check_inertia(&link.name, &local) {
-        Ok(()) => None,
-        // Not positive semi-definite (and nothing else wrong): the body decides.
-        Err(e) => match negative_moment(&local) {
-            Some(found) if local.mass >= 0.0 => Some(found),
-            _ => return Err(e),
-        },
-    };
-    let warning = match negative {
-        None => inertia_warnings(&link.name, &local),
-        Some(_) => None,
+    check_inertia(&link.name, &local)?;
+    let negative = negative_moment(&local);
+    let warning = match (negative, local.mass < 0.0) {
+        (Some(_), false) => None,
+        _ => inertia_warnings(&link.name, &local),
     };
     let inertia = if i.mass.value == 0.0 && rot == Matrix3::zeros() {
         None

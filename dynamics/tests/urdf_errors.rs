@@ -269,13 +269,51 @@ fn assert_bad_inertia(mass: &str, inertia: &str, why: &str) {
     assert_mentions(&message, &["'arm'", "invalid inertia", why]);
 }
 
+/// The one warning of `model`, which must prevent simulation.
+fn the_unphysical_warning(model: &Model) -> &ModelWarning {
+    let unphysical: Vec<_> = model
+        .warnings
+        .iter()
+        .filter(|w| w.prevents_simulation())
+        .collect();
+    assert_eq!(unphysical.len(), 1, "{:?}", model.warnings);
+    unphysical[0]
+}
+
+/// `arm`'s body is not positive semi-definite with smallest moment `smallest` (to 1e-15): the
+/// model loads (as in Pinocchio) with that warning, which prevents simulation.
+fn assert_not_psd(mass: &str, inertia: &str, smallest: f64) {
+    let model = load_arm(mass, inertia).expect("Pinocchio loads it: a warning, not a refusal");
+    match the_unphysical_warning(&model) {
+        ModelWarning::NotPositiveSemiDefinite {
+            body,
+            links,
+            smallest_moment,
+            ..
+        } => {
+            assert_eq!((body.as_str(), &links[..]), ("shoulder", &["arm".to_string()][..]));
+            assert!((smallest_moment - smallest).abs() < 1e-15, "{smallest_moment}");
+        }
+        other => panic!("mass {mass}, inertia {inertia}: {other:?}"),
+    }
+}
+
 #[test]
-fn a_negative_mass_is_refused() {
-    assert_bad_inertia(
+fn a_negative_mass_loads_with_a_warning_that_prevents_simulation() {
+    // Pinocchio loads it; the algorithms compute with it; no body has it.
+    let model = load_arm(
         "-1",
         r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
-        "negative mass",
+    )
+    .expect("a warning, not a refusal");
+    assert_eq!(
+        the_unphysical_warning(&model),
+        &ModelWarning::NegativeMass {
+            link: "arm".into(),
+            mass: -1.0
+        }
     );
+    assert_mentions(&model.warnings[0].to_string(), &["'arm'", "negative mass"]);
 }
 
 #[test]
@@ -293,18 +331,27 @@ fn a_non_finite_mass_or_inertia_is_refused() {
 }
 
 #[test]
-fn a_rotational_inertia_that_is_not_positive_semi_definite_is_refused() {
+fn a_rotational_inertia_that_is_not_positive_semi_definite_loads_with_a_warning() {
     // A negative principal moment.
-    assert_bad_inertia(
+    assert_not_psd(
         "1",
         r#"ixx="-0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
-        "rotational inertia is not positive semi-definite",
+        -0.01,
     );
-    // Positive diagonal, but the products of inertia make an eigenvalue negative.
-    assert_bad_inertia(
+    // Positive diagonal, but the products of inertia make an eigenvalue negative (0.01 − 0.02).
+    assert_not_psd(
         "1",
         r#"ixx="0.01" ixy="0.02" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
-        "rotational inertia is not positive semi-definite",
+        -0.01,
+    );
+    let model = load_arm(
+        "1",
+        r#"ixx="-0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
+    )
+    .unwrap();
+    assert_mentions(
+        &model.warnings[0].to_string(),
+        &["'shoulder'", "\"arm\"", "not positive semi-definite", "cannot be simulated"],
     );
 }
 
@@ -347,24 +394,22 @@ fn the_psd_tolerance_is_1e_9_of_the_inertias_scale() {
     // m = 1 kg, moments ≤ 0.02: the scale is max(m·1 m², |λ|) = 1, the tolerance 1e-9 kg·m².
     let within = r#"ixx="-0.9e-9" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#;
     let beyond = r#"ixx="-1.1e-9" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#;
-    load_arm("1", within).expect("−0.9e-9 is round-off on a 1 kg body");
-    assert_bad_inertia(
-        "1",
-        beyond,
-        "rotational inertia is not positive semi-definite",
-    );
-    // On a 1 g body the same −0.9e-9 kg·m² is real (tolerance 1e-12): refused.
-    assert_bad_inertia(
+    let model = load_arm("1", within).unwrap();
+    assert!(model.warnings.is_empty(), "−0.9e-9 is round-off on a 1 kg body");
+    assert_not_psd("1", beyond, -1.1e-9);
+    // On a 1 g body the same −0.9e-9 kg·m² is real (tolerance 1e-12): a warning.
+    assert_not_psd(
         "0.001",
         r#"ixx="-0.9e-9" ixy="0" ixz="0" iyy="1e-7" iyz="0" izz="1e-7""#,
-        "rotational inertia is not positive semi-definite",
+        -0.9e-9,
     );
     // A heavy body's scale is its largest moment when that exceeds m·1 m².
     let heavy = r#"ixx="-1.9e-9" ixy="0" ixz="0" iyy="2" iyz="0" izz="2""#;
-    load_arm("1", heavy).expect("tolerance 2e-9 against moments of 2 kg·m²");
+    let model = load_arm("1", heavy).unwrap();
+    assert!(model.warnings.is_empty(), "tolerance 2e-9 against moments of 2 kg·m²");
     // The message gives the moment and the tolerance.
-    let e = load_arm("1", beyond).unwrap_err();
-    assert_mentions(&e.to_string(), &["-1.1000e-9 kg·m²", "1.0e-9"]);
+    let model = load_arm("1", beyond).unwrap();
+    assert_mentions(&model.warnings[0].to_string(), &["-1.1000e-9 kg·m²", "1.0e-9"]);
 }
 
 #[test]
@@ -401,14 +446,17 @@ fn a_link_that_is_not_psd_welded_into_a_body_that_is_is_a_warning() {
         other => panic!("{other:?}"),
     }
     assert_mentions(&model.warnings[0].to_string(), &["'cover'", "'shoulder'"]);
-    // Welded into a body it makes non-PSD (−0.02 + 0.01 < 0): refused, naming the link.
+    assert!(!model.warnings[0].prevents_simulation());
+    // Welded into a body it makes non-PSD (−0.02 + 0.01 < 0): the body's warning, naming the
+    // link, and it prevents simulation.
     let urdf = urdf.replace(r#"ixx="-1e-4""#, r#"ixx="-0.02""#);
-    let (e, _) = error_of(&urdf);
-    assert!(
-        matches!(&e, ModelError::BadInertia { body, why }
-            if body == "cover" && why.starts_with("rotational inertia is not positive semi-definite")),
-        "{e:?}"
-    );
+    let model = load_urdf_str(&urdf).expect("a warning, not a refusal");
+    match the_unphysical_warning(&model) {
+        ModelWarning::NotPositiveSemiDefinite { body, links, .. } => {
+            assert_eq!((body.as_str(), &links[..]), ("shoulder", &["cover".to_string()][..]));
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]
@@ -688,8 +736,9 @@ fn iit_coman_loads_when_present() {
 /// The humanoids of example-robot-data (pip `example-robot-data`, 6.0.0), when the environment
 /// variable `EXAMPLE_ROBOT_DATA` names its `robots` folder (e.g.
 /// `$VENV/lib/python3.11/site-packages/cmeel.prefix/share/example-robot-data/robots`): every one
-/// loads, warnings aside, except `romeo_laas_small.urdf`, whose base body has a principal moment
-/// of −0.021 kg·m² (5.1 kg, moments up to 0.099 kg·m²: not a round-off), which is refused.
+/// loads, warnings aside, as in Pinocchio. `romeo_laas_small.urdf`'s base body has a principal
+/// moment of −0.021 kg·m² (5.1 kg, moments up to 0.099 kg·m²: not a round-off): it loads with a
+/// warning that prevents simulation.
 /// `scripts/check_pfc_dynamics.py` then compares them with Pinocchio.
 #[test]
 fn example_robot_data_humanoids_load_when_present() {
@@ -728,7 +777,17 @@ fn example_robot_data_humanoids_load_when_present() {
         }
     }
     let laas = std::path::Path::new(&root).join("romeo_description/urdf/romeo_laas_small.urdf");
-    let e = load_urdf_file(laas).expect_err("a base body that is not positive semi-definite");
-    eprintln!("romeo_laas_small.urdf: {e}");
-    assert!(matches!(e, ModelError::BadInertia { .. }), "{e:?}");
+    let model = load_urdf_file(laas).expect("Pinocchio loads it: a warning, not a refusal");
+    for w in &model.warnings {
+        eprintln!("romeo_laas_small.urdf: warning: {w}");
+    }
+    assert!(
+        model.warnings.iter().any(|w| matches!(
+            w,
+            ModelWarning::NotPositiveSemiDefinite { smallest_moment, .. }
+                if (*smallest_moment + 0.021_35).abs() < 1e-5
+        )),
+        "{:?}",
+        model.warnings
+    );
 }

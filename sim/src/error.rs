@@ -17,6 +17,11 @@ pub enum SimError {
         /// Size given.
         got: usize,
     },
+    /// The model computes but cannot be simulated: a warning of the loader that
+    /// [prevents simulation](pfc_dynamics::ModelWarning::prevents_simulation) (a negative
+    /// mass, a body that is not positive semi-definite, a singular joint).
+    #[error("the model cannot be simulated: {}", .0.join("; "))]
+    NotSimulable(Vec<String>),
     /// A NaN or infinite number.
     #[error("non-finite {0}")]
     NonFinite(String),

@@ -84,6 +84,15 @@ impl Simulator {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(SimError::InvalidParameter(format!("time step {dt}")));
         }
+        let unphysical: Vec<String> = model
+            .warnings
+            .iter()
+            .filter(|w| w.prevents_simulation())
+            .map(ToString::to_string)
+            .collect();
+        if !unphysical.is_empty() {
+            return Err(SimError::NotSimulable(unphysical));
+        }
         for (what, x) in [
             ("stiffness", params.stiffness),
             ("damping", params.damping),

@@ -156,3 +156,71 @@ fn energy_does_not_grow_without_actuation_or_contact() {
         "the error does not fall with the step"
     );
 }
+
+/// A box of `mass` and rotational `inertia` (URDF attributes), with one revolute arm of
+/// `arm_mass` and `arm_inertia` (so a model can have a singular joint).
+fn odd_box(mass: &str, inertia: &str, arm_mass: &str, arm_inertia: &str) -> Model {
+    let urdf = format!(
+        r#"<robot name="odd"><link name="box"><inertial><mass value="{mass}"/><inertia {inertia}/></inertial></link><link name="arm"><inertial><mass value="{arm_mass}"/><inertia {arm_inertia}/></inertial></link><joint name="shoulder" type="revolute"><parent link="box"/><child link="arm"/><axis xyz="0 0 1"/><limit effort="10" velocity="1" lower="-1" upper="1"/></joint></robot>"#
+    );
+    load_urdf_str(&urdf).expect("Pinocchio loads it, and so does pfc, with a warning")
+}
+
+/// The simulator refuses up front, with [`SimError::NotSimulable`] naming the culprit, a model
+/// that computes but cannot be simulated: a body that is not positive semi-definite (as
+/// example-robot-data's `romeo_laas_small`), a negative mass, a joint that moves no inertia.
+/// A physical model (the same box) is accepted.
+#[test]
+fn a_model_that_cannot_be_simulated_is_refused_up_front() {
+    let good = r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#;
+    let arm = r#"ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001""#;
+    let new = |model: Model| {
+        Simulator::new(
+            model,
+            vec![Plane::ground(0.8)],
+            vec![],
+            vec![],
+            ContactParams::default(),
+            DEFAULT_DT,
+        )
+    };
+    assert!(new(odd_box("2", good, "0.5", arm)).is_ok(), "a physical model");
+    let cases = [
+        (
+            odd_box(
+                "2",
+                r#"ixx="-0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#,
+                "0.5",
+                arm,
+            ),
+            "'root_joint'",
+            "not positive semi-definite",
+        ),
+        (odd_box("2", good, "-0.5", arm), "'arm'", "negative mass"),
+        (
+            // The arm's mass on the shoulder's axis, no moment about it: M is singular.
+            odd_box(
+                "2",
+                good,
+                "0.5",
+                r#"ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0""#,
+            ),
+            "'shoulder'",
+            "mass matrix is singular",
+        ),
+    ];
+    for (model, name, why) in cases {
+        assert!(
+            model.warnings.iter().any(|w| w.prevents_simulation()),
+            "{:?}",
+            model.warnings
+        );
+        match new(model) {
+            Err(e @ SimError::NotSimulable(_)) => {
+                let text = e.to_string();
+                assert!(text.contains(name) && text.contains(why), "{text}");
+            }
+            other => panic!("{name}: expected NotSimulable, got {:?}", other.map(|_| ())),
+        }
+    }
+}

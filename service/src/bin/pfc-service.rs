@@ -45,6 +45,9 @@ struct Args {
 fn config(args: Args) -> anyhow::Result<NodeConfig> {
     let model = pfc_dynamics::models::load(&args.robot)
         .with_context(|| format!("loading robot '{}'", args.robot))?;
+    for w in &model.warnings {
+        eprintln!("pfc-service: warning: {w}");
+    }
     let stack = match &args.stack {
         Some(path) => {
             let text = std::fs::read_to_string(path)

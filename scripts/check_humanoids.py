@@ -1,0 +1,112 @@
+#!/usr/bin/env python3
+"""Checks `pfc dynamics` against Pinocchio on every humanoid URDF of example-robot-data.
+
+    python3 scripts/check_humanoids.py [--states N] [--out scripts/check_humanoids.json]
+
+Needs a venv with Pinocchio and example-robot-data (pinned below), and the `pfc` binary
+(PFC_BIN, default target/release/pfc):
+
+    python3 -m venv /var/tmp/venv-pin
+    /var/tmp/venv-pin/bin/pip install pin==4.1.0 example-robot-data==6.0.0
+    PFC_BIN=$CARGO_TARGET_DIR/release/pfc /var/tmp/venv-pin/bin/python scripts/check_humanoids.py
+
+For each model it runs scripts/check_pfc_dynamics.py's check (random states, every output of
+`pfc dynamics` against Pinocchio, relative tolerance 1e-9) and records the status, the worst
+scaled error per output, and pfc's warnings (the inertia rule of dynamics/src/inertia_check.rs:
+what Pinocchio accepts and physics does not is a warning, not a refusal). Writes them as JSON
+(--out) and prints a Markdown table. Exits 1 if any model fails.
+
+ABA (`aba`) is compared only where the mass matrix is invertible: for a model with a joint that
+moves nothing with inertia about its axis (pfc's `SingularJoint` warning), M is singular, and
+Pinocchio's ABA divides by zero; there the check leaves `aba` out and says so.
+"""
+
+import argparse
+import json
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import check_pfc_dynamics as check  # noqa: E402
+import pinocchio_reference as ref  # noqa: E402
+
+HUMANOIDS = [
+    "talos_data/robots/talos_reduced.urdf",
+    "talos_data/robots/talos_reduced_box.urdf",
+    "talos_data/robots/talos_reduced_corrected.urdf",
+    "talos_data/robots/talos_full_v2.urdf",
+    "talos_data/robots/talos_full_v2_box.urdf",
+    "icub_description/robots/icub.urdf",
+    "icub_description/robots/icub_reduced.urdf",
+    "romeo_description/urdf/romeo.urdf",
+    "romeo_description/urdf/romeo_small.urdf",
+    "romeo_description/urdf/romeo_laas_small.urdf",
+    "simple_humanoid_description/urdf/simple_humanoid.urdf",
+    "simple_humanoid_description/urdf/simple_humanoid_classical.urdf",
+    "human_description/robots/human.urdf",
+    "g1_description/urdf/g1_29dof_rev_1_0.urdf",
+    "g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf",
+    "alexander_description/urdf/alexander_v1.lowerBodyOnly.urdf",
+    "alex_description/urdf/alex_nub_hands.urdf",
+    "alex_description/urdf/alex_psyonic_hands.urdf",
+    "alex_description/urdf/alex_sake_hands.urdf",
+]
+
+
+def robots_dir():
+    import site
+
+    for p in site.getsitepackages():
+        d = os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots")
+        if os.path.isdir(d):
+            return d
+    return None
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--states", type=int, default=20)
+    ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "check_humanoids.json"))
+    args = ap.parse_args()
+    root = robots_dir()
+    if root is None:
+        print("example-robot-data is not installed in this Python", file=sys.stderr)
+        return 2
+    from importlib.metadata import version
+
+    rows = []
+    for rel in HUMANOIDS:
+        r = check.check(os.path.join(root, rel), args.states, verbose=False)
+        singular = any("mass matrix is singular" in w for w in r["warnings"])
+        if singular and "aba" in r["worst"]:
+            # Pinocchio's and pfc's ABA both divide by a zero pivot: not a comparison.
+            r["worst"].pop("aba")
+            r["problems"] = [p for p in r["problems"] if "aba" not in p]
+            r["aba"] = "not compared: M is singular"
+            if r["status"] == "fail" and not r["problems"] and max(r["worst"].values(), default=0) <= 1e-9:
+                r["status"] = "pass"
+        r["urdf"] = rel
+        r["worst_error"] = max(r["worst"].values(), default=None)
+        rows.append(r)
+        print(f"{rel}: {r['status']}, worst {r['worst_error']}, {len(r['warnings'])} warnings", file=sys.stderr)
+    doc = {
+        "command": "python3 scripts/check_humanoids.py --states %d" % args.states,
+        "tolerance": 1e-9,
+        "pinocchio": ref.pin.__version__,
+        "example-robot-data": version("example-robot-data"),
+        "models": rows,
+    }
+    with open(args.out, "w") as fh:
+        json.dump(doc, fh, indent=1)
+    print("| model | nq | nv | Pinocchio | worst error | warnings |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        worst = "—" if r["worst_error"] is None else f"{r['worst_error']:.0e}"
+        kinds = sorted({w.split(":")[0] if w.startswith("joint") is False else "singular joint" for w in r["warnings"]})
+        print(f"| `{r['urdf'].split('/')[-1]}` | {r['nq']} | {r['nv']} | {r['status']} | {worst} | "
+              f"{len(r['warnings'])} {'' if not kinds else '(' + ', '.join(kinds) + ')'} |")
+    return 1 if any(r["status"] != "pass" for r in rows) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
