@@ -16,7 +16,8 @@ scaled error per output, and pfc's warnings (the inertia rule of dynamics/src/in
 what Pinocchio accepts and physics does not is a warning, not a refusal). Writes them as JSON
 (--out) and prints a Markdown table. Exits 1 if any model fails.
 
-ABA (`aba`) is compared only where the mass matrix is invertible: for a model with a joint that
+ABA (`aba`) is compared to max(1e-9, 10·cond(M)·eps) (its forward error is bounded by cond(M) times its
+backward error, `aba residual`, checked at 1e-14), and only where the mass matrix is invertible: for a model with a joint that
 moves nothing with inertia about its axis (pfc's `SingularJoint` warning), M is singular, and
 Pinocchio's ABA divides by zero; there the check leaves `aba` out and says so.
 """
@@ -63,6 +64,26 @@ def robots_dir():
     return None
 
 
+def warning_kinds(warnings):
+    """`3 triangle inequality, 1 not PSD, …`: pfc's warnings counted by kind."""
+    kinds = {"negative mass": 0, "not PSD": 0, "link not PSD": 0, "singular joint": 0,
+             "triangle inequality": 0, "inertia without mass": 0}
+    for w in warnings:
+        if "negative mass" in w:
+            kinds["negative mass"] += 1
+        elif "but the body" in w:
+            kinds["link not PSD"] += 1
+        elif "not positive semi-definite" in w:
+            kinds["not PSD"] += 1
+        elif "mass matrix is singular" in w:
+            kinds["singular joint"] += 1
+        elif "triangle inequality" in w:
+            kinds["triangle inequality"] += 1
+        elif "but no mass" in w:
+            kinds["inertia without mass"] += 1
+    return ", ".join(f"{n} {k}" for k, n in kinds.items() if n) or "none"
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--states", type=int, default=20)
@@ -80,10 +101,13 @@ def main():
         singular = any("mass matrix is singular" in w for w in r["warnings"])
         if singular and "aba" in r["worst"]:
             # Pinocchio's and pfc's ABA both divide by a zero pivot: not a comparison.
-            r["worst"].pop("aba")
+            for key in ("aba", "aba residual"):
+                r["worst"].pop(key, None)
+                r["of_allowance"].pop(key, None)
             r["problems"] = [p for p in r["problems"] if "aba" not in p]
             r["aba"] = "not compared: M is singular"
             if r["status"] == "fail" and not r["problems"] and max(r["worst"].values(), default=0) <= 1e-9:
+                # (every other output within the tolerance: the allowances are ABA's only)
                 r["status"] = "pass"
         r["urdf"] = rel
         r["worst_error"] = max(r["worst"].values(), default=None)
@@ -102,9 +126,8 @@ def main():
     print("|---|---|---|---|---|---|")
     for r in rows:
         worst = "—" if r["worst_error"] is None else f"{r['worst_error']:.0e}"
-        kinds = sorted({w.split(":")[0] if w.startswith("joint") is False else "singular joint" for w in r["warnings"]})
         print(f"| `{r['urdf'].split('/')[-1]}` | {r['nq']} | {r['nv']} | {r['status']} | {worst} | "
-              f"{len(r['warnings'])} {'' if not kinds else '(' + ', '.join(kinds) + ')'} |")
+              f"{warning_kinds(r['warnings'])} |")
     return 1 if any(r["status"] != "pass" for r in rows) else 0
 
 

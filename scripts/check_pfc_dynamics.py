@@ -67,10 +67,14 @@ def default_frames(robot):
 class Report:
     def __init__(self, tol):
         self.tol = tol
-        self.worst = {}  # field -> (scaled error, state index)
+        self.worst = {}  # field -> (largest scaled error, its state index)
+        self.ratio = {}  # field -> (largest scaled error / what it may reach, its allowance)
         self.problems = []
 
-    def compare(self, field, state, got, want):
+    def compare(self, field, state, got, want, allowed=None):
+        """Records the scaled error of `got` against `want`; it may reach `allowed` (default
+        the tolerance)."""
+        allowed = self.tol if allowed is None else allowed
         want = np.asarray(want, float)
         try:
             got = np.asarray(got, float)
@@ -85,9 +89,11 @@ class Report:
             err = float("inf")
         if field not in self.worst or err > self.worst[field][0]:
             self.worst[field] = (err, state)
+        if field not in self.ratio or err / allowed > self.ratio[field][0]:
+            self.ratio[field] = (err / allowed, allowed)
 
     def failed(self):
-        return bool(self.problems) or any(e > self.tol for e, _ in self.worst.values())
+        return bool(self.problems) or any(r > 1.0 for r, _ in self.ratio.values())
 
     def print(self):
         for p in self.problems[:20]:
@@ -95,7 +101,30 @@ class Report:
         if len(self.problems) > 20:
             print(f"... and {len(self.problems) - 20} more problems")
         for field, (err, st) in self.worst.items():
-            print(f"{'ok  ' if err <= self.tol else 'FAIL'} {field:<45} max scaled error {err:.2e} (state {st})")
+            ratio, allowed = self.ratio[field]
+            print(f"{'ok  ' if ratio <= 1.0 else 'FAIL'} {field:<45} max scaled error {err:.2e} (state {st})"
+                  + (f", at most {ratio:.2f} of its allowance (10·cond(M)·eps, up to {allowed:.1e})"
+                     if allowed != self.tol else ""))
+
+
+def aba_allowance(want, tol):
+    """What ABA's forward error may reach: a solve of `M a = tau - h` is exact to its backward
+    error (about eps, checked by `aba residual`), and a backward error of eps moves the solution
+    by up to cond(M)·eps. Models with tiny link inertias (iCub: cond(M) ~ 1e12) make that far
+    larger than the tolerance, for Pinocchio's ABA as for pfc's; the allowance is
+    max(tol, 10·cond(M)·eps), with Pinocchio's M."""
+    m = np.asarray(want["mass_matrix"], float)
+    return max(tol, 10.0 * np.linalg.cond(m) * np.finfo(float).eps)
+
+
+def aba_residual(want, state, a):
+    """The backward error of pfc's ABA with Pinocchio's M and h:
+    |M a - (tau - h)|_inf / (|M|_inf |a|_inf + |tau - h|_inf)."""
+    m = np.asarray(want["mass_matrix"], float)
+    b = np.asarray(state["tau"], float) - np.asarray(want["h"], float)
+    a = np.asarray(a, float)
+    inf = lambda x: np.linalg.norm(x, np.inf)  # noqa: E731
+    return [inf(m @ a - b) / (inf(m) * inf(a) + inf(b))]
 
 
 def check(urdf, n_states=20, frames=None, seed=0, tol=1e-9, out_dir=None, dry_run=False, verbose=True):
@@ -160,7 +189,9 @@ def check(urdf, n_states=20, frames=None, seed=0, tol=1e-9, out_dir=None, dry_ru
             if field not in g:
                 rep.problems.append(f"state {i}: {field} missing")
                 continue
-            rep.compare(field, i, g[field], w[field])
+            rep.compare(field, i, g[field], w[field], aba_allowance(w, tol) if field == "aba" else None)
+        if "aba" in g:
+            rep.compare("aba residual", i, aba_residual(w, inputs["states"][i], g["aba"]), [0.0], 1e-14)
         for name in frames:
             gf = g.get("frames", {}).get(name)
             if gf is None:
@@ -174,6 +205,7 @@ def check(urdf, n_states=20, frames=None, seed=0, tol=1e-9, out_dir=None, dry_ru
     if verbose:
         rep.print()
     out["worst"] = {field: err for field, (err, _) in rep.worst.items()}
+    out["of_allowance"] = {field: r for field, (r, a) in rep.ratio.items() if a != tol}
     out["problems"] = rep.problems
     if rep.failed():
         log(f"FAIL: pfc dynamics differs from Pinocchio {ref.pin.__version__} (tolerance {tol:g})")

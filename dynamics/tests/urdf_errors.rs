@@ -739,7 +739,7 @@ fn iit_coman_loads_when_present() {
 /// loads, warnings aside, as in Pinocchio. `romeo_laas_small.urdf`'s base body has a principal
 /// moment of −0.021 kg·m² (5.1 kg, moments up to 0.099 kg·m²: not a round-off): it loads with a
 /// warning that prevents simulation.
-/// `scripts/check_pfc_dynamics.py` then compares them with Pinocchio.
+/// `scripts/check_humanoids.py` compares them all with Pinocchio (its list is this one).
 #[test]
 fn example_robot_data_humanoids_load_when_present() {
     let Ok(root) = std::env::var("EXAMPLE_ROBOT_DATA") else {
@@ -762,6 +762,9 @@ fn example_robot_data_humanoids_load_when_present() {
         "g1_description/urdf/g1_29dof_rev_1_0.urdf",
         "g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf",
         "alexander_description/urdf/alexander_v1.lowerBodyOnly.urdf",
+        "alex_description/urdf/alex_nub_hands.urdf",
+        "alex_description/urdf/alex_psyonic_hands.urdf",
+        "alex_description/urdf/alex_sake_hands.urdf",
     ];
     for r in robots {
         let path = std::path::Path::new(&root).join(r);
