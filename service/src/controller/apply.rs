@@ -94,15 +94,27 @@ impl Controller {
                 let duration = check_duration(*duration)?;
                 self.check_force("force target", *target)?;
                 let (ci, k) = self.find_row(contact, *row)?;
+                self.check_not_breaking(ci, "set_force")?;
                 self.transaction(|c| {
-                    let from = c.row_force_now(ci, k, t);
-                    c.contacts[ci].rows[k] =
-                        RowMode::Force(MinJerk::new(from, *target, t, duration));
+                    // A force-controlled row continues its reference (value, rate and its
+                    // derivative: no jump in f_f*); any other starts from the force it has now.
+                    let ramp = match c.contacts[ci].rows[k] {
+                        RowMode::Force(r) => r.retarget(t, *target, duration),
+                        _ => MinJerk::new(c.row_force_now(ci, k, t), *target, t, duration),
+                    };
+                    let contact = &mut c.contacts[ci];
+                    contact.rows[k] = RowMode::Force(ramp);
+                    // While the contact is made, a row asked for a force stays force-controlled
+                    // when the making ends (it is not handed over to the supports).
+                    if let Phase::Making { support, .. } = &mut contact.phase {
+                        support[k] = false;
+                    }
                     Ok(())
                 })
             }
             ConfigChange::SupportRow { contact, row } => {
                 let (ci, k) = self.find_row(contact, *row)?;
+                self.check_not_breaking(ci, "support_row")?;
                 self.transaction(|c| {
                     c.contacts[ci].rows[k] = c.handover(ci, k, t);
                     Ok(())
@@ -289,6 +301,22 @@ impl Controller {
                     Ok(())
                 })
             }
+        }
+    }
+
+    /// Refuses a change of a row of contact `ci` while it breaks: its rows ramp to zero and it
+    /// is removed at the end of the ramp, so a new force target or a handover would end in a
+    /// jump to no contact at all.
+    fn check_not_breaking(&self, ci: usize, change: &str) -> Result<(), ControlError> {
+        match self.contacts[ci].phase {
+            Phase::Breaking { end } => Err(ControlError::Invalid {
+                what: format!("{change} on contact '{}'", self.contacts[ci].name),
+                why: format!(
+                    "the contact is breaking (removed at t = {end:.3} s): a change of its rows \
+                     would end in a jump when it is removed; add the contact again to control it"
+                ),
+            }),
+            _ => Ok(()),
         }
     }
 

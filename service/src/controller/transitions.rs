@@ -138,6 +138,8 @@ impl Controller {
                     };
                     let c = &mut self.contacts[ci];
                     for k in 0..c.nrows() {
+                        // A row already handed over or supporting (by a `support_row` during
+                        // the making) keeps its mode: cutting its handover short would jump.
                         if support[k] {
                             c.rows[k] = match c.rows[k] {
                                 RowMode::Force(r) if handover > 0.0 => RowMode::Handover {
@@ -145,7 +147,8 @@ impl Controller {
                                     t0: t,
                                     duration: handover,
                                 },
-                                _ => RowMode::Supporting,
+                                RowMode::Force(_) => RowMode::Supporting,
+                                other => other,
                             };
                         }
                     }
