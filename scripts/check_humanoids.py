@@ -31,27 +31,14 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import check_pfc_dynamics as check  # noqa: E402
 import pinocchio_reference as ref  # noqa: E402
 
-HUMANOIDS = [
-    "talos_data/robots/talos_reduced.urdf",
-    "talos_data/robots/talos_reduced_box.urdf",
-    "talos_data/robots/talos_reduced_corrected.urdf",
-    "talos_data/robots/talos_full_v2.urdf",
-    "talos_data/robots/talos_full_v2_box.urdf",
-    "icub_description/robots/icub.urdf",
-    "icub_description/robots/icub_reduced.urdf",
-    "romeo_description/urdf/romeo.urdf",
-    "romeo_description/urdf/romeo_small.urdf",
-    "romeo_description/urdf/romeo_laas_small.urdf",
-    "simple_humanoid_description/urdf/simple_humanoid.urdf",
-    "simple_humanoid_description/urdf/simple_humanoid_classical.urdf",
-    "human_description/robots/human.urdf",
-    "g1_description/urdf/g1_29dof_rev_1_0.urdf",
-    "g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf",
-    "alexander_description/urdf/alexander_v1.lowerBodyOnly.urdf",
-    "alex_description/urdf/alex_nub_hands.urdf",
-    "alex_description/urdf/alex_psyonic_hands.urdf",
-    "alex_description/urdf/alex_sake_hands.urdf",
-]
+# One path a line below example-robot-data's `robots` folder; dynamics/tests/urdf_errors.rs
+# loads the same list.
+HUMANOIDS_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "example_robot_data_humanoids.txt")
+
+
+def humanoids():
+    with open(HUMANOIDS_FILE) as fh:
+        return [line.strip() for line in fh if line.strip() and not line.startswith("#")]
 
 
 def robots_dir():
@@ -64,24 +51,26 @@ def robots_dir():
     return None
 
 
+# pfc's warnings by kind: a phrase of the message (dynamics/src/error.rs), the kind's name.
+# The first phrase that matches decides.
+WARNING_KINDS = [
+    ("negative mass", "negative mass"),
+    ("but the body", "link not PSD"),
+    ("not positive semi-definite", "not PSD"),
+    ("mass matrix is singular", "singular joint"),
+    ("triangle inequality", "triangle inequality"),
+    ("but no mass", "inertia without mass"),
+]
+
+
 def warning_kinds(warnings):
     """`3 triangle inequality, 1 not PSD, …`: pfc's warnings counted by kind."""
-    kinds = {"negative mass": 0, "not PSD": 0, "link not PSD": 0, "singular joint": 0,
-             "triangle inequality": 0, "inertia without mass": 0}
+    counts = {kind: 0 for _, kind in WARNING_KINDS}
     for w in warnings:
-        if "negative mass" in w:
-            kinds["negative mass"] += 1
-        elif "but the body" in w:
-            kinds["link not PSD"] += 1
-        elif "not positive semi-definite" in w:
-            kinds["not PSD"] += 1
-        elif "mass matrix is singular" in w:
-            kinds["singular joint"] += 1
-        elif "triangle inequality" in w:
-            kinds["triangle inequality"] += 1
-        elif "but no mass" in w:
-            kinds["inertia without mass"] += 1
-    return ", ".join(f"{n} {k}" for k, n in kinds.items() if n) or "none"
+        kind = next((kind for phrase, kind in WARNING_KINDS if phrase in w), None)
+        if kind is not None:
+            counts[kind] += 1
+    return ", ".join(f"{n} {k}" for k, n in counts.items() if n) or "none"
 
 
 def main():
@@ -96,7 +85,7 @@ def main():
     from importlib.metadata import version
 
     rows = []
-    for rel in HUMANOIDS:
+    for rel in humanoids():
         r = check.check(os.path.join(root, rel), args.states, verbose=False)
         singular = any("mass matrix is singular" in w for w in r["warnings"])
         if singular and "aba" in r["worst"]:
