@@ -8,6 +8,7 @@
 //! - [`relay`]: a fault-injecting tcp relay;
 //! - [`fixtures`]: messages and configurations several tests build;
 //! - [`credentials`]: the files of `deploy/zenoh/` and random passwords for its users;
+//! - [`tls`]: certificates for the TLS deployment, made by `scripts/tls/gen_certs.sh`;
 //! - [`wait_until`].
 //!
 //! Behind features (see `Cargo.toml`): `props`, the seeded proptest runner ([`props`]);
@@ -31,6 +32,7 @@ pub mod loopback;
 #[cfg(feature = "props")]
 pub mod props;
 pub mod relay;
+pub mod tls;
 
 /// Polls `f` every 5 ms until it is true, at most `timeout`.
 ///
