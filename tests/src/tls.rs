@@ -27,7 +27,7 @@ impl Certs {
     /// named by `tag` and the process id.
     ///
     /// # Panics
-    /// If the script fails, with its output.
+    /// If the script fails, with its output, or a file is missing.
     pub fn generate(tag: &str, users: &[&str]) -> Self {
         let dir = std::env::temp_dir().join(format!("pfc-tls-{tag}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -43,7 +43,14 @@ impl Certs {
             String::from_utf8_lossy(&out.stdout),
             String::from_utf8_lossy(&out.stderr)
         );
-        Self { dir }
+        let certs = Self { dir };
+        for name in ["ca", "router"].iter().chain(users) {
+            for ext in ["pem", "key"] {
+                let f = certs.file(&format!("{name}.{ext}"));
+                assert!(f.is_file(), "gen_certs.sh did not write {}", f.display());
+            }
+        }
+        certs
     }
 
     /// `<dir>/<name>`.

@@ -96,6 +96,8 @@ fn open_timed(what: &str, args: &ZenohArgs) -> zenoh::Result<zenoh::Session> {
 #[test]
 fn only_certificates_of_the_deployments_ca_connect() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    // Why a handshake failed: RUST_LOG=zenoh_link_tls=debug (nothing without RUST_LOG).
+    zenoh::init_log_from_env_or("off");
     let certs = Certs::generate("connect", &USERS);
     let other = Certs::generate("other-ca", &["sim"]);
     let endpoint = tls::endpoint(free_port());
@@ -125,9 +127,22 @@ fn only_certificates_of_the_deployments_ca_connect() {
         "a router of another CA",
         &client_tls(&endpoint, distrusts),
     );
-    assert!(no_cert.is_err(), "a client without a certificate connected");
-    assert!(foreign.is_err(), "a certificate of another CA connected");
-    assert!(distrusts.is_err(), "a client accepted a router its CA did not sign");
+    // The link fails (the router logs why: "peer sent no certificates", "invalid peer
+    // certificate", the client's alert), not the configuration (the files exist: `generate`
+    // checks them).
+    for (what, session) in [
+        ("a client without a certificate", no_cert),
+        ("a certificate of another CA", foreign),
+        ("a router of another CA", distrusts),
+    ] {
+        match session {
+            Ok(_) => panic!("{what} connected"),
+            Err(e) => assert!(
+                e.to_string().contains("Unable to connect to any of"),
+                "{what}: {e}"
+            ),
+        }
+    }
 
     // The deployment's certificates connect, and the rules know them by their common names.
     let open = |user: &str| {
