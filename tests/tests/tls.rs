@@ -118,15 +118,15 @@ fn only_certificates_of_the_deployments_ca_connect() {
     let mut foreign = certs.client_cfg("sim");
     foreign[1] = tls::path_cfg("connect_certificate", &other.file("sim.pem"));
     foreign[2] = tls::path_cfg("connect_private_key", &other.file("sim.key"));
-    let foreign = open_timed("a certificate of another CA", &client_tls(&endpoint, foreign));
+    let foreign = open_timed(
+        "a certificate of another CA",
+        &client_tls(&endpoint, foreign),
+    );
     // A good certificate, but the client trusts another CA than the router's: it refuses the
     // router (as it would refuse one impersonating the deployment's).
     let mut distrusts = certs.client_cfg("sim");
     distrusts[0] = tls::path_cfg("root_ca_certificate", &other.file("ca.pem"));
-    let distrusts = open_timed(
-        "a router of another CA",
-        &client_tls(&endpoint, distrusts),
-    );
+    let distrusts = open_timed("a router of another CA", &client_tls(&endpoint, distrusts));
     // The link fails (the router logs why: "peer sent no certificates", "invalid peer
     // certificate", the client's alert), not the configuration (the files exist: `generate`
     // checks them).
@@ -347,7 +347,13 @@ fn the_tls_router_has_the_rules_of_the_tcp_router() {
             .map(|s| (s["id"].as_str().unwrap().to_string(), s[by].clone()))
             .collect()
     };
-    assert_eq!(subjects(&tcp, "usernames"), subjects(&tls, "cert_common_names"));
+    assert_eq!(
+        subjects(&tcp, "usernames"),
+        subjects(&tls, "cert_common_names")
+    );
     assert_eq!(get(&tls, "transport/link/tls/enable_mtls"), true);
-    assert_eq!(get(&tls, "transport/link/protocols"), serde_json::json!(["tls"]));
+    assert_eq!(
+        get(&tls, "transport/link/protocols"),
+        serde_json::json!(["tls"])
+    );
 }
