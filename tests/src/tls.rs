@@ -71,12 +71,19 @@ impl Certs {
     /// The `--cfg` overrides of `deploy/zenoh/client-tls.json5` for `user`: this CA, the
     /// user's certificate and key.
     pub fn client_cfg(&self, user: &str) -> Vec<String> {
-        vec![
-            path_cfg("root_ca_certificate", &self.file("ca.pem")),
-            path_cfg("connect_certificate", &self.file(&format!("{user}.pem"))),
-            path_cfg("connect_private_key", &self.file(&format!("{user}.key"))),
-        ]
+        client_cfg_across(self, self, user)
     }
+}
+
+/// The `--cfg` overrides of `deploy/zenoh/client-tls.json5` for a client that trusts the CA
+/// of `trusted` and presents the certificate and key of `user` made by `issuer` (another set
+/// than `trusted`, for the tests of what is refused).
+pub fn client_cfg_across(trusted: &Certs, issuer: &Certs, user: &str) -> Vec<String> {
+    vec![
+        path_cfg("root_ca_certificate", &trusted.file("ca.pem")),
+        path_cfg("connect_certificate", &issuer.file(&format!("{user}.pem"))),
+        path_cfg("connect_private_key", &issuer.file(&format!("{user}.key"))),
+    ]
 }
 
 impl Drop for Certs {

@@ -114,19 +114,18 @@ fn only_certificates_of_the_deployments_ca_connect() {
             ],
         ),
     );
-    // Trusts the router's CA, presents a `sim` certificate of another CA.
-    let mut foreign = certs.client_cfg("sim");
-    foreign[1] = tls::path_cfg("connect_certificate", &other.file("sim.pem"));
-    foreign[2] = tls::path_cfg("connect_private_key", &other.file("sim.key"));
+    // Trusts the router's CA, presents a `sim` certificate of another CA (whose name may even
+    // be the same: the CA's is its creation time, to the second).
     let foreign = open_timed(
         "a certificate of another CA",
-        &client_tls(&endpoint, foreign),
+        &client_tls(&endpoint, tls::client_cfg_across(&certs, &other, "sim")),
     );
     // A good certificate, but the client trusts another CA than the router's: it refuses the
     // router (as it would refuse one impersonating the deployment's).
-    let mut distrusts = certs.client_cfg("sim");
-    distrusts[0] = tls::path_cfg("root_ca_certificate", &other.file("ca.pem"));
-    let distrusts = open_timed("a router of another CA", &client_tls(&endpoint, distrusts));
+    let distrusts = open_timed(
+        "a router of another CA",
+        &client_tls(&endpoint, tls::client_cfg_across(&other, &certs, "sim")),
+    );
     // The link fails (the router logs why: "peer sent no certificates", "invalid peer
     // certificate", the client's alert), not the configuration (the files exist: `generate`
     // checks them).
