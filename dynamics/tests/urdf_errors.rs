@@ -739,33 +739,25 @@ fn iit_coman_loads_when_present() {
 /// loads, warnings aside, as in Pinocchio. `romeo_laas_small.urdf`'s base body has a principal
 /// moment of −0.021 kg·m² (5.1 kg, moments up to 0.099 kg·m²: not a round-off): it loads with a
 /// warning that prevents simulation.
-/// `scripts/check_humanoids.py` compares them all with Pinocchio (its list is this one).
+/// The list is `scripts/example_robot_data_humanoids.txt`, which `scripts/check_humanoids.py`
+/// compares with Pinocchio.
 #[test]
 fn example_robot_data_humanoids_load_when_present() {
+    let list = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scripts/example_robot_data_humanoids.txt"
+    );
+    let list = std::fs::read_to_string(list).unwrap_or_else(|e| panic!("{list}: {e}"));
+    let robots: Vec<&str> = list
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .collect();
+    assert_eq!(robots.len(), 19, "the list of humanoids");
     let Ok(root) = std::env::var("EXAMPLE_ROBOT_DATA") else {
         eprintln!("EXAMPLE_ROBOT_DATA not set: skipped");
         return;
     };
-    let robots = [
-        "talos_data/robots/talos_reduced.urdf",
-        "talos_data/robots/talos_reduced_box.urdf",
-        "talos_data/robots/talos_reduced_corrected.urdf",
-        "talos_data/robots/talos_full_v2.urdf",
-        "talos_data/robots/talos_full_v2_box.urdf",
-        "icub_description/robots/icub.urdf",
-        "icub_description/robots/icub_reduced.urdf",
-        "romeo_description/urdf/romeo.urdf",
-        "romeo_description/urdf/romeo_small.urdf",
-        "simple_humanoid_description/urdf/simple_humanoid.urdf",
-        "simple_humanoid_description/urdf/simple_humanoid_classical.urdf",
-        "human_description/robots/human.urdf",
-        "g1_description/urdf/g1_29dof_rev_1_0.urdf",
-        "g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf",
-        "alexander_description/urdf/alexander_v1.lowerBodyOnly.urdf",
-        "alex_description/urdf/alex_nub_hands.urdf",
-        "alex_description/urdf/alex_psyonic_hands.urdf",
-        "alex_description/urdf/alex_sake_hands.urdf",
-    ];
     for r in robots {
         let path = std::path::Path::new(&root).join(r);
         let model = load_urdf_file(&path).unwrap_or_else(|e| panic!("{r}: {e}"));

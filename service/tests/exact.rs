@@ -8,7 +8,7 @@ use pfc_dynamics::*;
 use pfc_proto::config::*;
 use pfc_service::{ControlError, Controller};
 
-use pfc_tests::fixtures::surface;
+use pfc_tests::fixtures::{com_and_posture, surface, wall_hand};
 use pfc_tests::rng::SplitMix64 as Rng;
 
 /// A random state near standing: joints within ±0.4 rad, a tilted base, random velocities.
@@ -33,40 +33,11 @@ fn random_state(model: &Model, rng: &mut Rng) -> (DVector<f64>, DVector<f64>) {
 }
 
 fn hand(force_rows: &[(usize, f64)]) -> ContactConfig {
-    ContactConfig {
-        name: "r_hand".into(),
-        frame: FrameRef::Named("r_hand".into()),
-        kind: ContactKind::Point,
-        directions: None,
-        normal: Some([0.0, 1.0, 0.0]),
-        force_control: force_rows
-            .iter()
-            .map(|&(row, target)| ForceRow { row, target })
-            .collect(),
-    }
+    wall_hand(force_rows)
 }
 
 fn tasks() -> Vec<TaskConfig> {
-    vec![
-        TaskConfig {
-            name: "com".into(),
-            kind: TaskKind::Com {
-                axes: "xy".into(),
-                target: Some([0.05, -0.02, 0.0]),
-            },
-            kp: 100.0,
-            kd: None,
-        },
-        TaskConfig {
-            name: "posture".into(),
-            kind: TaskKind::Posture {
-                joints_only: false,
-                target: None,
-            },
-            kp: 10.0,
-            kd: None,
-        },
-    ]
+    com_and_posture(Some([0.05, -0.02, 0.0]))
 }
 
 fn stacks() -> Vec<(&'static str, StackConfig)> {

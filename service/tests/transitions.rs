@@ -10,7 +10,7 @@ use pfc_proto::ContactWrench;
 use pfc_service::contact::{Phase, RowMode};
 use pfc_service::task::TaskSpec;
 use pfc_service::Controller;
-use pfc_tests::fixtures::{standing, surface};
+use pfc_tests::fixtures::{com_and_posture, standing, surface, wall_hand};
 
 /// coman23 standing on both feet (each measuring half the weight), a COM task and a posture
 /// task, the default settings; with its state.
@@ -20,26 +20,7 @@ fn standing_controller() -> (Controller, DVector<f64>, DVector<f64>, Vec<Contact
     let (q, v) = (DVector::from_vec(q), DVector::from_vec(v));
     let stack = StackConfig {
         contacts: vec![surface("l_foot", "l_sole"), surface("r_foot", "r_sole")],
-        tasks: vec![
-            TaskConfig {
-                name: "com".into(),
-                kind: TaskKind::Com {
-                    axes: "xy".into(),
-                    target: None,
-                },
-                kp: 100.0,
-                kd: None,
-            },
-            TaskConfig {
-                name: "posture".into(),
-                kind: TaskKind::Posture {
-                    joints_only: false,
-                    target: None,
-                },
-                kp: 10.0,
-                kd: None,
-            },
-        ],
+        tasks: com_and_posture(None),
         settings: ControllerSettings::default(),
     };
     let ctrl = Controller::new(model, &stack, &q, &v, 0.0).unwrap();
@@ -49,17 +30,7 @@ fn standing_controller() -> (Controller, DVector<f64>, DVector<f64>, Vec<Contact
 /// The hand touching the wall (a point contact, normal +y), made at once over `duration`.
 fn add_hand(force_rows: &[(usize, f64)], duration: f64) -> ConfigChange {
     ConfigChange::AddContact {
-        contact: ContactConfig {
-            name: "r_hand".into(),
-            frame: FrameRef::Named("r_hand".into()),
-            kind: ContactKind::Point,
-            directions: None,
-            normal: Some([0.0, 1.0, 0.0]),
-            force_control: force_rows
-                .iter()
-                .map(|&(row, target)| ForceRow { row, target })
-                .collect(),
-        },
+        contact: wall_hand(force_rows),
         duration,
         release_task: None,
         immediate: true,

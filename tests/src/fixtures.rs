@@ -1,7 +1,9 @@
 //! Fixtures on the wire types: messages and configurations the tests of several files build
 //! the same way. [`standing`] (feature `robot`) needs a model.
 
-use pfc_proto::config::{ContactConfig, ContactKind, ControllerSettings, FrameRef};
+use pfc_proto::config::{
+    ContactConfig, ContactKind, ControllerSettings, ForceRow, FrameRef, TaskConfig, TaskKind,
+};
 use pfc_proto::messages::*;
 use pfc_proto::ContactWrench;
 
@@ -34,6 +36,47 @@ pub fn surface(name: &str, frame: &str) -> ContactConfig {
         normal: None,
         force_control: vec![],
     }
+}
+
+/// The right hand on the wall (a point contact on `r_hand`, normal +y), with `(row, target)`
+/// force-controlled rows and the others supporting.
+pub fn wall_hand(force_rows: &[(usize, f64)]) -> ContactConfig {
+    ContactConfig {
+        name: "r_hand".into(),
+        frame: FrameRef::Named("r_hand".into()),
+        kind: ContactKind::Point,
+        directions: None,
+        normal: Some([0.0, 1.0, 0.0]),
+        force_control: force_rows
+            .iter()
+            .map(|&(row, target)| ForceRow { row, target })
+            .collect(),
+    }
+}
+
+/// A COM task `com` on x and y (kp 100, target `com_target` or the COM where it starts) above
+/// a posture task `posture` (kp 10): the stack's tasks of the controller tests.
+pub fn com_and_posture(com_target: Option<[f64; 3]>) -> Vec<TaskConfig> {
+    vec![
+        TaskConfig {
+            name: "com".into(),
+            kind: TaskKind::Com {
+                axes: "xy".into(),
+                target: com_target,
+            },
+            kp: 100.0,
+            kd: None,
+        },
+        TaskConfig {
+            name: "posture".into(),
+            kind: TaskKind::Posture {
+                joints_only: false,
+                target: None,
+            },
+            kp: 10.0,
+            kd: None,
+        },
+    ]
 }
 
 /// A status reply with every part filled: a healthy service, a left foot with a supporting
