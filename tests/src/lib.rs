@@ -5,6 +5,8 @@
 //! - [`alloc`]: the counting allocator the no-allocation tests of every crate install;
 //! - [`rng`]: a tiny deterministic generator;
 //! - [`procs`]: the workspace's binaries as child processes, free ports, endpoints;
+//! - [`cpu`]: what a process costs (CPU time, its threads' time on and waiting for a core, tcp
+//!   bytes sent), from `/proc` and `ss`;
 //! - [`relay`]: a fault-injecting tcp relay;
 //! - [`fixtures`]: messages and configurations several tests build;
 //! - [`credentials`]: the files of `deploy/zenoh/` and random passwords for its users;
@@ -18,6 +20,7 @@
 
 use std::time::{Duration, Instant};
 
+pub mod cpu;
 pub mod credentials;
 #[cfg(feature = "zenoh")]
 pub mod fake_sim;

@@ -1,41 +1,68 @@
 //! Load held: 50 clients watch the diagnostics and 10 clients send configuration changes at
-//! 100 Hz each while the sim's loop runs at 1 kHz in real-time mode against the service, all
-//! over real Zenoh sessions on loopback. Every request gets exactly one reply, none is applied
-//! twice, and the service's counters add up; the loop's round trip and missed deadlines are
-//! measured and printed (and asserted only loosely: CI has 2 shared cores).
+//! 100 Hz each while the sim's loop runs at 1 kHz in real-time mode against the service, over
+//! real Zenoh sessions on loopback, each party a process of its own as on a deployment: the
+//! service (`pfc-service`), the sim (this test's process), the clients (this test's binary
+//! again, [`load_clients_process`]) and, by default, a router between the clients and the
+//! service (`pfc router`), so that the service publishes each diagnostics once (a peer writes
+//! each message to every transport that subscribes: 50 copies with 50 watchers connected to
+//! it). Every request gets exactly one reply, none is applied twice, the service's counters
+//! add up, and the loop misses at most `PFC_LOAD_MAX_MISSED` of its deadlines (default 1 %).
+//! The figures (the loop, the requests, the CPU time per control step of each process and of
+//! the service's threads, the service's tcp bytes per step) are printed as JSON.
 //!
-//! `PFC_LOAD_SECS=N` runs the scenario for N s (default 3), `PFC_LOAD_JSON=FILE` writes the
-//! figures as JSON:
+//! - `PFC_LOAD_SECS=N`: the run's length, s (default 3);
+//! - `PFC_LOAD_WATCHERS=N`, `PFC_LOAD_WRITERS=N`: the clients (default 50 and 10);
+//! - `PFC_LOAD_VIA=router|direct`: the clients connect to a router (default) or to the service;
+//! - `PFC_LOAD_NICE=N`: the router and the clients run under `nice -n N` (default 0);
+//! - `PFC_LOAD_MAX_MISSED=F`: the share of missed deadlines asserted (default 0.01);
+//! - `PFC_LOAD_JSON=FILE`: the figures written there too.
 //!
 //! ```sh
 //! PFC_LOAD_SECS=10 PFC_LOAD_JSON=load.json \
 //!   cargo test --release --workspace --test load -- --nocapture
 //! ```
 //!
-//! The service runs with its defaults, a rate limit of 1000 requests/s with a burst of 200:
-//! 10 × 100 Hz is right at the limit, so a client that gets `rate_limited` retries with the
-//! same id (as the reply says); a retried id is still applied once.
+//! `tests/load_sweep.sh` runs it over watchers = 0, 10, 25, 50, direct and via the router.
+//!
+//! The service runs with its defaults, a rate limit of 1000 requests/s with a burst of 200 per
+//! client: a client that gets `rate_limited` retries with the same id (as the reply says); a
+//! retried id is still applied once.
 
 use std::collections::HashMap;
+use std::io::{BufRead, BufReader, Write};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use pfc_client::net::DemoService;
+use pfc_net::ZenohArgs;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::{
-    decode, encode, ConfigReply, ConfigRequest, Diagnostics, RejectKind, PROTOCOL_VERSION,
+    decode, encode, ConfigReply, ConfigRequest, Diagnostics, RejectKind, StatusReply,
+    PROTOCOL_VERSION,
 };
-use pfc_sim::node::ZenohLink;
+use pfc_sim::node::{LinkConfig, ZenohLink};
 use pfc_sim::runner::{run_with, Series};
+use pfc_tests::cpu::{process_cpu_us, threads, threads_since, TcpSampler};
 use pfc_tests::link::{real_time, wall};
 use pfc_tests::loopback::session_to;
+use pfc_tests::procs::{bin, endpoint, free_port, wait_listening, Proc};
+use serde_json::{json, Value};
 use zenoh::Wait;
 
-const WATCHERS: usize = 50;
-const WRITERS: usize = 10;
 const WRITE_HZ: f64 = 100.0;
+/// The marker of the clients process's lines to the test.
+const MARK: &str = "PFC-LOAD ";
+
+fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
+    match std::env::var(name) {
+        Ok(s) => s
+            .parse()
+            .unwrap_or_else(|_| panic!("{name}={s} does not parse")),
+        Err(_) => default,
+    }
+}
 
 /// What one writer saw.
 #[derive(Default)]
@@ -135,43 +162,238 @@ fn percentile(x: &mut [f64], p: f64) -> f64 {
     x[((x.len() - 1) as f64 * p).round() as usize]
 }
 
-#[test]
-#[ignore = "deadlines under load on 2 cores (issue 16 item 7, issue 17): with 50 watchers and 10 writers the 1 kHz loop missed 99.9 % of its deadlines on 2026-12-16 20:41 (beside a build), 34-45 % when the test was written; run with --ignored"]
-fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
-    let secs: f64 = std::env::var("PFC_LOAD_SECS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(3.0);
-    let scenario = wall(secs);
-    let (sim, q0, v0) = scenario.build().unwrap();
-    let service = DemoService::start(&scenario, &sim).unwrap();
-    let keys = Keys::for_robot("coman23").unwrap();
-    let ep = service.endpoint().to_string();
+/// The writers' books in one JSON object (what the test asserts on).
+fn tally(books: &[WriterBook], write_secs: f64) -> Value {
+    let sum = |f: fn(&WriterBook) -> u64| books.iter().map(f).sum::<u64>();
+    let (mut accepted, mut rate_limited, mut applied_twice) = (0u64, 0u64, 0u64);
+    let mut refused_other = Vec::new();
+    for replies in books.iter().flat_map(|b| b.replies.values()) {
+        let ok = replies.iter().filter(|r| r.accepted).count() as u64;
+        accepted += ok;
+        applied_twice += ok.saturating_sub(1);
+        for r in replies.iter().filter(|r| !r.accepted) {
+            if r.kind == Some(RejectKind::RateLimited) {
+                rate_limited += 1;
+            } else {
+                refused_other.push(r.error.clone().unwrap_or_default());
+            }
+        }
+    }
+    let mut latency: Vec<f64> = books.iter().flat_map(|b| b.latency_us.clone()).collect();
+    json!({
+        "sent": sum(|b| b.queries),
+        "per_s": sum(|b| b.queries) as f64 / write_secs,
+        "ids": sum(|b| b.ids),
+        "accepted": accepted,
+        "rate_limited": rate_limited,
+        "refused_other": refused_other,
+        "unanswered": sum(|b| b.unanswered),
+        "answered_twice": sum(|b| b.answered_twice),
+        "misaddressed": sum(|b| b.misaddressed),
+        "applied_twice": applied_twice,
+        "reply_p50_us": percentile(&mut latency, 0.5),
+        "reply_p99_us": percentile(&mut latency, 0.99),
+    })
+}
 
-    // 50 watchers, each its own session, counting the diagnostics they get.
+/// The clients process: `PFC_LOAD_CLIENTS` = `endpoint prefix watchers writers`. It opens the
+/// watchers' sessions, says `ready`, starts the writers at `go SECS` (for SECS s), and at
+/// `stop` says what every client saw (`book JSON`), all on stdin and stdout.
+#[test]
+#[ignore = "the clients of the load test, which starts them as a process of their own"]
+fn load_clients_process() {
+    let Ok(plan) = std::env::var("PFC_LOAD_CLIENTS") else {
+        return;
+    };
+    let plan: Vec<&str> = plan.split_whitespace().collect();
+    let (ep, keys) = (plan[0].to_string(), Keys::new(plan[1]).unwrap());
+    let (watchers, writers): (usize, usize) = (plan[2].parse().unwrap(), plan[3].parse().unwrap());
+    let mut stdin = std::io::stdin().lines();
+    let mut expect = |word: &str| loop {
+        let line = stdin.next().expect("the test's next line").unwrap();
+        if let Some(rest) = line.strip_prefix(word) {
+            return rest.trim().to_string();
+        }
+    };
+    let say = |what: &str| {
+        let mut out = std::io::stdout().lock();
+        writeln!(out, "{MARK}{what}").unwrap();
+        out.flush().unwrap();
+    };
+
+    // The watchers, each its own session, counting the diagnostics they get.
     let received: Arc<Vec<AtomicU64>> =
-        Arc::new((0..WATCHERS).map(|_| AtomicU64::new(0)).collect());
-    let bad = Arc::new(AtomicU64::new(0));
-    let mut watchers = Vec::new();
-    for w in 0..WATCHERS {
+        Arc::new((0..watchers).map(|_| AtomicU64::new(0)).collect());
+    let (bad, bytes) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
+    let mut sessions = Vec::new();
+    for w in 0..watchers {
         let s = session_to(&ep);
-        let (received, bad) = (received.clone(), bad.clone());
+        let (received, bad, bytes) = (received.clone(), bad.clone(), bytes.clone());
         let sub = s
             .declare_subscriber(keys.diagnostics())
             .callback(move |sample| {
                 // A watcher decodes what it shows (one in ten, as `pfc watch --rate 100` would).
                 let n = received[w].fetch_add(1, Ordering::Relaxed);
+                bytes.fetch_add(sample.payload().len() as u64, Ordering::Relaxed);
                 if n % 10 == 0 && decode::<Diagnostics>(&sample.payload().to_bytes()).is_err() {
                     bad.fetch_add(1, Ordering::Relaxed);
                 }
             })
             .wait()
             .unwrap();
-        watchers.push((s, sub));
+        sessions.push((s, sub));
+    }
+    say("ready");
+    let write_secs: f64 = expect("go").parse().unwrap();
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let barrier = Arc::new(std::sync::Barrier::new(writers + 1));
+    let handles: Vec<_> = (0..writers)
+        .map(|k| {
+            let (ep, keys, stop, barrier) =
+                (ep.clone(), keys.clone(), stop.clone(), barrier.clone());
+            std::thread::spawn(move || writer(ep, keys, k, stop, barrier))
+        })
+        .collect();
+    barrier.wait();
+    let writing = Instant::now();
+    std::thread::sleep(Duration::from_secs_f64(write_secs));
+    stop.store(true, Ordering::Relaxed);
+    let books: Vec<WriterBook> = handles.into_iter().map(|w| w.join().unwrap()).collect();
+    let write_secs = writing.elapsed().as_secs_f64();
+    expect("stop");
+    let got: Vec<u64> = received.iter().map(|n| n.load(Ordering::Relaxed)).collect();
+    drop(sessions);
+    let total: u64 = got.iter().sum();
+    let book = json!({
+        "write_secs": write_secs,
+        "requests": tally(&books, write_secs),
+        "per_watcher_min": got.iter().min().copied().unwrap_or(0),
+        "per_watcher_max": got.iter().max().copied().unwrap_or(0),
+        "undecodable": bad.load(Ordering::Relaxed),
+        "diagnostics_bytes": bytes.load(Ordering::Relaxed) as f64 / total.max(1) as f64,
+    });
+    say(&format!("book {book}"));
+}
+
+/// A child process killed when dropped.
+struct Kid(Child);
+
+impl Drop for Kid {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// `program`, under `nice -n nice` unless 0.
+fn command(program: &std::path::Path, nice: i32) -> Command {
+    if nice == 0 {
+        return Command::new(program);
+    }
+    let mut c = Command::new("nice");
+    c.arg("-n").arg(nice.to_string()).arg(program);
+    c
+}
+
+/// The clients process ([`load_clients_process`]) and its stdin and stdout.
+struct Clients {
+    kid: Kid,
+    stdin: ChildStdin,
+    stdout: BufReader<ChildStdout>,
+}
+
+impl Clients {
+    fn spawn(ep: &str, keys: &Keys, watchers: usize, writers: usize, nice: i32) -> Clients {
+        let exe = std::env::current_exe().unwrap();
+        let mut c = command(&exe, nice);
+        c.args(["load_clients_process", "--exact", "--ignored", "--nocapture"])
+            .env(
+                "PFC_LOAD_CLIENTS",
+                format!("{ep} {} {watchers} {writers}", keys.prefix()),
+            )
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped());
+        let mut kid = Kid(c.spawn().expect("the clients process"));
+        let stdin = kid.0.stdin.take().unwrap();
+        let stdout = BufReader::new(kid.0.stdout.take().unwrap());
+        Clients { kid, stdin, stdout }
     }
 
-    // The sim, real-time at 1 kHz.
-    let cfg = real_time(service.link_config());
+    fn send(&mut self, line: &str) {
+        writeln!(self.stdin, "{line}").unwrap();
+        self.stdin.flush().unwrap();
+    }
+
+    /// The rest of the clients' next line saying `word`.
+    fn expect(&mut self, word: &str) -> String {
+        let mut line = String::new();
+        loop {
+            line.clear();
+            let n = self.stdout.read_line(&mut line).unwrap();
+            assert!(n > 0, "the clients process ended before saying {word}");
+            if let Some(rest) = line.find(MARK).map(|i| &line[i + MARK.len()..]) {
+                if let Some(rest) = rest.strip_prefix(word) {
+                    return rest.trim().to_string();
+                }
+            }
+        }
+    }
+}
+
+fn status(session: &zenoh::Session, keys: &Keys) -> Option<StatusReply> {
+    let bytes = pfc_net::query(session, &keys.status(), vec![], Duration::from_secs(2)).ok()?;
+    decode(&bytes).ok()
+}
+
+#[test]
+fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
+    let secs: f64 = env("PFC_LOAD_SECS", 3.0);
+    let watchers: usize = env("PFC_LOAD_WATCHERS", 50);
+    let writers: usize = env("PFC_LOAD_WRITERS", 10);
+    let via: String = env("PFC_LOAD_VIA", "router".to_string());
+    let nice: i32 = env("PFC_LOAD_NICE", 0);
+    let max_missed: f64 = env("PFC_LOAD_MAX_MISSED", 0.01);
+    assert!(via == "router" || via == "direct", "PFC_LOAD_VIA={via}");
+    let scenario = wall(secs);
+    let (sim, q0, v0) = scenario.build().unwrap();
+    let keys = Keys::for_robot("coman23").unwrap();
+
+    // The service, then the router connected to it, each a process.
+    let port = free_port();
+    let ep = endpoint(port);
+    let service = Proc::spawn("pfc-service", &["--listen", &ep]);
+    wait_listening(port);
+    let probe = session_to(&ep);
+    let (router, clients_ep) = if via == "router" {
+        let rport = free_port();
+        let rep = endpoint(rport);
+        let mut c = command(&bin("pfc"), nice);
+        c.args(["router", "--listen", &rep, "--connect", &ep])
+            .stdout(Stdio::null());
+        let router = Kid(c.spawn().expect("the router"));
+        wait_listening(rport);
+        let through = session_to(&rep);
+        pfc_tests::wait_until("the router reaches the service", Duration::from_secs(10), || {
+            status(&through, &keys).is_some()
+        });
+        (Some(router), rep)
+    } else {
+        (None, ep.clone())
+    };
+    let mut clients = Clients::spawn(&clients_ep, &keys, watchers, writers, nice);
+    clients.expect("ready");
+
+    // The sim, real-time at 1 kHz, a peer of the service.
+    let mut cfg = LinkConfig::new(
+        keys.clone(),
+        ZenohArgs {
+            connect: vec![ep.clone()],
+            ..ZenohArgs::default()
+        },
+    );
+    cfg.name = format!("pfc-load-sim-{}", std::process::id());
+    let cfg = real_time(cfg);
     let sim_thread = {
         let scenario = scenario.clone();
         std::thread::spawn(move || {
@@ -182,91 +404,76 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
         })
     };
     let start = Instant::now();
-    while service.status().unwrap().counters.torques == 0 {
-        assert!(
-            start.elapsed() < Duration::from_secs(10),
-            "the run did not start"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    let mut st0 = None;
+    pfc_tests::wait_until("the run starts", Duration::from_secs(20), || {
+        st0 = status(&probe, &keys).filter(|s| s.counters.torques > 0);
+        st0.is_some()
+    });
 
-    // 10 writers at 100 Hz each, for the run but its last 0.3 s.
-    let stop = Arc::new(AtomicBool::new(false));
-    let barrier = Arc::new(std::sync::Barrier::new(WRITERS + 1));
-    let writers: Vec<_> = (0..WRITERS)
-        .map(|k| {
-            let (ep, keys, stop, barrier) =
-                (ep.clone(), keys.clone(), stop.clone(), barrier.clone());
-            std::thread::spawn(move || writer(ep, keys, k, stop, barrier))
-        })
-        .collect();
-    barrier.wait();
-    let writing = Instant::now();
-    std::thread::sleep(Duration::from_secs_f64(
-        (secs - 0.3 - start.elapsed().as_secs_f64()).max(0.5),
-    ));
-    stop.store(true, Ordering::Relaxed);
-    let books: Vec<WriterBook> = writers.into_iter().map(|w| w.join().unwrap()).collect();
-    let write_secs = writing.elapsed().as_secs_f64();
+    // The window: from the writers' start to the run's end.
+    let pids = [
+        ("service", Some(service.child.id())),
+        ("router", router.as_ref().map(|r| r.0.id())),
+        ("clients", Some(clients.kid.0.id())),
+        ("sim", Some(std::process::id())),
+    ];
+    let cpu = || pids.map(|(_, p)| p.and_then(process_cpu_us));
+    let me = std::process::id();
+    let (cpu0, threads0, sim0) = (cpu(), threads(service.child.id()), threads(me));
+    let tcp = TcpSampler::start(port);
+    let st0 = st0.unwrap();
+    let write_secs = (secs - 0.3 - start.elapsed().as_secs_f64()).max(0.5);
+    clients.send(&format!("go {write_secs}"));
     let summary = sim_thread.join().unwrap();
+    let (cpu1, threads1, sim1) = (cpu(), threads(service.child.id()), threads(me));
+    let tcp = tcp.finish();
     std::thread::sleep(Duration::from_millis(100));
-    let st = service.status().unwrap();
-    let got: Vec<u64> = received.iter().map(|n| n.load(Ordering::Relaxed)).collect();
-    drop(watchers);
-    service.stop();
+    let st = status(&probe, &keys).expect("the service's status");
+    clients.send("stop");
+    let book: Value = serde_json::from_str(&clients.expect("book")).unwrap();
+    drop((probe, clients, router, service));
 
-    let l = summary.link.clone().unwrap();
-    let queries: u64 = books.iter().map(|b| b.queries).sum();
-    let ids: u64 = books.iter().map(|b| b.ids).sum();
-    let unanswered: u64 = books.iter().map(|b| b.unanswered).sum();
-    let twice: u64 = books.iter().map(|b| b.answered_twice).sum();
-    let misaddressed: u64 = books.iter().map(|b| b.misaddressed).sum();
-    let mut accepted = 0u64;
-    let mut rate_limited = 0u64;
-    let mut applied_twice = 0u64;
-    let mut refused_other = Vec::new();
-    for b in &books {
-        for replies in b.replies.values() {
-            let ok = replies.iter().filter(|r| r.accepted).count() as u64;
-            accepted += ok;
-            applied_twice += ok.saturating_sub(1);
-            for r in replies.iter().filter(|r| !r.accepted) {
-                if r.kind == Some(RejectKind::RateLimited) {
-                    rate_limited += 1;
-                } else {
-                    refused_other.push(r.error.clone().unwrap_or_default());
-                }
-            }
-        }
-    }
-    let mut latency: Vec<f64> = books
+    let steps = (st.counters.states - st0.counters.states).max(1) as f64;
+    let per_step = |us: f64| (us / steps * 10.0).round() / 10.0;
+    let cpu_per_step: serde_json::Map<String, Value> = pids
         .iter()
-        .flat_map(|b| b.latency_us.iter().copied())
+        .zip(cpu0.iter().zip(&cpu1))
+        .filter_map(|((name, _), (a, b))| Some((name.to_string(), json!(per_step(b.as_ref()? - a.as_ref()?)))))
         .collect();
-    let (req_p50, req_p99) = (
-        percentile(&mut latency, 0.5),
-        percentile(&mut latency, 0.99),
-    );
-    let sim_events = scenario
-        .events
-        .iter()
-        .filter(|e| e.t < scenario.duration)
-        .count() as u64;
-    let r = &st.rejected;
-    let rejected_config = r.config_malformed
-        + r.config_version
-        + r.config_out_of_order
-        + r.config_rate_limited
-        + r.config_no_state
-        + r.config_refused;
-    let (min_got, max_got) = (*got.iter().min().unwrap(), *got.iter().max().unwrap());
+    let by_thread = |before, after| -> serde_json::Map<String, Value> {
+        threads_since(before, after)
+            .into_iter()
+            .filter(|(_, t)| t.run_us + t.wait_us > 0.0)
+            .map(|(name, t)| {
+                let t = json!({"run": per_step(t.run_us), "wait": per_step(t.wait_us)});
+                (name, t)
+            })
+            .collect()
+    };
+    let diag_bytes = book["diagnostics_bytes"].as_f64().unwrap_or(0.0);
+    let tcp = tcp.map(|sent| {
+        let per_socket: Vec<f64> = sent.iter().map(|&b| (b as f64 / steps).round()).collect();
+        let total: f64 = per_socket.iter().sum();
+        json!({
+            "bytes_per_step": total,
+            "bytes_per_step_per_socket": per_socket,
+            "diagnostics_bytes": diag_bytes.round(),
+            "diagnostics_per_step": (diag_bytes > 0.0).then(|| (total / diag_bytes * 10.0).round() / 10.0),
+        })
+    });
+    let l = summary.link.clone().unwrap();
     let missed = l.stale_torque_steps + l.fallback_steps;
-    let figures = serde_json::json!({
+    let missed_fraction = missed as f64 / l.states as f64;
+    let uptime = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let req = &book["requests"];
+    let figures = json!({
         "seconds": secs,
-        "watchers": WATCHERS,
-        "writers": WRITERS,
+        "watchers": watchers,
+        "writers": writers,
         "writer_hz": WRITE_HZ,
-        "requests_per_s": queries as f64 / write_secs,
+        "via": via,
+        "nice": nice,
+        "loadavg": uptime.trim(),
         "loop": {
             "steps": l.states,
             "loop_hz": l.loop_hz,
@@ -277,26 +484,20 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
             "stale_torque_steps": l.stale_torque_steps,
             "fallback_steps": l.fallback_steps,
             "missed_deadlines": missed,
-            "missed_fraction": missed as f64 / l.states as f64,
+            "missed_fraction": missed_fraction,
+            "control_step_p50_us": st.timing.p50_us,
             "control_step_p99_us": st.timing.p99_us,
         },
-        "requests": {
-            "sent": queries,
-            "ids": ids,
-            "accepted": accepted,
-            "rate_limited": rate_limited,
-            "refused_other": refused_other.len(),
-            "unanswered": unanswered,
-            "answered_twice": twice,
-            "applied_twice": applied_twice,
-            "reply_p50_us": req_p50,
-            "reply_p99_us": req_p99,
-        },
+        "cpu_us_per_step": cpu_per_step,
+        "service_threads_us_per_step": by_thread(&threads0, &threads1),
+        "sim_threads_us_per_step": by_thread(&sim0, &sim1),
+        "service_tcp": tcp,
+        "requests": req,
         "diagnostics": {
             "published": st.counters.diagnostics,
             "dropped": st.counters.diagnostics_dropped,
-            "per_watcher_min": min_got,
-            "per_watcher_max": max_got,
+            "per_watcher_min": book["per_watcher_min"],
+            "per_watcher_max": book["per_watcher_max"],
         },
         "service": { "counters": st.counters, "rejected": st.rejected },
     });
@@ -306,53 +507,54 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     }
 
     // Correctness, strictly.
-    assert_eq!(unanswered, 0, "a request got no reply");
-    assert_eq!(twice, 0, "a request was answered twice");
-    assert_eq!(misaddressed, 0, "a reply named another client or id");
-    assert_eq!(applied_twice, 0, "an id was applied twice");
-    assert!(refused_other.is_empty(), "{refused_other:?}");
+    let n = |v: &Value| v.as_u64().unwrap();
+    let (queries, ids, accepted) = (n(&req["sent"]), n(&req["ids"]), n(&req["accepted"]));
+    let rate_limited = n(&req["rate_limited"]);
+    assert_eq!(n(&req["unanswered"]), 0, "a request got no reply");
+    assert_eq!(n(&req["answered_twice"]), 0, "a request was answered twice");
+    assert_eq!(n(&req["misaddressed"]), 0, "a reply named another client or id");
+    assert_eq!(n(&req["applied_twice"]), 0, "an id was applied twice");
+    assert_eq!(req["refused_other"], json!([]));
     assert_eq!(accepted, ids, "every id applied exactly once");
     assert_eq!(accepted + rate_limited, queries);
-    assert!(
-        summary.refused_events.is_empty(),
-        "{:?}",
-        summary.refused_events
-    );
+    assert!(summary.refused_events.is_empty(), "{:?}", summary.refused_events);
+    let sim_events = scenario.events.iter().filter(|e| e.t < scenario.duration).count() as u64;
+    let r = &st.rejected;
+    let rejected_config = r.config_malformed
+        + r.config_version
+        + r.config_out_of_order
+        + r.config_rate_limited
+        + r.config_no_state
+        + r.config_refused;
     assert_eq!(
         st.counters.config_requests,
         queries + sim_events,
         "the service counted every request (the sim's {sim_events} events included)"
     );
     assert_eq!(st.counters.config_accepted, accepted + sim_events);
-    assert_eq!(
-        st.counters.config_accepted + rejected_config,
-        st.counters.config_requests
-    );
+    assert_eq!(st.counters.config_accepted + rejected_config, st.counters.config_requests);
     assert_eq!(r.config_rate_limited, rate_limited);
     assert_eq!(r.config_out_of_order, 0);
-    assert_eq!(
-        bad.load(Ordering::Relaxed),
-        0,
-        "a watcher got a diagnostics it could not decode"
-    );
+    assert_eq!(n(&book["undecodable"]), 0, "a watcher got diagnostics it could not decode");
     // The load itself was there: about 1000 requests/s, and every watcher was served.
+    let per_s = req["per_s"].as_f64().unwrap();
     assert!(
-        queries as f64 / write_secs > 0.8 * WRITERS as f64 * WRITE_HZ,
-        "{queries} requests in {write_secs:.2} s"
+        writers == 0 || per_s > 0.8 * writers as f64 * WRITE_HZ,
+        "{queries} requests at {per_s:.0}/s"
     );
-    assert!(min_got > 0, "every watcher got diagnostics: {got:?}");
-    // The loop, loosely.
+    if watchers > 0 {
+        assert!(n(&book["per_watcher_min"]) > 0, "a watcher got no diagnostics");
+    }
+    // The loop.
     assert_eq!(l.states as f64, (secs * 1000.0).round());
-    assert_eq!(
-        l.torques + l.stale_torque_steps + l.fallback_steps,
-        l.states
-    );
+    assert_eq!(l.torques + l.stale_torque_steps + l.fallback_steps, l.states);
     assert_eq!(l.resumes, 0);
-    // On 2 shared cores about half the deadlines (0.8 ms) are missed under this load (most
-    // bridged by an older torque): the bound only catches a loop that stopped being served.
     assert!((l.loop_hz - 1000.0).abs() < 50.0, "{}", l.loop_hz);
     assert!(
-        l.torques * 5 > l.states,
-        "fewer than a fifth of the torques in time: {l:?}"
+        missed_fraction <= max_missed,
+        "{missed} of {} deadlines missed ({:.2} %, at most {:.2} % asserted): {l:?}",
+        l.states,
+        100.0 * missed_fraction,
+        100.0 * max_missed
     );
 }
