@@ -22,12 +22,12 @@ for via in ${PFC_SWEEP_VIA:-direct router}; do
             >"$out/$via-$w.log" 2>&1 || echo "load sweep: $via, $w watchers failed: $out/$via-$w.log" >&2
     done
 done
-echo "| via | watchers | service CPU µs/step | service tcp bytes/step (÷ diagnostics size) | router CPU µs/step | clients CPU µs/step | sim process CPU µs/step | control step p50 / p99 µs | round trip p50 / p99 µs | missed deadlines | load average |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|"
+echo "| via | watchers | service CPU µs/step | service tcp bytes/step (÷ diagnostics size) | router CPU µs/step | clients CPU µs/step | sim process CPU µs/step | control step p50 / p99 µs | round trip p50 / p99 µs | missed deadlines | machine busy / steal | load average |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 for via in ${PFC_SWEEP_VIA:-direct router}; do
     for w in ${PFC_SWEEP_WATCHERS:-0 10 25 50}; do
         f="$out/$via-$w.json"
         [ -f "$f" ] || { echo "| $via | $w | (failed) |||||||||"; continue; }
-        jq -r '"| \(.via) | \(.watchers) | \(.cpu_us_per_step.service) | \(.service_tcp.bytes_per_step) (\(.service_tcp.diagnostics_per_step // "-")) | \(.cpu_us_per_step.router // "-") | \(.cpu_us_per_step.clients) | \(.cpu_us_per_step.sim) | \(.loop.control_step_p50_us | floor) / \(.loop.control_step_p99_us | floor) | \(.loop.round_trip_p50_us | floor) / \(.loop.round_trip_p99_us | floor) | \(.loop.missed_deadlines) of \(.loop.steps) (\(.loop.missed_fraction * 1000 | round / 10) %) | \(.loadavg | split(" ") | .[0:3] | join(" ")) |"' "$f"
+        jq -r '"| \(.via) | \(.watchers) | \(.cpu_us_per_step.service) | \(.service_tcp.bytes_per_step) (\(.service_tcp.diagnostics_per_step // "-")) | \(.cpu_us_per_step.router // "-") | \(.cpu_us_per_step.clients) | \(.cpu_us_per_step.sim) | \(.loop.control_step_p50_us | floor) / \(.loop.control_step_p99_us | floor) | \(.loop.round_trip_p50_us | floor) / \(.loop.round_trip_p99_us | floor) | \(.loop.missed_deadlines) of \(.loop.steps) (\(.loop.missed_fraction * 1000 | round / 10) %) | \(.machine.busy) / \(.machine.steal) | \(.loadavg | split(" ") | .[0:3] | join(" ")) |"' "$f"
     done
 done

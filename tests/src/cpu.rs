@@ -24,6 +24,35 @@ pub fn process_cpu_us(pid: u32) -> Option<f64> {
     Some(ticks / TICKS_PER_S * 1e6)
 }
 
+/// The machine's CPU time so far, all cores (`/proc/stat`), in ticks: busy (user, nice,
+/// system, irq, softirq), idle (idle, iowait), and stolen by the hypervisor.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MachineTimes {
+    /// Ticks running something.
+    pub busy: f64,
+    /// Ticks idle.
+    pub idle: f64,
+    /// Ticks the hypervisor gave another guest (a virtual machine's cores are not its own).
+    pub steal: f64,
+}
+
+/// The [`MachineTimes`] now, or `None` when `/proc/stat` is not there.
+pub fn machine() -> Option<MachineTimes> {
+    let text = std::fs::read_to_string("/proc/stat").ok()?;
+    let line = text.lines().find(|l| l.starts_with("cpu "))?;
+    let t: Vec<f64> = line
+        .split_whitespace()
+        .skip(1)
+        .map(|x| x.parse().unwrap_or(0.0))
+        .collect();
+    let at = |i: usize| t.get(i).copied().unwrap_or(0.0);
+    Some(MachineTimes {
+        busy: at(0) + at(1) + at(2) + at(5) + at(6),
+        idle: at(3) + at(4),
+        steal: at(7),
+    })
+}
+
 /// One thread's scheduler times so far (`/proc/<pid>/task/<tid>/schedstat`), µs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ThreadTimes {
@@ -107,21 +136,26 @@ pub fn tcp_sent(port: u16) -> Option<BTreeMap<String, u64>> {
     Some(sockets)
 }
 
-/// Samples [`tcp_sent`] from `port` every 100 ms on a thread until [`TcpSampler::finish`], so that
-/// the bytes of a socket closed before the end still count.
+/// Samples [`tcp_sent`] from `port` every 100 ms on a thread of its own, from
+/// [`TcpSampler::begin`] to [`TcpSampler::finish`], so that the bytes of a socket closed
+/// before the end still count. The thread is started by [`TcpSampler::new`], before the
+/// caller's threads change their scheduling (a real-time policy would pass to `ss`).
 pub struct TcpSampler {
+    begin: std::sync::mpsc::Sender<()>,
     stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
     thread: std::thread::JoinHandle<Option<BTreeMap<String, (u64, u64)>>>,
 }
 
 impl TcpSampler {
-    /// Starts sampling.
-    pub fn start(port: u16) -> TcpSampler {
+    /// A sampler of `port`, waiting for [`TcpSampler::begin`].
+    pub fn new(port: u16) -> TcpSampler {
         use std::sync::atomic::{AtomicBool, Ordering};
         let stop = std::sync::Arc::new(AtomicBool::new(false));
+        let (begin, begun) = std::sync::mpsc::channel::<()>();
         let thread = {
             let stop = stop.clone();
             std::thread::spawn(move || {
+                begun.recv().ok()?;
                 // Per socket: bytes at the first and at the last sample.
                 let mut seen = BTreeMap::<String, (u64, u64)>::new();
                 loop {
@@ -136,13 +170,23 @@ impl TcpSampler {
                 }
             })
         };
-        TcpSampler { stop, thread }
+        TcpSampler {
+            begin,
+            stop,
+            thread,
+        }
+    }
+
+    /// Starts sampling.
+    pub fn begin(&self) {
+        let _ = self.begin.send(());
     }
 
     /// Stops sampling: the bytes each socket sent while sampled, largest first (`None` without
-    /// `ss`).
+    /// `ss`, or if it never began).
     pub fn finish(self) -> Option<Vec<u64>> {
         self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        drop(self.begin);
         let seen = self.thread.join().ok()??;
         let mut sent: Vec<u64> = seen.values().map(|(a, b)| b - a).collect();
         sent.sort_unstable_by(|a, b| b.cmp(a));

@@ -14,6 +14,10 @@
 //! - `PFC_LOAD_WATCHERS=N`, `PFC_LOAD_WRITERS=N`: the clients (default 50 and 10);
 //! - `PFC_LOAD_VIA=router|direct`: the clients connect to a router (default) or to the service;
 //! - `PFC_LOAD_NICE=N`: the router and the clients run under `nice -n N` (default 0);
+//! - `PFC_LOAD_RT=N`: the service and the sim run under SCHED_FIFO at priority N (`chrt`, as
+//!   root; default 0, off);
+//! - `PFC_LOAD_WATCH_HZ=F`: the router sends each watcher the diagnostics at most F times a
+//!   second (zenoh's egress downsampling; default 0, every one);
 //! - `PFC_LOAD_MAX_MISSED=F`: the share of missed deadlines asserted (default 0.01);
 //! - `PFC_LOAD_JSON=FILE`: the figures written there too.
 //!
@@ -44,7 +48,7 @@ use pfc_proto::messages::{
 };
 use pfc_sim::node::{LinkConfig, ZenohLink};
 use pfc_sim::runner::{run_with, Series};
-use pfc_tests::cpu::{process_cpu_us, threads, threads_since, TcpSampler};
+use pfc_tests::cpu::{machine, process_cpu_us, threads, threads_since, TcpSampler};
 use pfc_tests::link::{real_time, wall};
 use pfc_tests::loopback::session_to;
 use pfc_tests::procs::{bin, endpoint, free_port, wait_listening, Proc};
@@ -341,6 +345,15 @@ impl Clients {
     }
 }
 
+/// Every thread of `pid` under SCHED_FIFO at `priority` (`chrt`, which needs CAP_SYS_NICE).
+fn realtime(pid: u32, priority: u32) {
+    let ok = Command::new("chrt")
+        .args(["-a", "-f", "-p", &priority.to_string(), &pid.to_string()])
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(ok, "chrt -a -f -p {priority} {pid} failed (PFC_LOAD_RT needs CAP_SYS_NICE)");
+}
+
 fn status(session: &zenoh::Session, keys: &Keys) -> Option<StatusReply> {
     let bytes = pfc_net::query(session, &keys.status(), vec![], Duration::from_secs(2)).ok()?;
     decode(&bytes).ok()
@@ -354,6 +367,9 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     let via: String = env("PFC_LOAD_VIA", "router".to_string());
     let nice: i32 = env("PFC_LOAD_NICE", 0);
     let max_missed: f64 = env("PFC_LOAD_MAX_MISSED", 0.01);
+    let rt: u32 = env("PFC_LOAD_RT", 0);
+    let watch_hz: f64 = env("PFC_LOAD_WATCH_HZ", 0.0);
+    assert!(watch_hz == 0.0 || via == "router", "PFC_LOAD_WATCH_HZ needs the router");
     assert!(via == "router" || via == "direct", "PFC_LOAD_VIA={via}");
     let scenario = wall(secs);
     let (sim, q0, v0) = scenario.build().unwrap();
@@ -369,8 +385,16 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
         let rport = free_port();
         let rep = endpoint(rport);
         let mut c = command(&bin("pfc"), nice);
-        c.args(["router", "--listen", &rep, "--connect", &ep])
-            .stdout(Stdio::null());
+        c.args(["router", "--listen", &rep, "--connect", &ep]);
+        if watch_hz > 0.0 {
+            // The router sends each face the diagnostics at most `watch_hz` times a second.
+            let rule = format!(
+                "downsampling:[{{messages:[\"put\"],flows:[\"egress\"],rules:[{{key_expr:\"{}\",freq:{watch_hz:?}}}]}}]",
+                keys.diagnostics()
+            );
+            c.args(["--cfg", &rule]);
+        }
+        c.stdout(Stdio::null());
         let router = Kid(c.spawn().expect("the router"));
         wait_listening(rport);
         let through = session_to(&rep);
@@ -383,6 +407,13 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     };
     let mut clients = Clients::spawn(&clients_ep, &keys, watchers, writers, nice);
     clients.expect("ready");
+    // The loop's two parties under SCHED_FIFO when asked (the service's threads, then this
+    // process's: the sim's thread and sessions inherit it), once the others are started.
+    let tcp = TcpSampler::new(port);
+    if rt > 0 {
+        realtime(service.child.id(), rt);
+        realtime(std::process::id(), rt);
+    }
 
     // The sim, real-time at 1 kHz, a peer of the service.
     let mut cfg = LinkConfig::new(
@@ -420,12 +451,14 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     let cpu = || pids.map(|(_, p)| p.and_then(process_cpu_us));
     let me = std::process::id();
     let (cpu0, threads0, sim0) = (cpu(), threads(service.child.id()), threads(me));
-    let tcp = TcpSampler::start(port);
+    let machine0 = machine();
+    tcp.begin();
     let st0 = st0.unwrap();
     let write_secs = (secs - 0.3 - start.elapsed().as_secs_f64()).max(0.5);
     clients.send(&format!("go {write_secs}"));
     let summary = sim_thread.join().unwrap();
     let (cpu1, threads1, sim1) = (cpu(), threads(service.child.id()), threads(me));
+    let machine1 = machine();
     let tcp = tcp.finish();
     std::thread::sleep(Duration::from_millis(100));
     let st = status(&probe, &keys).expect("the service's status");
@@ -461,6 +494,13 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
             "diagnostics_per_step": (diag_bytes > 0.0).then(|| (total / diag_bytes * 10.0).round() / 10.0),
         })
     });
+    // The machine over the window: the share of its cores busy, idle, and stolen.
+    let cores = machine0.zip(machine1).map(|(a, b)| {
+        let (busy, idle, steal) = (b.busy - a.busy, b.idle - a.idle, b.steal - a.steal);
+        let all = (busy + idle + steal).max(1.0);
+        let share = |x: f64| (x / all * 1000.0).round() / 1000.0;
+        json!({"busy": share(busy), "idle": share(idle), "steal": share(steal)})
+    });
     let l = summary.link.clone().unwrap();
     let missed = l.stale_torque_steps + l.fallback_steps;
     let missed_fraction = missed as f64 / l.states as f64;
@@ -473,7 +513,10 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
         "writer_hz": WRITE_HZ,
         "via": via,
         "nice": nice,
+        "realtime_priority": rt,
+        "watch_hz": watch_hz,
         "loadavg": uptime.trim(),
+        "machine": cores,
         "loop": {
             "steps": l.states,
             "loop_hz": l.loop_hz,
