@@ -78,7 +78,9 @@ pub fn threads(pid: u32) -> BTreeMap<String, ThreadTimes> {
         let Ok(sched) = std::fs::read_to_string(path.join("schedstat")) else {
             continue;
         };
-        let mut ns = sched.split_whitespace().map(|x| x.parse::<f64>().unwrap_or(0.0));
+        let mut ns = sched
+            .split_whitespace()
+            .map(|x| x.parse::<f64>().unwrap_or(0.0));
         let (run, wait) = (ns.next().unwrap_or(0.0), ns.next().unwrap_or(0.0));
         let t = out.entry(name.to_string()).or_default();
         t.run_us += run / 1e3;
