@@ -11,12 +11,16 @@ n=${1:-20}
 out=${PFC_REPEAT_OUT:-/tmp/pfc-load-repeat}
 mkdir -p "$out"
 test=fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz
+# Built once; then the test's binary runs itself, so that a build beside (another cargo in the
+# same target directory) does not hold the runs back on cargo's lock.
 cargo test --release --workspace --test load --no-run >"$out/build.log" 2>&1 || { cat "$out/build.log"; exit 1; }
+bin=$(sed -n 's/.*Executable tests\/load.rs (\(.*\))$/\1/p' "$out/build.log")
+[ -x "$bin" ] || { echo "no test binary in $out/build.log"; exit 1; }
 passed=0
 for i in $(seq 1 "$n"); do
     rm -f "$out/$i.json"
-    if PFC_LOAD_JSON="$out/$i.json" cargo test --release --workspace --test load -- \
-        --exact "$test" --ignored --nocapture >"$out/$i.log" 2>&1; then
+    if PFC_LOAD_JSON="$out/$i.json" "$bin" --exact "$test" --ignored --nocapture \
+        >"$out/$i.log" 2>&1; then
         verdict=passed
         passed=$((passed + 1))
     else
@@ -27,3 +31,7 @@ for i in $(seq 1 "$n"); do
     echo "run $i: $verdict; ${line:-no figures}${why:+; $why}"
 done
 echo "passed $passed of $n"
+echo "by the hypervisor's steal over the run (sorted):"
+for i in $(seq 1 "$n"); do
+    [ -f "$out/$i.json" ] && jq -r '"\(.machine.steal) \(.loop.missed_fraction)"' "$out/$i.json"
+done | sort -n | awk '{ printf "  steal %.1f %%: missed %.1f %%\n", $1 * 100, $2 * 100 }'

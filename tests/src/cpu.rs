@@ -190,7 +190,7 @@ impl TcpSampler {
         self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
         drop(self.begin);
         let seen = self.thread.join().ok()??;
-        let mut sent: Vec<u64> = seen.values().map(|(a, b)| b - a).collect();
+        let mut sent: Vec<u64> = seen.values().map(|(a, b)| b.saturating_sub(*a)).collect();
         sent.sort_unstable_by(|a, b| b.cmp(a));
         Some(sent)
     }
