@@ -13,13 +13,17 @@ set -eu
 out=${PFC_SWEEP_OUT:-/tmp/pfc-load-sweep}
 mkdir -p "$out"
 test=fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz
+# Built once; then the test's binary runs itself (a build beside does not hold it on cargo's lock).
+cargo test --release --workspace --test load --no-run >"$out/build.log" 2>&1 || { cat "$out/build.log"; exit 1; }
+bin=$(sed -n 's/.*Executable tests\/load.rs (\(.*\))$/\1/p' "$out/build.log")
+[ -x "$bin" ] || { echo "no test binary in $out/build.log"; exit 1; }
 for via in ${PFC_SWEEP_VIA:-direct router}; do
     for w in ${PFC_SWEEP_WATCHERS:-0 10 25 50}; do
         echo "load sweep: $via, $w watchers" >&2
         rm -f "$out/$via-$w.json"
         PFC_LOAD_VIA=$via PFC_LOAD_WATCHERS=$w PFC_LOAD_MAX_MISSED=1 \
             PFC_LOAD_JSON="$out/$via-$w.json" \
-            cargo test --release --workspace --test load -- --exact "$test" --ignored --nocapture \
+            "$bin" --exact "$test" --ignored --nocapture \
             >"$out/$via-$w.log" 2>&1 || echo "load sweep: $via, $w watchers failed: $out/$via-$w.log" >&2
     done
 done
