@@ -372,7 +372,7 @@ fn status(session: &zenoh::Session, keys: &Keys) -> Option<StatusReply> {
 }
 
 #[test]
-#[ignore = "deadlines under load on 2 shared cores (issue 16 item 7): FIGURES; run with --ignored"]
+#[ignore = "deadlines under load on 2 shared cores (issue 16 item 7): 0 of 20 runs passed on 2026-12-21 (load 6-13): behind the router, under SCHED_FIFO, the loop missed 0.5-0.9 % when the hypervisor stole under 0.5 % of the cores, about twice the steal otherwise (up to 65 %), the writers (normal priority) reached 6-681 of their 1000 requests/s, and 6 of 25 sims diverged; see docs/faults-and-load.md; run with --ignored"]
 fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     let secs: f64 = env("PFC_LOAD_SECS", 3.0);
     let watchers: usize = env("PFC_LOAD_WATCHERS", 50);
