@@ -8,9 +8,9 @@
 //! it). The service and the sim, the loop's two parties, run under SCHED_FIFO (as a robot's
 //! controller would; `chrt`, so as root), the clients and the router at the normal priority.
 //! Every request gets exactly one reply, none is applied twice, the service's counters add up,
-//! and the loop misses at most `PFC_LOAD_MAX_MISSED` of its deadlines (default 2 %: the goal is
-//! 1 %, which it held only in runs where the hypervisor stole under 0.5 % of the cores: see
-//! docs/faults-and-load.md).
+//! and the loop misses at most `PFC_LOAD_MAX_MISSED` of its deadlines (default 1 %, the goal: it
+//! held 0.1-0.9 % in the runs where the hypervisor stole under 0.5 % of the cores, and missed
+//! about twice the steal otherwise: see docs/faults-and-load.md).
 //! The figures (the loop, the requests, the CPU time per control step of each process and of
 //! the service's threads, the service's tcp bytes per step) are printed as JSON.
 //!
@@ -22,7 +22,7 @@
 //!   root; default 10; 0: the normal priority);
 //! - `PFC_LOAD_WATCH_HZ=F`: the router sends each watcher the diagnostics at most F times a
 //!   second (zenoh's egress downsampling; default 0, every one);
-//! - `PFC_LOAD_MAX_MISSED=F`: the share of missed deadlines asserted (default 0.02);
+//! - `PFC_LOAD_MAX_MISSED=F`: the share of missed deadlines asserted (default 0.01);
 //! - `PFC_LOAD_JSON=FILE`: the figures written there too.
 //!
 //! ```sh
@@ -163,14 +163,14 @@ fn status(session: &zenoh::Session, keys: &Keys) -> Option<StatusReply> {
 }
 
 #[test]
-#[ignore = "deadlines under load on 2 shared cores (issue 16 item 7): 0 of 20 runs passed on 2026-12-21 (load 6-13): behind the router, under SCHED_FIFO, the loop missed 0.5-0.9 % when the hypervisor stole under 0.5 % of the cores, about twice the steal otherwise (up to 65 %), the writers (normal priority) reached 6-681 of their 1000 requests/s, and 6 of 25 sims diverged; see docs/faults-and-load.md; run with --ignored"]
+#[ignore = "deadlines under load on 2 shared cores (issue 16 item 7), needs root (chrt): on 2026-12-21 behind the router under SCHED_FIFO the loop missed 0.1-0.9 % when the hypervisor stole under 0.5 % of the cores (18 of 20 runs passed at 04:00, 4 of 5 beside a build; the others: the writers fell under 800 requests/s), about twice the steal otherwise (0 of 20 at 03:43, up to 65 % missed, 5 sims diverged); see docs/faults-and-load.md; run with --ignored"]
 fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     let secs: f64 = env("PFC_LOAD_SECS", 3.0);
     let watchers: usize = env("PFC_LOAD_WATCHERS", 50);
     let writers: usize = env("PFC_LOAD_WRITERS", 10);
     let via: String = env("PFC_LOAD_VIA", "router".to_string());
     let nice: i32 = env("PFC_LOAD_NICE", 0);
-    let max_missed: f64 = env("PFC_LOAD_MAX_MISSED", 0.02);
+    let max_missed: f64 = env("PFC_LOAD_MAX_MISSED", 0.01);
     let rt: u32 = env("PFC_LOAD_RT", 10);
     let watch_hz: f64 = env("PFC_LOAD_WATCH_HZ", 0.0);
     assert!(
