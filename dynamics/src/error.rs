@@ -172,7 +172,9 @@ impl ModelWarning {
     pub fn prevents_simulation(&self) -> bool {
         matches!(
             self,
-            Self::NegativeMass { .. } | Self::NotPositiveSemiDefinite { .. } | Self::SingularJoint(_)
+            Self::NegativeMass { .. }
+                | Self::NotPositiveSemiDefinite { .. }
+                | Self::SingularJoint(_)
         )
     }
 }

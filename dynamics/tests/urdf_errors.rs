@@ -291,8 +291,14 @@ fn assert_not_psd(mass: &str, inertia: &str, smallest: f64) {
             smallest_moment,
             ..
         } => {
-            assert_eq!((body.as_str(), &links[..]), ("shoulder", &["arm".to_string()][..]));
-            assert!((smallest_moment - smallest).abs() < 1e-15, "{smallest_moment}");
+            assert_eq!(
+                (body.as_str(), &links[..]),
+                ("shoulder", &["arm".to_string()][..])
+            );
+            assert!(
+                (smallest_moment - smallest).abs() < 1e-15,
+                "{smallest_moment}"
+            );
         }
         other => panic!("mass {mass}, inertia {inertia}: {other:?}"),
     }
@@ -351,7 +357,12 @@ fn a_rotational_inertia_that_is_not_positive_semi_definite_loads_with_a_warning(
     .unwrap();
     assert_mentions(
         &model.warnings[0].to_string(),
-        &["'shoulder'", "\"arm\"", "not positive semi-definite", "cannot be simulated"],
+        &[
+            "'shoulder'",
+            "\"arm\"",
+            "not positive semi-definite",
+            "cannot be simulated",
+        ],
     );
 }
 
@@ -395,7 +406,10 @@ fn the_psd_tolerance_is_1e_9_of_the_inertias_scale() {
     let within = r#"ixx="-0.9e-9" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#;
     let beyond = r#"ixx="-1.1e-9" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#;
     let model = load_arm("1", within).unwrap();
-    assert!(model.warnings.is_empty(), "−0.9e-9 is round-off on a 1 kg body");
+    assert!(
+        model.warnings.is_empty(),
+        "−0.9e-9 is round-off on a 1 kg body"
+    );
     assert_not_psd("1", beyond, -1.1e-9);
     // On a 1 g body the same −0.9e-9 kg·m² is real (tolerance 1e-12): a warning.
     assert_not_psd(
@@ -406,10 +420,16 @@ fn the_psd_tolerance_is_1e_9_of_the_inertias_scale() {
     // A heavy body's scale is its largest moment when that exceeds m·1 m².
     let heavy = r#"ixx="-1.9e-9" ixy="0" ixz="0" iyy="2" iyz="0" izz="2""#;
     let model = load_arm("1", heavy).unwrap();
-    assert!(model.warnings.is_empty(), "tolerance 2e-9 against moments of 2 kg·m²");
+    assert!(
+        model.warnings.is_empty(),
+        "tolerance 2e-9 against moments of 2 kg·m²"
+    );
     // The message gives the moment and the tolerance.
     let model = load_arm("1", beyond).unwrap();
-    assert_mentions(&model.warnings[0].to_string(), &["-1.1000e-9 kg·m²", "1.0e-9"]);
+    assert_mentions(
+        &model.warnings[0].to_string(),
+        &["-1.1000e-9 kg·m²", "1.0e-9"],
+    );
 }
 
 #[test]
@@ -453,7 +473,10 @@ fn a_link_that_is_not_psd_welded_into_a_body_that_is_is_a_warning() {
     let model = load_urdf_str(&urdf).expect("a warning, not a refusal");
     match the_unphysical_warning(&model) {
         ModelWarning::NotPositiveSemiDefinite { body, links, .. } => {
-            assert_eq!((body.as_str(), &links[..]), ("shoulder", &["cover".to_string()][..]));
+            assert_eq!(
+                (body.as_str(), &links[..]),
+                ("shoulder", &["cover".to_string()][..])
+            );
         }
         other => panic!("{other:?}"),
     }

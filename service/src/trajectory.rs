@@ -122,7 +122,8 @@ impl MinJerk {
             + a * (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5);
         let dx = v * (1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4)
             + a * (s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4);
-        let ddx = v * (-36.0 * s + 96.0 * s2 - 60.0 * s3) + a * (1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3);
+        let ddx =
+            v * (-36.0 * s + 96.0 * s2 - 60.0 * s3) + a * (1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3);
         Sample {
             x: rest.x + x,
             dx: rest.dx + dx / tt,
@@ -286,8 +287,7 @@ mod tests {
                 let scale = 1.0 + before.dx.abs() + (to - before.x).abs() / duration;
                 assert!(((b.x - a.x) / (2.0 * h) - r2.sample(t).dx).abs() < 1e-5 * scale);
                 assert!(
-                    ((b.dx - a.dx) / (2.0 * h) - r2.sample(t).ddx).abs()
-                        < 1e-4 * scale / duration
+                    ((b.dx - a.dx) / (2.0 * h) - r2.sample(t).ddx).abs() < 1e-4 * scale / duration
                 );
             }
         }

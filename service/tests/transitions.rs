@@ -68,9 +68,16 @@ fn a_change_of_a_breaking_contact_is_refused_and_the_break_goes_on() {
         },
     ];
     for change in &changes {
-        let e = ctrl.apply(change, 0.5).expect_err("a change of a breaking contact");
+        let e = ctrl
+            .apply(change, 0.5)
+            .expect_err("a change of a breaking contact");
         let text = e.to_string();
-        for part in ["'l_foot'", "breaking", "t = 1.000 s", "add the contact again"] {
+        for part in [
+            "'l_foot'",
+            "breaking",
+            "t = 1.000 s",
+            "add the contact again",
+        ] {
             assert!(text.contains(part), "'{text}' should say '{part}'");
         }
     }
@@ -83,7 +90,10 @@ fn a_change_of_a_breaking_contact_is_refused_and_the_break_goes_on() {
         let b = probe.step(t, &q, &v, &w).unwrap().tau.clone();
         assert_eq!(a, b, "t = {t}");
     }
-    assert!(contact(&ctrl, "l_foot").is_none(), "removed at the end of its break");
+    assert!(
+        contact(&ctrl, "l_foot").is_none(),
+        "removed at the end of its break"
+    );
     // A contact that is not breaking may still change (the right foot, now alone, supports).
     ctrl.apply(
         &ConfigChange::SupportRow {
@@ -103,7 +113,11 @@ fn a_force_asked_while_a_contact_is_made_stays_force_controlled() {
     ctrl.apply(&add_hand(&[], 1.0), 0.0).unwrap();
     ctrl.step(0.001, &q, &v, &w).unwrap();
     let hand = contact(&ctrl, "r_hand").expect("made at once");
-    assert!(matches!(hand.phase, Phase::Making { .. }), "{:?}", hand.phase);
+    assert!(
+        matches!(hand.phase, Phase::Making { .. }),
+        "{:?}",
+        hand.phase
+    );
     // Midway, the normal row is asked for 5 N.
     ctrl.apply(
         &ConfigChange::SetForce {
@@ -136,7 +150,10 @@ fn a_force_asked_while_a_contact_is_made_stays_force_controlled() {
 fn a_row_handed_over_while_its_contact_is_made_is_not_cut_short() {
     let (mut ctrl, q, v, w) = standing_controller();
     let handover = ctrl.settings().handover_time;
-    assert!(handover > 0.2, "the test needs a handover longer than 0.2 s");
+    assert!(
+        handover > 0.2,
+        "the test needs a handover longer than 0.2 s"
+    );
     ctrl.step(0.0, &q, &v, &w).unwrap();
     ctrl.apply(&add_hand(&[(1, 10.0)], 1.0), 0.0).unwrap();
     ctrl.step(0.001, &q, &v, &w).unwrap();
@@ -236,7 +253,13 @@ fn a_retarget_continues_the_reference_velocity_and_acceleration() {
     .unwrap();
     let after = force(&ctrl, 0.5);
     assert_eq!(after.x, before.x);
-    assert!((after.dx - before.dx).abs() < 1e-12, "{before:?} → {after:?}");
-    assert!((after.ddx - before.ddx).abs() < 1e-9, "{before:?} → {after:?}");
+    assert!(
+        (after.dx - before.dx).abs() < 1e-12,
+        "{before:?} → {after:?}"
+    );
+    assert!(
+        (after.ddx - before.ddx).abs() < 1e-9,
+        "{before:?} → {after:?}"
+    );
     assert!((force(&ctrl, 1.0).x - 10.0).abs() < 1e-12);
 }

@@ -184,7 +184,10 @@ fn a_model_that_cannot_be_simulated_is_refused_up_front() {
             DEFAULT_DT,
         )
     };
-    assert!(new(odd_box("2", good, "0.5", arm)).is_ok(), "a physical model");
+    assert!(
+        new(odd_box("2", good, "0.5", arm)).is_ok(),
+        "a physical model"
+    );
     let cases = [
         (
             odd_box(
