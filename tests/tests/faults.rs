@@ -104,17 +104,19 @@ fn a_restarted_sim_gets_a_new_run_and_its_sequence_numbers_are_answered() {
         status(&service).counters.torques >= 800
     });
     first.kill();
-    let after_kill = status(&service);
-    let first_torques = after_kill.counters.torques;
-    let first_last_seq = after_kill.last_state.as_ref().unwrap().seq;
-    println!("first sim killed after {first_torques} torques (last seq {first_last_seq})");
-    assert_eq!(after_kill.counters.runs, 1);
-    // The service notices that the states stopped.
+    // The service notices that the states stopped. Only then are its counts final: a state
+    // the killed sim sent just before it died may still be on its way (one was, on
+    // 2026-12-21: 4301 torques counted for 4300).
     wait_until(
         "the service to see the states stop",
         Duration::from_secs(2),
         || status(&service).stale,
     );
+    let after_kill = status(&service);
+    let first_torques = after_kill.counters.torques;
+    let first_last_seq = after_kill.last_state.as_ref().unwrap().seq;
+    println!("first sim killed after {first_torques} torques (last seq {first_last_seq})");
+    assert_eq!(after_kill.counters.runs, 1);
 
     // The second sim starts from the scenario's initial state, seq 0 again.
     let (s, _) = run_link(&scenario, service.link_config(), || {});
