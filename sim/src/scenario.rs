@@ -211,6 +211,10 @@ pub struct Thresholds {
     pub min_force_jump_n: Option<f64>,
     /// Largest horizontal drift of a supporting foot, mm.
     pub max_foot_slip_mm: Option<f64>,
+    /// Whether a torque clipped to the safety limits may be applied (default: no, the
+    /// scenario fails on the first, see [`Summary::clipped_steps`](crate::runner::Summary)).
+    #[serde(default)]
+    pub allow_clipping: bool,
 }
 
 impl Scenario {

@@ -32,6 +32,28 @@ fn wall_meets_the_papers_figures() {
         .1;
     assert!((hand - 20.0).abs() < 0.5, "peak hand force {hand}");
     assert!(s.min_corner_force_n > 1.0 && s.max_foot_slip_mm < 1.0);
+    assert_eq!(s.clipped_steps, 0, "τ is eq. (2)'s at every step");
+}
+
+/// A torque clipped to the safety limits is not eq. (2)'s: a scenario whose controller clips
+/// fails, saying so, unless it allows clipping. The wall, 0.3 s of it, with every joint's torque
+/// bounded by 4 N·m (standing needs more at the knees and ankles).
+#[test]
+fn a_clipped_torque_fails_the_scenario_unless_it_allows_clipping() {
+    use pfc_proto::config::TorqueLimit;
+    let mut scenario = Scenario::load("wall").unwrap();
+    scenario.duration = 0.3;
+    scenario.stack.settings.max_torque = Some(TorqueLimit::All(4.0));
+    let s = run(&scenario, Series(None)).unwrap();
+    eprintln!("clipped at 4 N·m: {} of {} steps", s.clipped_steps, s.steps);
+    assert!(s.clipped_steps > 0, "{s:?}");
+    assert!(!s.passed);
+    let says = |s: &Summary| s.failures.iter().any(|f| f.contains("clipped torque"));
+    assert!(says(&s), "{:?}", s.failures);
+    scenario.metrics.thresholds.allow_clipping = true;
+    let allowed = run(&scenario, Series(None)).unwrap();
+    assert_eq!(allowed.clipped_steps, s.clipped_steps, "the same run");
+    assert!(!says(&allowed), "{:?}", allowed.failures);
 }
 
 #[test]

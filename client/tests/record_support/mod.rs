@@ -148,6 +148,7 @@ impl ControlLink for PublishingLink {
             } => {
                 self.last_latency = Some(started.elapsed().as_secs_f64() * 1e6);
                 self.report.tau.copy_from_slice(&torque.tau);
+                self.report.clipped = torque.clipped;
                 if let Some(d) = diagnostics {
                     self.report.rows = d
                         .rows

@@ -43,6 +43,7 @@ impl ZenohLink {
         }
         self.books.summary.torques += 1;
         self.report.tau.copy_from_slice(&torque.tau);
+        self.report.clipped = torque.clipped;
         self.take_report(seq, Instant::now() + self.cfg.step_timeout);
         Ok(())
     }
@@ -71,6 +72,7 @@ impl ZenohLink {
             Some(torque) if torque.status == TorqueStatus::Ok => {
                 self.books.summary.torques += 1;
                 self.report.tau.copy_from_slice(&torque.tau);
+                self.report.clipped = torque.clipped;
                 self.blend(v, rt);
             }
             Some(_) => {
@@ -81,6 +83,7 @@ impl ZenohLink {
                 Some(l) if l.seq + rt.max_age >= seq => {
                     self.books.summary.stale_torque_steps += 1;
                     self.report.tau.copy_from_slice(&l.tau);
+                    self.report.clipped = l.clipped;
                     self.blend(v, rt);
                 }
                 _ => self.fall_back(v),
@@ -102,6 +105,7 @@ impl ZenohLink {
 
     fn fall_back(&mut self, v: &DVector<f64>) {
         self.fallback.apply(&mut self.report.tau, v);
+        self.report.clipped = 0;
         self.last_fallback = true;
         self.books.summary.fallback_steps += 1;
     }

@@ -62,6 +62,9 @@ pub struct StepReport {
     pub com: [f64; 3],
     /// The COM task's position error (its axes), m.
     pub com_error: Option<f64>,
+    /// Joints whose torque the controller clipped to its safety limits in this step (then
+    /// τ is not eq. (2)'s).
+    pub clipped: u32,
 }
 
 /// A controller the runner closes the loop with: the in-process [`InProcess`], or a service
@@ -141,6 +144,7 @@ impl ControlLink for InProcess {
         let (ctrl, r) = (&self.ctrl, &mut self.report);
         let out = ctrl.output();
         r.tau.copy_from_slice(out.tau.as_slice());
+        r.clipped = u32::try_from(out.clipped).unwrap_or(u32::MAX);
         r.rows.resize_with(out.rows.len(), RowReport::default);
         for (dst, src) in r.rows.iter_mut().zip(&out.rows) {
             let name = &ctrl.contacts()[src.contact].name;

@@ -150,6 +150,9 @@ impl<'a> Metrics<'a> {
 
     /// The rows and the COM error of a step's report.
     fn report(&mut self, sim: &Simulator, t: f64, report: &StepReport) {
+        if report.clipped > 0 {
+            self.s.clipped_steps += 1;
+        }
         for (g, sup) in self.supporting.iter_mut().enumerate() {
             let name = &sim.groups()[g].name;
             *sup = report

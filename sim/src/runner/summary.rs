@@ -47,6 +47,10 @@ pub struct Summary {
     /// Control steps the controller failed (in process: no finite torque); the previous
     /// torque was held.
     pub non_finite_torques: usize,
+    /// Control steps whose torque the controller clipped to its safety limits on some joint,
+    /// so that τ was not eq. (2)'s. A scenario fails on any unless it allows clipping
+    /// (`metrics.thresholds.allow_clipping`).
+    pub clipped_steps: usize,
     /// Control steps the service answered with a hold (the previous torque was held).
     pub holds: usize,
     /// Control steps whose torque did not come in time (the previous torque was held).
@@ -170,6 +174,14 @@ pub(super) fn judge(scenario: &Scenario, s: &mut Summary) {
             ),
         );
     }
+    let c = s.clipped_steps;
+    fail(
+        c == 0 || th.allow_clipping,
+        format!(
+            "{c} control steps applied a clipped torque (τ is not eq. (2)'s; the scenario does \
+             not allow clipping)"
+        ),
+    );
     let (nf, refused) = (s.non_finite_torques, s.refused_events.len());
     fail(
         nf == 0,
