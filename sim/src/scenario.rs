@@ -277,6 +277,31 @@ impl Scenario {
                 return bad(format!("event time {}", e.t));
             }
         }
+        // A metric naming nothing would measure nothing, and its threshold would pass.
+        if let Some(name) = &self.metrics.com_task {
+            let added = self.events.iter().filter_map(|e| match &e.change {
+                ConfigChange::AddTask { task, .. } => Some(&task.name),
+                _ => None,
+            });
+            let mut tasks = self.stack.tasks.iter().map(|t| &t.name).chain(added);
+            if !tasks.any(|t| t == name) {
+                let names: Vec<&str> = self.stack.tasks.iter().map(|t| t.name.as_str()).collect();
+                return bad(format!(
+                    "metrics.com_task '{name}' names no task of the stack or of an event \
+                     (the stack's: {})",
+                    names.join(", ")
+                ));
+            }
+        }
+        for name in &self.metrics.jump_sensors {
+            if !self.sensors.iter().any(|s| &s.name == name) {
+                let names: Vec<&str> = self.sensors.iter().map(|s| s.name.as_str()).collect();
+                return bad(format!(
+                    "metrics.jump_sensors names '{name}', which is no sensor (sensors: {})",
+                    names.join(", ")
+                ));
+            }
+        }
         Ok(())
     }
 

@@ -213,3 +213,52 @@ fn both_scenarios_meet_the_figures_on_iit_coman_when_present() {
         }
     }
 }
+
+/// A metric that names no task or sensor would measure nothing and pass its threshold: such a
+/// scenario is refused when it loads, naming the culprit.
+#[test]
+fn a_metric_naming_nothing_is_refused_when_the_scenario_loads() {
+    let wall = serde_json::to_value(Scenario::load("wall").unwrap()).unwrap();
+    let with = |path: &str, value: serde_json::Value| {
+        let mut doc = wall.clone();
+        doc["metrics"][path] = value;
+        Scenario::from_json(&doc.to_string())
+    };
+    let e = with("com_task", "comm".into()).expect_err("a misspelt COM task");
+    assert!(
+        e.to_string()
+            .contains("metrics.com_task 'comm' names no task"),
+        "{e}"
+    );
+    let e = with("jump_sensors", serde_json::json!(["r_hand", "r_hnd"])).expect_err("a sensor");
+    assert!(e.to_string().contains("'r_hnd', which is no sensor"), "{e}");
+    // The right names load.
+    let task = Scenario::load("wall")
+        .unwrap()
+        .com_task()
+        .unwrap()
+        .to_string();
+    with("com_task", task.into()).unwrap();
+    with("jump_sensors", serde_json::json!(["r_hand"])).unwrap();
+}
+
+/// A COM RMSE over no samples is no figure: its threshold fails (as the force RMSE's does).
+#[test]
+fn a_com_threshold_with_no_samples_fails() {
+    let mut scenario = Scenario::load("wall").unwrap();
+    scenario.duration = 0.3;
+    scenario.metrics.settle_time = 1.0; // after the end: nothing is measured
+    assert!(scenario.metrics.thresholds.com_rmse_mm.is_some());
+    let s = run(&scenario, Series(None)).unwrap();
+    assert_eq!(s.com_samples, 0);
+    assert!(
+        s.failures
+            .iter()
+            .any(|f| f.starts_with("COM RMSE") && f.contains("no samples")),
+        "{:?}",
+        s.failures
+    );
+    // Measured, it has samples and passes.
+    let s = run_named("wall");
+    assert!(s.com_samples > 10_000 - 1_000, "{}", s.com_samples);
+}

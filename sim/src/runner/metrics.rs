@@ -230,6 +230,7 @@ impl<'a> Metrics<'a> {
         } else {
             0.0
         };
+        s.com_samples = self.com_n;
         s.com_rmse_mm = if self.com_n > 0 {
             1e3 * (self.com_se / self.com_n as f64).sqrt()
         } else {

@@ -36,6 +36,8 @@ pub struct Summary {
     pub force_samples: usize,
     /// RMS error of the COM task (its axes), mm.
     pub com_rmse_mm: f64,
+    /// Samples in the COM RMSE (control steps after settling with a COM task).
+    pub com_samples: usize,
     /// Largest change of a sensor's measured normal force between two control steps, N.
     pub max_force_jump_n: f64,
     /// Largest change of a joint torque between two control steps, N·m.
@@ -137,8 +139,8 @@ pub(super) fn judge(scenario: &Scenario, s: &mut Summary) {
     }
     if let Some(x) = th.com_rmse_mm {
         fail(
-            s.com_rmse_mm <= x,
-            format!("COM RMSE {:.4} mm > {x} mm", s.com_rmse_mm),
+            s.com_samples > 0 && s.com_rmse_mm <= x,
+            format!("COM RMSE {:.4} mm > {x} mm (or no samples)", s.com_rmse_mm),
         );
     }
     if let Some(x) = th.max_force_jump_n {
