@@ -5,23 +5,17 @@
 #   scripts/stress.sh N TEST [TEST_FILTER...]
 #   e.g. scripts/stress.sh 50 record_demo
 #
-# TEST is a test target of the workspace (a file of some crate's tests/); it is built once
-# (`cargo test --release --workspace --test TEST --no-run`, on the shared build), then its
-# binary runs N times with the filters given. Prints one line per failed run, the load average
-# at the start and the end, and `passed K of N`; exits 1 unless every run passed. Failed runs'
-# output is kept in $STRESS_LOG_DIR (default: a fresh temporary directory).
+# TEST is a test target of the workspace (a file of some crate's tests/). It is built once
+# (scripts/test_binary.sh, on the shared build), then its binary runs N times with the filters
+# given. Prints one line per failed run, the load average at the start and the end, and
+# `passed K of N`; exits 1 unless every run passed. Failed runs' output is kept in
+# $STRESS_LOG_DIR (default: a fresh temporary directory).
 set -euo pipefail
 n=$1
 test=$2
 shift 2
 cd "$(dirname "$0")/.."
-bin=$(cargo test --release --workspace --test "$test" --no-run --message-format=json 2>/dev/null |
-  python3 -c 'import json,sys
-for line in sys.stdin:
-    m = json.loads(line)
-    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["name"] == sys.argv[1] and m["profile"]["test"]:
-        print(m["executable"])' "$test" | tail -1)
-[ -n "$bin" ] || { echo "stress: no test binary named $test" >&2; exit 2; }
+bin=$(scripts/test_binary.sh "$test" 2>/dev/null) || { echo "stress: no test binary named $test" >&2; exit 2; }
 logs=${STRESS_LOG_DIR:-$(mktemp -d -t stress-XXXXXX)}
 mkdir -p "$logs"
 echo "stress: $bin, $n runs; load at start: $(cut -d' ' -f1-3 /proc/loadavg)"

@@ -13,9 +13,7 @@ mkdir -p "$out"
 test=fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz
 # Built once; then the test's binary runs itself, so that a build beside (another cargo in the
 # same target directory) does not hold the runs back on cargo's lock.
-cargo test --release --workspace --test load --no-run >"$out/build.log" 2>&1 || { cat "$out/build.log"; exit 1; }
-bin=$(sed -n 's/.*Executable tests\/load.rs (\(.*\))$/\1/p' "$out/build.log")
-[ -x "$bin" ] || { echo "no test binary in $out/build.log"; exit 1; }
+bin=$("$(dirname "$0")/../scripts/test_binary.sh" load 2>"$out/build.log") || { cat "$out/build.log"; exit 1; }
 passed=0
 for i in $(seq 1 "$n"); do
     rm -f "$out/$i.json"

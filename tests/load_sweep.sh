@@ -14,9 +14,7 @@ out=${PFC_SWEEP_OUT:-/tmp/pfc-load-sweep}
 mkdir -p "$out"
 test=fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz
 # Built once; then the test's binary runs itself (a build beside does not hold it on cargo's lock).
-cargo test --release --workspace --test load --no-run >"$out/build.log" 2>&1 || { cat "$out/build.log"; exit 1; }
-bin=$(sed -n 's/.*Executable tests\/load.rs (\(.*\))$/\1/p' "$out/build.log")
-[ -x "$bin" ] || { echo "no test binary in $out/build.log"; exit 1; }
+bin=$("$(dirname "$0")/../scripts/test_binary.sh" load 2>"$out/build.log") || { cat "$out/build.log"; exit 1; }
 for via in ${PFC_SWEEP_VIA:-direct router}; do
     for w in ${PFC_SWEEP_WATCHERS:-0 10 25 50}; do
         echo "load sweep: $via, $w watchers" >&2
