@@ -12,10 +12,17 @@ fn pfc(args: &[&str]) -> std::process::Output {
 }
 
 /// The summary's fields that do not depend on timing.
-const EXACT: [&str; 10] = [
+const EXACT: [&str; 17] = [
     "steps",
+    "normal_force_rmse_n",
+    "normal_force_samples",
     "force_rmse_n",
     "force_samples",
+    "force_rows",
+    "com_samples",
+    "max_force_jump_by_sensor_n",
+    "measured_periods",
+    "clipped_steps",
     "com_rmse_mm",
     "max_force_jump_n",
     "max_torque_jump_nm",
@@ -39,7 +46,9 @@ fn demo_matches_in_process(name: &str) {
         "{stdout}"
     );
     for row in [
-        "force RMSE (N)",
+        "normal-row force RMSE, held (N)",
+        "worst row's force RMSE, ramps incl. (N)",
+        "(normal): whole / held (N)",
         "COM RMSE (mm)",
         "loop rate (Hz)",
         "round trip",

@@ -51,6 +51,7 @@ class Report:
                 "contact": r["contact"],
                 "row": r["row"],
                 "supporting": r["supporting"],
+                "direction": r["direction"],
                 "force": r.get("target", r.get("predicted", 0.0)),
                 "measured": r.get("measured"),
                 "held": r.get("held", False),
@@ -60,6 +61,72 @@ class Report:
         self.com_error = next((t["error"] for t in d["tasks"] if t["name"] == com_task), None)
 
 
+class RowForces:
+    """Each force-controlled row's figures, whole and held, as sim/src/runner/rows.rs's."""
+
+    def __init__(self, force_settle):
+        self.force_settle = force_settle
+        self.rows = {}  # (contact, row) -> sums, in order of first appearance
+
+    def add(self, t, report_rows, normal_of):
+        held_now = {(r["contact"], r["row"]) for r in report_rows if not r["supporting"] and r["held"]}
+        for key, acc in self.rows.items():
+            if key not in held_now:
+                acc["held_since"] = None
+        for r in report_rows:
+            if r["supporting"]:
+                continue
+            key = (r["contact"], r["row"])
+            acc = self.rows.get(key)
+            if acc is None:
+                n = normal_of(r["contact"])
+                normal = r["row"] < 3 and n is not None and abs(float(n @ np.asarray(r["direction"]))) > 0.999
+                acc = self.rows[key] = {
+                    "normal": bool(normal),
+                    "se": 0.0,
+                    "n": 0,
+                    "max": 0.0,
+                    "held_se": 0.0,
+                    "held_n": 0,
+                    "held_since": None,
+                }
+            if r["held"] and acc["held_since"] is None:
+                acc["held_since"] = t
+            if r["measured"] is None:
+                continue
+            e = r["measured"] - r["force"]
+            acc["se"] += e * e
+            acc["n"] += 1
+            acc["max"] = max(acc["max"], abs(e))
+            if acc["held_since"] is not None and t >= acc["held_since"] + self.force_settle:
+                acc["held_se"] += e * e
+                acc["held_n"] += 1
+
+    def finish(self):
+        def rms(se, n):
+            return math.sqrt(se / n) if n else 0.0
+
+        return [
+            {
+                "contact": c,
+                "row": row,
+                "normal": a["normal"],
+                "rmse_n": rms(a["se"], a["n"]),
+                "samples": a["n"],
+                "max_error_n": a["max"],
+                "held_rmse_n": rms(a["held_se"], a["held_n"]),
+                "held_samples": a["held_n"],
+            }
+            for (c, row), a in self.rows.items()
+        ]
+
+
+def pooled_held(rows, which):
+    se = sum(r["held_rmse_n"] ** 2 * r["held_samples"] for r in rows if which(r))
+    n = sum(r["held_samples"] for r in rows if which(r))
+    return (math.sqrt(se / n) if n else 0.0), n
+
+
 def com_task_of(scenario):
     name = scenario["metrics"].get("com_task")
     if name:
@@ -67,33 +134,73 @@ def com_task_of(scenario):
     return next((t["name"] for t in scenario["stack"]["tasks"] if t.get("type") == "com"), None)
 
 
+KNOWN_THRESHOLDS = {
+    "normal_force_rmse_n",
+    "force_rmse_n",
+    "row_force_rmse_n",
+    "com_rmse_mm",
+    "max_force_jump_n",
+    "min_force_jump_n",
+    "min_corner_force_n",
+    "max_foot_slip_mm",
+    "allow_clipping",
+}
+
+
 def judge(scenario, s):
-    """The verdict, word for word as sim/src/runner.rs's `judge`."""
+    """The verdict against `metrics.thresholds`, word for word as sim/src/runner/summary.rs's
+    `judge`. MuJoCo is another plant: the scenario's `metrics.regression` (guards near what
+    pfc's own simulator achieves) is not applied here."""
     th = scenario["metrics"]["thresholds"]
+    unknown = set(th) - KNOWN_THRESHOLDS
+    if unknown:
+        raise ValueError(f"unknown thresholds {sorted(unknown)} (known: {sorted(KNOWN_THRESHOLDS)})")
     fails = s["failures"]
 
     def fail(ok, what):
         if not ok:
             fails.append(what)
 
+    if th.get("normal_force_rmse_n") is not None:
+        x = th["normal_force_rmse_n"]
+        fail(
+            s["normal_force_samples"] > 0 and s["normal_force_rmse_n"] <= x,
+            f"normal-row force RMSE {s['normal_force_rmse_n']:.5f} N > {x} N (or no samples)",
+        )
     if th.get("force_rmse_n") is not None:
         x = th["force_rmse_n"]
-        fail(s["force_samples"] > 0 and s["force_rmse_n"] <= x, f"force RMSE {s['force_rmse_n']:.4f} N > {x} N (or no samples)")
+        fail(s["force_samples"] > 0 and s["force_rmse_n"] <= x, f"force RMSE {s['force_rmse_n']:.5f} N > {x} N (or no samples)")
+    if th.get("row_force_rmse_n") is not None:
+        x = th["row_force_rmse_n"]
+        rows = s["force_rows"]
+        worst = max(rows, key=lambda r: r["rmse_n"]) if rows else None
+        fail(
+            worst is not None and worst["rmse_n"] <= x and all(r["samples"] > 0 for r in rows),
+            f"force RMSE of {worst['contact']} row {worst['row']} with its ramps {worst['rmse_n']:.4f} N > {x} N (or a row with no samples)"
+            if worst is not None
+            else f"no force-controlled row to hold to {x} N",
+        )
     if th.get("com_rmse_mm") is not None:
         x = th["com_rmse_mm"]
-        fail(s["com_rmse_mm"] <= x, f"COM RMSE {s['com_rmse_mm']:.4f} mm > {x} mm")
+        fail(s["com_samples"] > 0 and s["com_rmse_mm"] <= x, f"COM RMSE {s['com_rmse_mm']:.4f} mm > {x} mm (or no samples)")
+    sensed = s["measured_periods"] > 1
     if th.get("max_force_jump_n") is not None:
         x = th["max_force_jump_n"]
-        fail(s["max_force_jump_n"] <= x, f"force jump {s['max_force_jump_n']:.3f} N > {x} N")
+        fail(sensed and s["max_force_jump_n"] <= x, f"force jump {s['max_force_jump_n']:.3f} N > {x} N (or not measured)")
     if th.get("min_force_jump_n") is not None:
         x = th["min_force_jump_n"]
-        fail(s["max_force_jump_n"] >= x, f"force jump {s['max_force_jump_n']:.3f} N < {x} N (the hard switch should jump)")
+        fail(sensed and s["max_force_jump_n"] >= x, f"force jump {s['max_force_jump_n']:.3f} N < {x} N (the hard switch should jump)")
     if th.get("min_corner_force_n") is not None:
         x = th["min_corner_force_n"]
-        fail(s["min_corner_force_n"] >= x, f"a supporting sole corner carried {s['min_corner_force_n']:.2f} N < {x} N")
+        fail(sensed and s["min_corner_force_n"] >= x, f"a supporting sole corner carried {s['min_corner_force_n']:.2f} N < {x} N (or not measured)")
     if th.get("max_foot_slip_mm") is not None:
         x = th["max_foot_slip_mm"]
-        fail(s["max_foot_slip_mm"] <= x, f"a supporting foot slipped {s['max_foot_slip_mm']:.3f} mm > {x} mm")
+        fail(sensed and s["max_foot_slip_mm"] <= x, f"a supporting foot slipped {s['max_foot_slip_mm']:.3f} mm > {x} mm (or not measured)")
+    c = s["clipped_steps"]
+    fail(
+        c == 0 or th.get("allow_clipping", False),
+        f"{c} control steps applied a clipped torque (τ is not eq. (2)'s; the scenario does not allow clipping)",
+    )
     nf, refused = s["non_finite_torques"], len(s["refused_events"])
     fail(nf == 0, f"{nf} control steps failed")
     fail(refused == 0, f"{refused} events refused")
@@ -125,14 +232,21 @@ def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_ag
         "control_hz": scenario["control_hz"],
         "sim_dt_s": scenario["sim_dt"],
         "steps": 0,
+        "normal_force_rmse_n": 0.0,
+        "normal_force_samples": 0,
         "force_rmse_n": 0.0,
         "force_samples": 0,
+        "force_rows": [],
         "com_rmse_mm": 0.0,
+        "com_samples": 0,
         "max_force_jump_n": 0.0,
+        "max_force_jump_by_sensor_n": [[x["name"], 0.0] for x in sensors],
+        "measured_periods": 0,
         "max_torque_jump_nm": 0.0,
         "min_corner_force_n": math.inf,
         "max_foot_slip_mm": 0.0,
         "non_finite_torques": 0,
+        "clipped_steps": 0,
         "controller_step_us": None,
         "sim_period_us": 0.0,
         "realtime_factor": 0.0,
@@ -153,12 +267,12 @@ def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_ag
         "missing_reports": 0,
     }
     round_trip, up, down = [], [], []
-    force_se, com_se, com_n = 0.0, 0.0, 0
+    rows = RowForces(metrics["force_settle"])
+    com_se, com_n = 0.0, 0
     prev_normal = [None] * ng
     prev_tau = None
     tau = np.zeros(n_joints)
     step_us, sim_us = [], []
-    held_since = {}
     supporting = [False] * ng
     report = Report()
     forces, moments = p.point_forces()
@@ -194,6 +308,7 @@ def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_ag
             if torque["status"] == "ok":
                 books["torques"] += 1
                 tau = np.asarray(torque["tau"], dtype=float)
+                s["clipped_steps"] += int(torque.get("clipped", 0) > 0)
                 ok = True
                 diag = ln.wait(ln.diagnostics, k, time.monotonic() + step_timeout)
                 if diag is None or diag["seq"] != k:
@@ -238,17 +353,8 @@ def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_ag
             for g in range(ng):
                 supporting[g] = any(r["contact"] == sensors[g]["name"] and r["supporting"] for r in report.rows)
             if measuring:
-                for r in report.rows:
-                    if r["supporting"]:
-                        continue
-                    key = (r["contact"], r["row"])
-                    if not r["held"]:
-                        held_since.pop(key, None)
-                        continue
-                    since = held_since.setdefault(key, t)
-                    if r["measured"] is not None and t >= since + metrics["force_settle"]:
-                        force_se += (r["measured"] - r["force"]) ** 2
-                        s["force_samples"] += 1
+                names = [x["name"] for x in sensors]
+                rows.add(t, report.rows, lambda c: normals[names.index(c)] if c in names else None)
                 if report.com_error is not None:
                     com_se += report.com_error**2
                     com_n += 1
@@ -278,11 +384,16 @@ def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_ag
                 "com_error": report.com_error,
             }
             series.write(json.dumps(rec) + "\n")
+        s["measured_periods"] += int(measuring)
         for g in range(ng):
             normal = float(normals[g] @ ws[g][1])
             s["peak_normal_force_n"][g][1] = max(s["peak_normal_force_n"][g][1], normal)
-            if measuring and jump_group[g] and prev_normal[g] is not None:
-                s["max_force_jump_n"] = max(s["max_force_jump_n"], abs(normal - prev_normal[g]))
+            if measuring and prev_normal[g] is not None:
+                jump = abs(normal - prev_normal[g])
+                by_sensor = s["max_force_jump_by_sensor_n"][g]
+                by_sensor[1] = max(by_sensor[1], jump)
+                if jump_group[g]:
+                    s["max_force_jump_n"] = max(s["max_force_jump_n"], jump)
             prev_normal[g] = normal
             if measuring and sole[g] and supporting[g]:
                 corner = min(np.linalg.norm(forces[i]) for i, sg in enumerate(p.sphere_sensor) if sg == g)
@@ -291,7 +402,10 @@ def run(scenario, p, ln, real_time=False, step_timeout=5.0, deadline=0.9, max_ag
                 s["max_foot_slip_mm"] = max(s["max_foot_slip_mm"], 1e3 * math.hypot(drift[0], drift[1]))
     wall_s = time.monotonic() - wall
     s["steps"] = n_steps
-    s["force_rmse_n"] = math.sqrt(force_se / s["force_samples"]) if s["force_samples"] else 0.0
+    s["force_rows"] = rows.finish()
+    s["force_rmse_n"], s["force_samples"] = pooled_held(s["force_rows"], lambda r: True)
+    s["normal_force_rmse_n"], s["normal_force_samples"] = pooled_held(s["force_rows"], lambda r: r["normal"])
+    s["com_samples"] = com_n
     s["com_rmse_mm"] = 1e3 * math.sqrt(com_se / com_n) if com_n else 0.0
     if s["min_corner_force_n"] == math.inf:
         s["min_corner_force_n"] = 0.0

@@ -179,8 +179,14 @@ pub struct MetricsConfig {
     pub com_task: Option<String>,
     /// Sensors whose normal force jumps are measured (default: all).
     pub jump_sensors: Vec<String>,
-    /// Pass thresholds.
+    /// Pass thresholds: what any plant running the scenario must meet (the paper's figures,
+    /// physical limits). The MuJoCo plant (plants/mujoco) judges by these.
     pub thresholds: Thresholds,
+    /// Regression guards: thresholds near what this simulator achieves on the scenario (about
+    /// twice the committed figures), which a run of pfc's simulator must meet too. Its
+    /// `allow_clipping` is not read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regression: Option<Thresholds>,
 }
 
 impl Default for MetricsConfig {
@@ -191,6 +197,7 @@ impl Default for MetricsConfig {
             com_task: None,
             jump_sensors: Vec::new(),
             thresholds: Thresholds::default(),
+            regression: None,
         }
     }
 }
@@ -199,8 +206,13 @@ impl Default for MetricsConfig {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Thresholds {
-    /// Largest force RMSE, N.
+    /// Largest force RMSE of the normal rows over their held phases (the paper's figure), N.
+    pub normal_force_rmse_n: Option<f64>,
+    /// Largest force RMSE of every force-controlled row pooled, over their held phases, N.
     pub force_rmse_n: Option<f64>,
+    /// Largest force RMSE of any one force-controlled row over the whole time it is
+    /// force-controlled, its ramps included, N.
+    pub row_force_rmse_n: Option<f64>,
     /// Largest COM RMSE, mm.
     pub com_rmse_mm: Option<f64>,
     /// Largest normal-force change between two control steps, N.

@@ -2,7 +2,7 @@
 //! switch against the jump the paper warns of); the step-size convergence test that
 //! justifies the default step; the scenarios on IIT's CoMan when its URDF is present.
 
-use pfc_sim::runner::{run, Series, Summary};
+use pfc_sim::runner::{run, RowForce, Series, Summary};
 use pfc_sim::scenario::Scenario;
 
 fn run_named(name: &str) -> Summary {
@@ -11,19 +11,42 @@ fn run_named(name: &str) -> Summary {
     s
 }
 
+/// The row of `s`'s force figures for `contact` row `row`.
+fn force_row<'a>(s: &'a Summary, contact: &str, row: usize) -> &'a RowForce {
+    s.force_rows
+        .iter()
+        .find(|r| r.contact == contact && r.row == row)
+        .unwrap_or_else(|| panic!("no force row {contact} {row} in {:?}", s.force_rows))
+}
+
 #[test]
 fn wall_meets_the_papers_figures() {
     let s = run_named("wall");
     assert!(s.passed, "{:?}", s.failures);
-    // The paper: force RMSE ≈ 0.01 N at 20 N, COM RMSE ≈ 0.6 mm.
+    // The paper: force RMSE ≈ 0.01 N at 20 N (one row, the wall's normal), COM RMSE ≈ 0.6 mm.
+    let normal = force_row(&s, "r_hand", 0);
     assert!(
-        s.force_samples > 4000,
-        "the 20 N target was held for {} steps only",
-        s.force_samples
+        normal.normal,
+        "row 0 of the hand is along the wall's normal"
     );
-    assert!(s.force_rmse_n <= 0.01, "force RMSE {}", s.force_rmse_n);
+    assert!(
+        !force_row(&s, "r_hand", 1).normal && !force_row(&s, "r_hand", 2).normal,
+        "the tangential rows are not normal rows"
+    );
+    assert!(
+        normal.held_samples > 6000,
+        "the 20 N target was held for {} steps only",
+        normal.held_samples
+    );
+    assert_eq!(s.normal_force_samples, normal.held_samples);
+    assert_eq!(s.normal_force_rmse_n, normal.held_rmse_n);
+    assert!(s.normal_force_rmse_n <= 0.01, "{}", s.normal_force_rmse_n);
+    // Its ramp, 1 s at 1 kHz from the touch, is in the whole figure and not in the held one.
+    assert_eq!(normal.samples - normal.held_samples, 1000, "{normal:?}");
+    assert!(normal.rmse_n > normal.held_rmse_n);
     assert!(s.com_rmse_mm <= 0.6, "COM RMSE {}", s.com_rmse_mm);
-    // The robot leans on the wall: the hand carried its 20 N.
+    assert_eq!(s.com_samples, 10_500, "every step after the 0.5 s settling");
+    // The robot leans on the wall: the hand carried its 20 N (it touches nothing else).
     let hand = s
         .peak_normal_force_n
         .iter()
@@ -33,6 +56,13 @@ fn wall_meets_the_papers_figures() {
     assert!((hand - 20.0).abs() < 0.5, "peak hand force {hand}");
     assert!(s.min_corner_force_n > 1.0 && s.max_foot_slip_mm < 1.0);
     assert_eq!(s.clipped_steps, 0, "τ is eq. (2)'s at every step");
+    // With no jump sensors named, the largest jump is the largest of every sensor's.
+    let largest = s
+        .max_force_jump_by_sensor_n
+        .iter()
+        .map(|(_, x)| *x)
+        .fold(0.0, f64::max);
+    assert_eq!(s.max_force_jump_n, largest);
 }
 
 /// A torque clipped to the safety limits is not eq. (2)'s: a scenario whose controller clips
@@ -56,27 +86,95 @@ fn a_clipped_torque_fails_the_scenario_unless_it_allows_clipping() {
     assert!(!says(&allowed), "{:?}", allowed.failures);
 }
 
+/// `(t, the normal force of `sensor`, its row `row`'s record if any)` for each step of a
+/// series.
+fn sensor_and_row(
+    series: &[serde_json::Value],
+    sensor: &str,
+    row: usize,
+) -> Vec<(f64, f64, Option<serde_json::Value>)> {
+    series
+        .iter()
+        .map(|rec| {
+            let force = rec["normal_forces"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|p| p[0] == sensor)
+                .unwrap()[1]
+                .as_f64()
+                .unwrap();
+            let r = rec["rows"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|r| r["contact"] == sensor && r["row"] == row)
+                .cloned();
+            (rec["t"].as_f64().unwrap(), force, r)
+        })
+        .collect()
+}
+
 #[test]
 fn switch_makes_and_breaks_contact_without_a_force_jump() {
-    let s = run_named("switch");
+    let scenario = Scenario::load("switch").unwrap();
+    let mut buf = Vec::new();
+    let s = run(&scenario, Series(Some(&mut buf))).unwrap();
+    eprintln!("switch: {}", serde_json::to_string(&s).unwrap());
     assert!(s.passed, "{:?}", s.failures);
     assert!(
         s.max_force_jump_n <= 1.0,
         "right foot normal force jumped {} N in one step",
         s.max_force_jump_n
     );
-    let right = s
-        .peak_normal_force_n
-        .iter()
-        .find(|(n, _)| n == "r_foot")
-        .unwrap()
-        .1;
-    assert!(right > 100.0, "the right foot carried {right} N at most");
+    // Only the right foot's jumps count (`jump_sensors`); the left foot's are reported apart.
+    let by = |name: &str| {
+        s.max_force_jump_by_sensor_n
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap()
+            .1
+    };
+    assert_eq!(s.max_force_jump_n, by("r_foot"));
+    assert!(by("l_foot") > 0.0);
+    // The foot's normal row is force-controlled through the break, the make and the hold at
+    // 100 N, then handed over to support at 8 s.
+    let r = force_row(&s, "r_foot", 2);
+    assert!(r.normal, "{r:?}");
     assert!(
-        s.min_corner_force_n > 1.0,
-        "a supporting corner lifted ({} N)",
-        s.min_corner_force_n
+        r.held_samples > 1200,
+        "100 N held for {} steps only",
+        r.held_samples
     );
+    assert!(r.samples > r.held_samples + 2900, "the two ramps: {r:?}");
+    // Gated in time, from the series: released (no force) between the break and the make,
+    // 100 N while the target is held, supporting after the handover.
+    let series: Vec<serde_json::Value> = String::from_utf8(buf)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let steps = sensor_and_row(&series, "r_foot", 2);
+    let window = |from: f64, to: f64| steps.iter().filter(move |(t, _, _)| *t >= from && *t < to);
+    assert_eq!(window(4.1, 5.0).count(), 900);
+    for (t, f, row) in window(4.1, 5.0) {
+        // (The foot rests on the ground's spring: 0 to 0.4 mN, against 150 N loaded.)
+        assert!(f.abs() < 1e-3, "t = {t}: the released foot carries {f} N");
+        assert!(row.is_none(), "t = {t}: the broken contact still has rows");
+    }
+    assert_eq!(window(6.8, 8.0).count(), 1200);
+    for (t, f, row) in window(6.8, 8.0) {
+        assert!(
+            (f - 100.0).abs() < 0.02,
+            "t = {t}: the foot carries {f} N, not 100 N"
+        );
+        let row = row.as_ref().unwrap();
+        assert_eq!(row["supporting"], false, "t = {t}");
+        assert_eq!(row["target"], 100.0, "t = {t}");
+    }
+    for (t, _, row) in window(8.0, 11.0) {
+        assert_eq!(row.as_ref().unwrap()["supporting"], true, "t = {t}");
+    }
     let hard = run_named("switch_hard");
     assert!(hard.passed, "{:?}", hard.failures);
     assert!(
@@ -186,6 +284,23 @@ fn halving_the_step_changes_the_whole_wall_run_by_less_than_the_tolerance() {
     );
 }
 
+#[test]
+fn halving_the_step_changes_the_whole_switch_run_by_less_than_the_tolerance() {
+    // The whole switch scenario (the break, single support, the make, the 100 N hold and the
+    // handover), at the default step and at half of it: the COM within 0.01 mm, the normal
+    // forces within 1 N, the torques within 0.1 N·m (measured 2026-12-21: 0.0052 mm, 0.60 N,
+    // 0.048 N·m); the half against the quarter closer in the COM and the forces.
+    let ((com, force, tau), (com2, force2, _)) =
+        step_halvings(&Scenario::load("switch").unwrap(), "whole switch");
+    assert!(com < 1e-5, "COM differs by {com} m");
+    assert!(force < 1.0, "normal forces differ by {force} N");
+    assert!(tau < 0.1, "torques differ by {tau} N·m");
+    assert!(
+        com2 < com && force2 < force,
+        "halving the step again did not bring the runs closer"
+    );
+}
+
 /// IIT's CoMan URDF, when `../shared/robots/coman/` is beside the repository.
 fn coman_present() -> bool {
     std::path::Path::new(concat!(
@@ -207,8 +322,11 @@ fn both_scenarios_meet_the_figures_on_iit_coman_when_present() {
         eprintln!("coman {name}: {}", serde_json::to_string(&s).unwrap());
         assert!(s.passed, "coman {name}: {:?}", s.failures);
         if name == "wall" {
-            assert!(s.force_rmse_n <= 0.01 && s.com_rmse_mm <= 0.6 && s.force_samples > 4000);
+            let normal = force_row(&s, "r_hand", 0);
+            assert!(normal.normal && normal.held_samples > 6000, "{normal:?}");
+            assert!(s.normal_force_rmse_n <= 0.01 && s.com_rmse_mm <= 0.6);
         } else {
+            assert!(force_row(&s, "r_foot", 2).held_samples > 1200);
             assert!(s.max_force_jump_n <= 1.0);
         }
     }
@@ -258,7 +376,100 @@ fn a_com_threshold_with_no_samples_fails() {
         "{:?}",
         s.failures
     );
+    // So do the sensor figures' (nothing was measured).
+    assert_eq!(s.measured_periods, 0);
+    assert!(
+        s.failures
+            .iter()
+            .any(|f| f.starts_with("a supporting foot slipped")),
+        "{:?}",
+        s.failures
+    );
     // Measured, it has samples and passes.
     let s = run_named("wall");
     assert!(s.com_samples > 10_000 - 1_000, "{}", s.com_samples);
+}
+
+/// A regression guard near the measured figure fails a run that misses it, saying which guard;
+/// the scenario's committed guards hold.
+#[test]
+fn a_regression_guard_fails_a_run_that_misses_it() {
+    use pfc_sim::scenario::Thresholds;
+    let mut scenario = Scenario::load("wall").unwrap();
+    let guard = scenario
+        .metrics
+        .regression
+        .clone()
+        .expect("wall has guards");
+    let measured = run(&scenario, Series(None)).unwrap();
+    assert!(measured.passed, "{:?}", measured.failures);
+    // Each committed guard is above its figure, and within 3× of it.
+    let pairs = [
+        (guard.normal_force_rmse_n, measured.normal_force_rmse_n),
+        (guard.force_rmse_n, measured.force_rmse_n),
+        (guard.com_rmse_mm, measured.com_rmse_mm),
+        (guard.max_force_jump_n, measured.max_force_jump_n),
+        (guard.max_foot_slip_mm, measured.max_foot_slip_mm),
+    ];
+    for (g, x) in pairs {
+        let g = g.expect("a guard on each figure");
+        assert!(x <= g && g <= 3.0 * x, "guard {g} for the figure {x}");
+    }
+    let worst_row = measured
+        .force_rows
+        .iter()
+        .map(|r| r.rmse_n)
+        .fold(0.0, f64::max);
+    let g = guard.row_force_rmse_n.unwrap();
+    assert!(
+        worst_row <= g && g <= 3.0 * worst_row,
+        "{g} for {worst_row}"
+    );
+    // A guard 10 % under the figure fails the same run.
+    scenario.metrics.regression = Some(Thresholds {
+        normal_force_rmse_n: Some(0.9 * measured.normal_force_rmse_n),
+        ..Thresholds::default()
+    });
+    let s = run(&scenario, Series(None)).unwrap();
+    assert!(!s.passed);
+    assert_eq!(
+        s.failures.len(),
+        1,
+        "only the tightened guard fails: {:?}",
+        s.failures
+    );
+    assert!(
+        s.failures[0].starts_with("regression guard: normal-row force RMSE"),
+        "{:?}",
+        s.failures
+    );
+}
+
+/// A force figure over no samples is no figure: the wall cut at 3 s, before the hand touches
+/// the wall, has no force-controlled row, and each force threshold on it fails.
+#[test]
+fn force_thresholds_with_no_samples_fail() {
+    let mut scenario = Scenario::load("wall").unwrap();
+    scenario.duration = 3.0;
+    scenario.metrics.regression = None;
+    let th = &mut scenario.metrics.thresholds;
+    th.normal_force_rmse_n = Some(0.01);
+    th.force_rmse_n = Some(0.01);
+    th.row_force_rmse_n = Some(1.0);
+    let s = run(&scenario, Series(None)).unwrap();
+    assert!(s.force_rows.is_empty(), "{:?}", s.force_rows);
+    assert_eq!((s.normal_force_samples, s.force_samples), (0, 0));
+    for start in [
+        "normal-row force RMSE",
+        "force RMSE",
+        "no force-controlled row",
+    ] {
+        assert!(
+            s.failures
+                .iter()
+                .any(|f| f.starts_with(start) && (f.contains("no samples") || f.starts_with("no"))),
+            "{start}: {:?}",
+            s.failures
+        );
+    }
 }

@@ -111,7 +111,9 @@ fn run_mujoco(scenario: &str, robot: &str, args: &[&str]) -> Option<serde_json::
         serde_json::to_string(&serde_json::json!({
             "passed": summary["passed"],
             "failures": summary["failures"],
+            "normal_force_rmse_n": summary["normal_force_rmse_n"],
             "force_rmse_n": summary["force_rmse_n"],
+            "force_rows": summary["force_rows"],
             "com_rmse_mm": summary["com_rmse_mm"],
             "max_force_jump_n": summary["max_force_jump_n"],
             "min_corner_force_n": summary["min_corner_force_n"],

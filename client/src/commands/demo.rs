@@ -228,80 +228,142 @@ fn draw_progress(p: &Progress, scenario: &Scenario, started: Instant) {
     let _ = err.flush();
 }
 
-/// The summary as a table: each measured figure beside the scenario's threshold.
+/// The summary as a table: each measured figure beside the scenario's threshold (what any
+/// plant must meet: the paper's figures, physical limits) and its regression guard (near what
+/// pfc's simulator achieves); then each force-controlled row's figures, whole and held.
 pub fn table(scenario: &Scenario, s: &Summary) -> String {
     let th = &scenario.metrics.thresholds;
+    let guard = scenario.metrics.regression.clone().unwrap_or_default();
     let le = |x: Option<f64>| x.map_or(String::new(), |x| format!("<= {x}"));
     let ge = |x: Option<f64>| x.map_or(String::new(), |x| format!(">= {x}"));
-    let mut rows: Vec<(String, String, String)> = vec![
-        (
-            "force RMSE (N)".into(),
-            format!("{:.4} ({} samples)", s.force_rmse_n, s.force_samples),
+    let jump = |t: &pfc_sim::scenario::Thresholds| match (t.max_force_jump_n, t.min_force_jump_n) {
+        (Some(x), _) => format!("<= {x}"),
+        (None, x) => ge(x),
+    };
+    let worst_row = s
+        .force_rows
+        .iter()
+        .map(|r| r.rmse_n)
+        .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+    let mut rows: Vec<[String; 4]> = vec![
+        [
+            "normal-row force RMSE, held (N)".into(),
+            format!(
+                "{:.6} ({} steps)",
+                s.normal_force_rmse_n, s.normal_force_samples
+            ),
+            le(th.normal_force_rmse_n),
+            le(guard.normal_force_rmse_n),
+        ],
+        [
+            "force RMSE, every row held (N)".into(),
+            format!("{:.6} ({} row-steps)", s.force_rmse_n, s.force_samples),
             le(th.force_rmse_n),
-        ),
-        (
+            le(guard.force_rmse_n),
+        ],
+        [
+            "worst row's force RMSE, ramps incl. (N)".into(),
+            worst_row.map_or("-".into(), |x| format!("{x:.4}")),
+            le(th.row_force_rmse_n),
+            le(guard.row_force_rmse_n),
+        ],
+        [
             "COM RMSE (mm)".into(),
-            format!("{:.4}", s.com_rmse_mm),
+            format!("{:.4} ({} steps)", s.com_rmse_mm, s.com_samples),
             le(th.com_rmse_mm),
-        ),
-        (
+            le(guard.com_rmse_mm),
+        ],
+        [
             "largest force jump per step (N)".into(),
             format!("{:.3}", s.max_force_jump_n),
-            match (th.max_force_jump_n, th.min_force_jump_n) {
-                (Some(x), _) => format!("<= {x}"),
-                (None, x) => ge(x),
-            },
-        ),
-        (
+            jump(th),
+            jump(&guard),
+        ],
+        [
             "smallest sole-corner force (N)".into(),
             format!("{:.2}", s.min_corner_force_n),
             ge(th.min_corner_force_n),
-        ),
-        (
+            ge(guard.min_corner_force_n),
+        ],
+        [
             "largest foot slip (mm)".into(),
             format!("{:.3}", s.max_foot_slip_mm),
             le(th.max_foot_slip_mm),
-        ),
-        (
+            le(guard.max_foot_slip_mm),
+        ],
+        [
             "largest torque jump per step (N m)".into(),
             format!("{:.3}", s.max_torque_jump_nm),
             String::new(),
-        ),
-        (
-            "failed control steps".into(),
-            s.non_finite_torques.to_string(),
-            "0".into(),
-        ),
+            String::new(),
+        ],
+        [
+            "failed / held / timed-out / clipped steps".into(),
+            format!(
+                "{} / {} / {} / {}",
+                s.non_finite_torques, s.holds, s.link_timeouts, s.clipped_steps
+            ),
+            "0 / 0 / 0 / 0".into(),
+            String::new(),
+        ],
     ];
+    for r in &s.force_rows {
+        rows.push([
+            format!(
+                "  row {} {}{}: whole / held (N)",
+                r.contact,
+                r.row,
+                if r.normal { " (normal)" } else { "" }
+            ),
+            format!(
+                "{:.4} ({}) / {:.6} ({})",
+                r.rmse_n, r.samples, r.held_rmse_n, r.held_samples
+            ),
+            format!("max error {:.3}", r.max_error_n),
+            String::new(),
+        ]);
+    }
+    for (name, x) in &s.max_force_jump_by_sensor_n {
+        rows.push([
+            format!("  force jump of {name} (N)"),
+            format!("{x:.3}"),
+            String::new(),
+            String::new(),
+        ]);
+    }
     if let Some(l) = &s.link {
         rows.extend([
-            (
+            [
                 "state -> torque round trip p50 / p99 (us)".into(),
                 format!("{:.0} / {:.0}", l.round_trip_us.p50, l.round_trip_us.p99),
                 String::new(),
-            ),
-            (
+                String::new(),
+            ],
+            [
                 "one way up / down p50 (us)".into(),
                 format!("{:.0} / {:.0}", l.up_us.p50, l.down_us.p50),
                 String::new(),
-            ),
-            (
+                String::new(),
+            ],
+            [
                 "loop rate (Hz)".into(),
                 format!("{:.0}", l.loop_hz),
                 String::new(),
-            ),
-            (
+                String::new(),
+            ],
+            [
                 "holds / stale torques / fallback steps".into(),
                 format!(
                     "{} / {} / {}",
                     l.holds, l.stale_torque_steps, l.fallback_steps
                 ),
                 String::new(),
-            ),
+                String::new(),
+            ],
         ]);
     }
-    let w0 = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
-    let w1 = rows.iter().map(|r| r.1.len()).max().unwrap_or(0).max(5);
+    let width = |k: usize| rows.iter().map(|r| r[k].chars().count()).max().unwrap_or(0);
+    let (w0, w1, w2) = (width(0), width(1).max(5), width(2).max(9));
     let mode = s.link.as_ref().map_or("in process", |l| l.mode.as_str());
     let mut out = format!(
         "\n{}: {} ({}, {} steps, {:.1} s simulated, real-time factor {:.1})\n",
@@ -312,9 +374,13 @@ pub fn table(scenario: &Scenario, s: &Summary) -> String {
         s.duration_s,
         s.realtime_factor
     );
-    out += &format!("  {:w0$}  {:w1$}  threshold\n", "metric", "value");
-    for (name, value, threshold) in rows {
-        out += &format!("  {name:w0$}  {value:w1$}  {threshold}\n");
+    out += &format!(
+        "  {:w0$}  {:w1$}  {:w2$}  regression guard\n",
+        "metric", "value", "threshold"
+    );
+    for [name, value, threshold, guard] in rows {
+        out += format!("  {name:w0$}  {value:w1$}  {threshold:w2$}  {guard}").trim_end();
+        out.push('\n');
     }
     for f in &s.failures {
         out += &format!("  FAILED: {f}\n");

@@ -157,6 +157,7 @@ impl ControlLink for PublishingLink {
                             contact: r.contact.clone(),
                             row: r.row,
                             supporting: r.supporting,
+                            direction: r.direction,
                             force: r.target.or(r.predicted).unwrap_or(0.0),
                             measured: r.measured,
                             held: r.held,

@@ -222,6 +222,7 @@ impl ZenohLink {
             }
             dst.row = src.row;
             dst.supporting = src.supporting;
+            dst.direction = src.direction;
             dst.force = src.target.or(src.predicted).unwrap_or(0.0);
             dst.measured = src.measured;
             dst.held = src.held;

@@ -43,6 +43,9 @@ pub struct RowReport {
     pub row: usize,
     /// Supporting (else force-controlled).
     pub supporting: bool,
+    /// The row's direction, world axes (the unit vector of a force row, the axis of a
+    /// moment row).
+    pub direction: [f64; 3],
     /// `f_f*` (during a ramp, the ramp's reference), or the predicted supporting force.
     pub force: f64,
     /// The measured force along the row.
@@ -153,6 +156,7 @@ impl ControlLink for InProcess {
             }
             dst.row = src.row;
             dst.supporting = src.supporting;
+            dst.direction = src.direction;
             dst.force = src.force;
             dst.measured = src.measured;
             dst.held = src.held;

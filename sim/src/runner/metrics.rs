@@ -4,6 +4,7 @@
 use nalgebra::Vector3;
 
 use super::link::{LinkError, StepReport};
+use super::rows::{pooled_held, rms, RowForces};
 use super::summary::{judge, percentiles, LinkSummary, Summary};
 use crate::scenario::{MetricsConfig, Scenario};
 use crate::simulator::Simulator;
@@ -55,11 +56,10 @@ pub(super) struct Metrics<'a> {
     supporting: Vec<bool>,
     /// Past the settling time.
     measuring: bool,
-    force_se: f64,
+    /// The force-controlled rows' errors, whole and held.
+    rows: RowForces,
     com_se: f64,
     com_n: usize,
-    /// Force-controlled rows holding their target: (contact, row, since when).
-    held_since: Vec<(String, usize, f64)>,
     prev_normal: Vec<Option<f64>>,
     prev_tau: Option<Vec<f64>>,
     step_us: Vec<f64>,
@@ -82,10 +82,9 @@ impl<'a> Metrics<'a> {
             foot_start: (0..groups.len()).map(|g| group_position(sim, g)).collect(),
             supporting: vec![false; groups.len()],
             measuring: false,
-            force_se: 0.0,
+            rows: RowForces::new(cfg.force_settle),
             com_se: 0.0,
             com_n: 0,
-            held_since: Vec::new(),
             prev_normal: vec![None; groups.len()],
             prev_tau: None,
             step_us: Vec::with_capacity(n_steps),
@@ -98,6 +97,7 @@ impl<'a> Metrics<'a> {
                 steps: n_steps,
                 min_corner_force_n: f64::INFINITY,
                 peak_normal_force_n: groups.iter().map(|g| (g.name.clone(), 0.0)).collect(),
+                max_force_jump_by_sensor_n: groups.iter().map(|g| (g.name.clone(), 0.0)).collect(),
                 ..Summary::default()
             },
         }
@@ -163,30 +163,14 @@ impl<'a> Metrics<'a> {
         if !self.measuring {
             return;
         }
-        // Force rows held after their ramp.
-        for info in report.rows.iter().filter(|r| !r.supporting) {
-            let name = &info.contact;
-            if !info.held {
-                self.held_since
-                    .retain(|(n, r, _)| !(n == name && *r == info.row));
-                continue;
-            }
-            let since = match self
-                .held_since
+        // Every force-controlled row, whole and held.
+        let (groups, sensors) = (sim.groups(), &self.sensors);
+        self.rows.add(t, &report.rows, |contact| {
+            groups
                 .iter()
-                .find(|(n, r, _)| n == name && *r == info.row)
-            {
-                Some(&(_, _, since)) => since,
-                None => {
-                    self.held_since.push((name.clone(), info.row, t));
-                    t
-                }
-            };
-            if let (Some(m), true) = (info.measured, t >= since + self.cfg.force_settle) {
-                self.force_se += (m - info.force).powi(2);
-                self.s.force_samples += 1;
-            }
-        }
+                .position(|g| g.name == contact)
+                .map(|g| sensors.normals[g])
+        });
         if let Some(e) = report.com_error {
             self.com_se += e * e;
             self.com_n += 1;
@@ -197,12 +181,16 @@ impl<'a> Metrics<'a> {
     pub fn after_step(&mut self, sim: &Simulator, sim_us: f64) {
         self.sim_us.push(sim_us);
         let s = &mut self.s;
+        s.measured_periods += usize::from(self.measuring);
         for g in 0..sim.groups().len() {
             let normal = self.sensors.normal_force(sim, g);
             s.peak_normal_force_n[g].1 = s.peak_normal_force_n[g].1.max(normal);
-            if self.measuring && self.jump_group[g] {
-                if let Some(p) = self.prev_normal[g] {
-                    s.max_force_jump_n = s.max_force_jump_n.max((normal - p).abs());
+            if let (true, Some(p)) = (self.measuring, self.prev_normal[g]) {
+                let jump = (normal - p).abs();
+                let by_sensor = &mut s.max_force_jump_by_sensor_n[g].1;
+                *by_sensor = by_sensor.max(jump);
+                if self.jump_group[g] {
+                    s.max_force_jump_n = s.max_force_jump_n.max(jump);
                 }
             }
             self.prev_normal[g] = Some(normal);
@@ -225,17 +213,11 @@ impl<'a> Metrics<'a> {
         link: Option<LinkSummary>,
     ) -> Summary {
         let mut s = self.s;
-        s.force_rmse_n = if s.force_samples > 0 {
-            (self.force_se / s.force_samples as f64).sqrt()
-        } else {
-            0.0
-        };
+        s.force_rows = self.rows.finish();
+        (s.force_rmse_n, s.force_samples) = pooled_held(&s.force_rows, |_| true);
+        (s.normal_force_rmse_n, s.normal_force_samples) = pooled_held(&s.force_rows, |r| r.normal);
         s.com_samples = self.com_n;
-        s.com_rmse_mm = if self.com_n > 0 {
-            1e3 * (self.com_se / self.com_n as f64).sqrt()
-        } else {
-            0.0
-        };
+        s.com_rmse_mm = 1e3 * rms(self.com_se, self.com_n);
         if s.min_corner_force_n == f64::INFINITY {
             s.min_corner_force_n = 0.0;
         }

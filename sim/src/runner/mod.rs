@@ -4,10 +4,12 @@
 //! - [`link`]: the seam to the controller ([`ControlLink`], [`LinkError`], [`InProcess`]);
 //! - [`metrics`](Metrics): what the run is measured on;
 //! - [`summary`]: the summary and its verdict;
+//! - [`rows`](RowForce): each force-controlled row's figures, whole and held;
 //! - [`series`](Series): the per-step time series.
 
 mod link;
 mod metrics;
+mod rows;
 mod series;
 mod summary;
 
@@ -17,6 +19,7 @@ use pfc_proto::ContactWrench;
 
 pub use link::{ControlLink, InProcess, LinkError, RowReport, StepReport};
 use metrics::Metrics;
+pub use rows::RowForce;
 pub use series::Series;
 use series::SeriesWriter;
 pub use summary::{percentiles, LinkSummary, StepTimes, Summary};

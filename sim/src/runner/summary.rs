@@ -3,7 +3,8 @@
 
 use serde::Serialize;
 
-use crate::scenario::Scenario;
+use super::rows::RowForce;
+use crate::scenario::{Scenario, Thresholds};
 
 /// Percentiles of the controller's step time, µs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -29,17 +30,32 @@ pub struct Summary {
     pub sim_dt_s: f64,
     /// Control steps run.
     pub steps: usize,
-    /// RMS error of the force-controlled rows' measured force against `f_f*`, while a target
-    /// is held after its ramp, N.
+    /// RMS error of the normal rows' measured force against `f_f*` over their held phases,
+    /// N: the paper's force figure (one row, the wall's normal). See [`RowForce::normal`].
+    pub normal_force_rmse_n: f64,
+    /// Samples (row-steps) in `normal_force_rmse_n`.
+    pub normal_force_samples: usize,
+    /// RMS error of every force-controlled row's measured force against `f_f*`, pooled, over
+    /// their held phases (a target reached after its ramp, `force_settle` passed), N.
     pub force_rmse_n: f64,
-    /// Samples in the force RMSE.
+    /// Samples (row-steps, summed over rows) in `force_rmse_n`.
     pub force_samples: usize,
-    /// RMS error of the COM task (its axes), mm.
+    /// Each force-controlled row's figures: over the whole time it is force-controlled, ramps
+    /// included, and over its held phase.
+    pub force_rows: Vec<RowForce>,
+    /// RMS error of the COM task (its axes) over every control step after settling (every
+    /// transition included), mm.
     pub com_rmse_mm: f64,
     /// Samples in the COM RMSE (control steps after settling with a COM task).
     pub com_samples: usize,
-    /// Largest change of a sensor's measured normal force between two control steps, N.
+    /// Largest change of a sensor's measured normal force between two control steps, over
+    /// the sensors of `metrics.jump_sensors` (default: all), after settling, N.
     pub max_force_jump_n: f64,
+    /// The same for every sensor on its own, N.
+    pub max_force_jump_by_sensor_n: Vec<(String, f64)>,
+    /// Simulator periods the sensor figures (jumps, corner forces, slips) were measured over
+    /// (those after settling): a threshold on them fails with none.
+    pub measured_periods: usize,
     /// Largest change of a joint torque between two control steps, N·m.
     pub max_torque_jump_nm: f64,
     /// Smallest force on a sole corner while its foot supports, N.
@@ -125,60 +141,21 @@ pub fn percentiles(x: &mut [f64]) -> StepTimes {
 }
 
 pub(super) fn judge(scenario: &Scenario, s: &mut Summary) {
-    let th = &scenario.metrics.thresholds;
+    let m = &scenario.metrics;
+    let mut failures = figures_against(&m.thresholds, s, "");
+    if let Some(guard) = &m.regression {
+        failures.extend(figures_against(guard, s, "regression guard: "));
+    }
+    s.failures = failures;
+    let allow_clipping = m.thresholds.allow_clipping;
     let mut fail = |ok: bool, what: String| {
         if !ok {
             s.failures.push(what);
         }
     };
-    if let Some(x) = th.force_rmse_n {
-        fail(
-            s.force_samples > 0 && s.force_rmse_n <= x,
-            format!("force RMSE {:.4} N > {x} N (or no samples)", s.force_rmse_n),
-        );
-    }
-    if let Some(x) = th.com_rmse_mm {
-        fail(
-            s.com_samples > 0 && s.com_rmse_mm <= x,
-            format!("COM RMSE {:.4} mm > {x} mm (or no samples)", s.com_rmse_mm),
-        );
-    }
-    if let Some(x) = th.max_force_jump_n {
-        fail(
-            s.max_force_jump_n <= x,
-            format!("force jump {:.3} N > {x} N", s.max_force_jump_n),
-        );
-    }
-    if let Some(x) = th.min_force_jump_n {
-        fail(
-            s.max_force_jump_n >= x,
-            format!(
-                "force jump {:.3} N < {x} N (the hard switch should jump)",
-                s.max_force_jump_n
-            ),
-        );
-    }
-    if let Some(x) = th.min_corner_force_n {
-        fail(
-            s.min_corner_force_n >= x,
-            format!(
-                "a supporting sole corner carried {:.2} N < {x} N",
-                s.min_corner_force_n
-            ),
-        );
-    }
-    if let Some(x) = th.max_foot_slip_mm {
-        fail(
-            s.max_foot_slip_mm <= x,
-            format!(
-                "a supporting foot slipped {:.3} mm > {x} mm",
-                s.max_foot_slip_mm
-            ),
-        );
-    }
     let c = s.clipped_steps;
     fail(
-        c == 0 || th.allow_clipping,
+        c == 0 || allow_clipping,
         format!(
             "{c} control steps applied a clipped torque (τ is not eq. (2)'s; the scenario does \
              not allow clipping)"
@@ -197,4 +174,91 @@ pub(super) fn judge(scenario: &Scenario, s: &mut Summary) {
     fail(ld == 0, format!("{ld} control steps lost to a broken link"));
     fail(refused == 0, format!("{refused} events refused"));
     s.passed = s.failures.is_empty();
+}
+
+/// The figures of `s` that miss the thresholds `th`, each prefixed with `label`. A threshold
+/// on a figure with no samples fails.
+fn figures_against(th: &Thresholds, s: &Summary, label: &str) -> Vec<String> {
+    let mut failures = Vec::new();
+    let mut fail = |ok: bool, what: String| {
+        if !ok {
+            failures.push(format!("{label}{what}"));
+        }
+    };
+    if let Some(x) = th.normal_force_rmse_n {
+        fail(
+            s.normal_force_samples > 0 && s.normal_force_rmse_n <= x,
+            format!(
+                "normal-row force RMSE {:.5} N > {x} N (or no samples)",
+                s.normal_force_rmse_n
+            ),
+        );
+    }
+    if let Some(x) = th.force_rmse_n {
+        fail(
+            s.force_samples > 0 && s.force_rmse_n <= x,
+            format!("force RMSE {:.5} N > {x} N (or no samples)", s.force_rmse_n),
+        );
+    }
+    if let Some(x) = th.row_force_rmse_n {
+        let worst = s
+            .force_rows
+            .iter()
+            .max_by(|a, b| a.rmse_n.total_cmp(&b.rmse_n));
+        fail(
+            worst.is_some_and(|r| r.rmse_n <= x) && s.force_rows.iter().all(|r| r.samples > 0),
+            match worst {
+                Some(r) => format!(
+                    "force RMSE of {} row {} with its ramps {:.4} N > {x} N (or a row with no \
+                     samples)",
+                    r.contact, r.row, r.rmse_n
+                ),
+                None => format!("no force-controlled row to hold to {x} N"),
+            },
+        );
+    }
+    if let Some(x) = th.com_rmse_mm {
+        fail(
+            s.com_samples > 0 && s.com_rmse_mm <= x,
+            format!("COM RMSE {:.4} mm > {x} mm (or no samples)", s.com_rmse_mm),
+        );
+    }
+    let sensed = s.measured_periods > 1;
+    if let Some(x) = th.max_force_jump_n {
+        fail(
+            sensed && s.max_force_jump_n <= x,
+            format!(
+                "force jump {:.3} N > {x} N (or not measured)",
+                s.max_force_jump_n
+            ),
+        );
+    }
+    if let Some(x) = th.min_force_jump_n {
+        fail(
+            sensed && s.max_force_jump_n >= x,
+            format!(
+                "force jump {:.3} N < {x} N (the hard switch should jump)",
+                s.max_force_jump_n
+            ),
+        );
+    }
+    if let Some(x) = th.min_corner_force_n {
+        fail(
+            sensed && s.min_corner_force_n >= x,
+            format!(
+                "a supporting sole corner carried {:.2} N < {x} N (or not measured)",
+                s.min_corner_force_n
+            ),
+        );
+    }
+    if let Some(x) = th.max_foot_slip_mm {
+        fail(
+            sensed && s.max_foot_slip_mm <= x,
+            format!(
+                "a supporting foot slipped {:.3} mm > {x} mm (or not measured)",
+                s.max_foot_slip_mm
+            ),
+        );
+    }
+    failures
 }
