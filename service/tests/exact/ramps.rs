@@ -291,13 +291,13 @@ fn a_set_force_ramp_retargeted_midway_stays_exact() {
         let contacts = vec![l_foot, surface("r_foot", "r_sole")];
         let mut run = Run::new(contacts, damping, seed, "set_force on rotated rows");
         let out = run.step(0.0, &[], Some(&[]), None);
-        // From the predicted supporting force of row 2 (no wrench measured) to 150 N in 1 s.
+        // From the predicted supporting force of row 2 (no wrench measured) to 60 N in 1 s.
         let from = out.rows[2].force;
         run.apply(
             ConfigChange::SetForce {
                 contact: "l_foot".into(),
                 row: 2,
-                target: 150.0,
+                target: 60.0,
                 duration: 1.0,
             },
             0.0,
@@ -305,18 +305,18 @@ fn a_set_force_ramp_retargeted_midway_stays_exact() {
         run.step(
             0.3,
             &[],
-            Some(&[min_jerk(from, 150.0, 0.0, 1.0, 0.3)[0]]),
+            Some(&[min_jerk(from, 60.0, 0.0, 1.0, 0.3)[0]]),
             None,
         );
         let out = run.step(
             0.4,
             &[],
-            Some(&[min_jerk(from, 150.0, 0.0, 1.0, 0.4)[0]]),
+            Some(&[min_jerk(from, 60.0, 0.0, 1.0, 0.4)[0]]),
             None,
         );
         // At 0.4 s: row 2 retargeted to 100 N over 0.5 s, continuing the ramp's value, rate
         // and acceleration; the moment row 4 from its predicted support moment to 2 N·m.
-        let [x0, v0, a0] = min_jerk(from, 150.0, 0.0, 1.0, 0.4);
+        let [x0, v0, a0] = min_jerk(from, 60.0, 0.0, 1.0, 0.4);
         let m0 = out.rows[4].force;
         for (row, target) in [(2, 100.0), (4, 2.0)] {
             run.apply(

@@ -67,8 +67,13 @@ fn stack(damping: f64) -> StackConfig {
     }
 }
 
-/// The references at `t`: COM (x, ẋ, ẍ per axis), hand position likewise, hand `Kp`, `Kd`.
+/// One level's `(J_i, ẍ*_i − J̇_i q̇)`.
+type Level = (DMatrix<f64>, DVector<f64>);
+
+/// The references at `t`: COM (x, ẋ, ẍ per axis), hand position likewise, hand `Kp`, `Kd`;
+/// the posture's target (the joints at construction).
 struct Refs {
+    posture: DVector<f64>,
     com: [[f64; 3]; 2],
     hand: [[f64; 3]; 3],
     kp_hand: f64,
@@ -81,9 +86,8 @@ fn levels(
     model: &Model,
     q: &DVector<f64>,
     v: &DVector<f64>,
-    q_posture: &DVector<f64>,
     refs: &Refs,
-) -> (Vec<(DMatrix<f64>, DVector<f64>)>, [f64; 2]) {
+) -> (Vec<Level>, [f64; 2]) {
     let nv = model.nv;
     let mut data = Data::new(model);
     // COM: J_com from the joint Jacobians, J̇_com q̇ as the COM acceleration at q̈ = 0.
@@ -128,7 +132,7 @@ fn levels(
     let mut j_post = DMatrix::zeros(n, nv);
     j_post.view_mut((0, 6), (n, n)).fill_with_identity();
     let (kp, kd) = (10.0, 2.0 * 10f64.sqrt());
-    let rhs_post = DVector::from_fn(n, |k, _| kp * (q_posture[k] - q[7 + k]) - kd * v[6 + k]);
+    let rhs_post = DVector::from_fn(n, |k, _| kp * (refs.posture[k] - q[7 + k]) - kd * v[6 + k]);
     (
         vec![(j_com, rhs_com), (j_hand, rhs_hand), (j_post, rhs_post)],
         [e_com.sqrt(), e_hand.sqrt()],
@@ -143,13 +147,12 @@ fn check_levels(
     configs: &[ContactConfig],
     q: &DVector<f64>,
     v: &DVector<f64>,
-    q_posture: &DVector<f64>,
     refs: &Refs,
     what: &str,
 ) -> (f64, f64) {
     let out = ctrl.output();
     let rigid = rigid(model, ctrl, configs, q, v);
-    let (levels, errors) = levels(model, q, v, q_posture, refs);
+    let (levels, errors) = levels(model, q, v, refs);
     assert_eq!(out.task_ranks, [2, 6, 29 - 12 - 2 - 6], "{what}: ranks");
     for (k, e) in errors.iter().enumerate() {
         let d = (out.task_errors[k] - e).abs();
@@ -209,6 +212,7 @@ fn every_feasible_task_level_is_met_under_the_rigid_contact_accelerations() {
             let (kd50, kd80) = (2.0 * 50f64.sqrt(), 2.0 * 80f64.sqrt());
             let hold = |x: f64| [x, 0.0, 0.0];
             let refs = Refs {
+                posture: q_posture.clone(),
                 com: com0.map(hold),
                 hand: hand0.map(hold),
                 kp_hand: 50.0,
@@ -217,16 +221,7 @@ fn every_feasible_task_level_is_met_under_the_rigid_contact_accelerations() {
             let (q, v) = random_state(&model, &mut rng);
             ctrl.step(0.0, &q, &v, &[]).unwrap();
             let what = format!("K_d {damping}, sample {sample}, held targets");
-            let (a, b) = check_levels(
-                &model,
-                &ctrl,
-                &stack.contacts,
-                &q,
-                &v,
-                &q_posture,
-                &refs,
-                &what,
-            );
+            let (a, b) = check_levels(&model, &ctrl, &stack.contacts, &q, &v, &refs, &what);
             (met, ls) = (met.max(a), ls.max(b));
             // Ramps of the COM target, the hand's position and its gains, checked midway.
             let (com1, hand1) = ([0.06, -0.01], [0.35, -0.25, 0.95]);
@@ -256,22 +251,14 @@ fn every_feasible_task_level_is_met_under_the_rigid_contact_accelerations() {
                 let (q, v) = random_state(&model, &mut rng);
                 ctrl.step(t, &q, &v, &[]).unwrap();
                 let refs = Refs {
+                    posture: q_posture.clone(),
                     com: [0, 1].map(|k| min_jerk(com0[k], com1[k], 0.0, 1.0, t)),
                     hand: [0, 1, 2].map(|k| min_jerk(hand0[k], hand1[k], 0.0, 1.0, t)),
                     kp_hand: min_jerk(50.0, 80.0, 0.0, 1.0, t)[0],
                     kd_hand: min_jerk(kd50, kd80, 0.0, 1.0, t)[0],
                 };
                 let what = format!("K_d {damping}, sample {sample}, ramps at t = {t}");
-                let (a, b) = check_levels(
-                    &model,
-                    &ctrl,
-                    &stack.contacts,
-                    &q,
-                    &v,
-                    &q_posture,
-                    &refs,
-                    &what,
-                );
+                let (a, b) = check_levels(&model, &ctrl, &stack.contacts, &q, &v, &refs, &what);
                 (met, ls) = (met.max(a), ls.max(b));
             }
         }
