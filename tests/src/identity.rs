@@ -1,11 +1,13 @@
-//! Bit-for-bit comparison of a networked lock-step run with the in-process one (feature
-//! `sim`): a [`Watch`] that records every f64 passing through a link, and the comparison.
+//! Bit-for-bit comparison of a networked lock-step run with the in-process one, or of two
+//! runs with each other (feature `sim`): a [`Watch`] that records every f64 passing through a
+//! link, and the comparisons.
 
+use pfc_sim::node::LinkConfig;
 use pfc_sim::runner::{run_with, ControlLink, InProcess, LinkError, Series, StepReport, Summary};
 use pfc_sim::scenario::Scenario;
 use pfc_sim::Simulator;
 
-use crate::link::{StepCall, Tap, Watch};
+use crate::link::{run_over_link, StepCall, Tap, Watch};
 
 /// Every f64 the controller saw and gave at one step, as bits.
 #[derive(Debug, PartialEq)]
@@ -48,18 +50,13 @@ struct Bits {
     applied: Vec<Applied>,
 }
 
-impl Watch<dyn ControlLink + '_> for Bits {
+impl<L: ?Sized> Watch<L> for Bits {
     fn applied(&mut self, t: f64, r: &Result<(), LinkError>) {
         self.applied
             .push((t.to_bits(), r.as_ref().map(|_| ()).map_err(|_| ())));
     }
 
-    fn stepped(
-        &mut self,
-        _: &(dyn ControlLink + '_),
-        s: StepCall<'_>,
-        r: Result<&StepReport, &LinkError>,
-    ) {
+    fn stepped(&mut self, _: &L, s: StepCall<'_>, r: Result<&StepReport, &LinkError>) {
         self.steps.push(StepBits {
             t: s.t.to_bits(),
             q: bits(s.q.as_slice()),
@@ -89,6 +86,20 @@ pub fn record(scenario: &Scenario, sim: Simulator, link: &mut dyn ControlLink) -
     }
 }
 
+/// Runs `scenario` over a Zenoh link configured by `cfg` (its pacing as given) on a thread,
+/// calling `during` on this one meanwhile (as [`run_over_link`]), recording it.
+///
+/// # Panics
+/// If the link cannot connect or the run fails.
+pub fn record_over_link(scenario: &Scenario, cfg: LinkConfig, during: impl FnOnce()) -> Recorded {
+    let (summary, bits) = run_over_link(scenario, cfg, Bits::default(), during);
+    Recorded {
+        steps: bits.steps,
+        applied: bits.applied,
+        summary,
+    }
+}
+
 /// The undisturbed in-process run of `scenario`.
 ///
 /// # Panics
@@ -101,9 +112,9 @@ pub fn in_process(scenario: &Scenario) -> Recorded {
     r
 }
 
-/// Asserts that the lock-step run `remote` is the in-process run `local`, bit for bit: every
-/// step's state and torque, every change (its time and its acceptance), and the summary's
-/// figures; and that the comparison compared something (events, and torques not all zero).
+/// Asserts that the lock-step run `remote` is the in-process run `local`, bit for bit
+/// ([`assert_same_bits`]), that each change was accepted, and that the comparison compared
+/// something (events, and torques not all zero).
 pub fn assert_identical(name: &str, local: &Recorded, remote: &Recorded) {
     let s = &remote.summary;
     assert!(
@@ -116,18 +127,28 @@ pub fn assert_identical(name: &str, local: &Recorded, remote: &Recorded) {
     assert_eq!(l.mode, "lock_step");
     assert_eq!(l.missing_reports, 0, "every step had its diagnostics");
     assert_eq!(l.torques as usize, s.steps);
-    assert_eq!(local.steps.len(), remote.steps.len());
     assert!(!local.applied.is_empty(), "{name} has events");
     assert!(local.applied.iter().all(|(_, r)| r.is_ok()));
-    assert_eq!(local.applied, remote.applied, "{name}: the events differ");
-    for (k, (a, b)) in local.steps.iter().zip(&remote.steps).enumerate() {
-        assert_eq!(a, b, "{name}: step {k} differs");
-    }
-    assert!(
-        local.steps.iter().all(StepBits::moves),
-        "{name}: a zero torque"
+    assert_same_bits(name, local, remote);
+}
+
+/// Asserts that the runs `a` and `b` are the same, bit for bit: every step's state (time,
+/// configuration, velocity, wrenches) and torque, every change (its time and its acceptance),
+/// the summary's figures and its failures; and that every step of `a` had a torque not all
+/// zero (so that the comparison compared something).
+pub fn assert_same_bits(name: &str, a: &Recorded, b: &Recorded) {
+    assert_eq!(
+        a.steps.len(),
+        b.steps.len(),
+        "{name}: the step counts differ"
     );
-    let (a, b) = (&local.summary, &remote.summary);
+    assert!(!a.steps.is_empty(), "{name}: no steps");
+    assert_eq!(a.applied, b.applied, "{name}: the events differ");
+    for (k, (x, y)) in a.steps.iter().zip(&b.steps).enumerate() {
+        assert_eq!(x, y, "{name}: step {k} differs");
+    }
+    assert!(a.steps.iter().all(StepBits::moves), "{name}: a zero torque");
+    let (a, b) = (&a.summary, &b.summary);
     for (what, x, y) in [
         ("force RMSE", a.force_rmse_n, b.force_rmse_n),
         ("COM RMSE", a.com_rmse_mm, b.com_rmse_mm),
@@ -146,4 +167,18 @@ pub fn assert_identical(name: &str, local: &Recorded, remote: &Recorded) {
     ] {
         assert_eq!(x.to_bits(), y.to_bits(), "{name}: {what}: {x} vs {y}");
     }
+    for (what, x, y) in [
+        ("steps", a.steps, b.steps),
+        ("force samples", a.force_samples, b.force_samples),
+        ("COM samples", a.com_samples, b.com_samples),
+        (
+            "non-finite torques",
+            a.non_finite_torques,
+            b.non_finite_torques,
+        ),
+        ("clipped steps", a.clipped_steps, b.clipped_steps),
+    ] {
+        assert_eq!(x, y, "{name}: {what}");
+    }
+    assert_eq!(a.failures, b.failures, "{name}: the failures differ");
 }

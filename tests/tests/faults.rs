@@ -15,6 +15,7 @@ use pfc_proto::messages::{
 use pfc_sim::node::{LinkConfig, Mode, ZenohArgs, ZenohLink};
 use pfc_sim::runner::{ControlLink, LinkError, StepReport, Summary};
 use pfc_sim::scenario::Scenario;
+use pfc_tests::identity::{assert_same_bits, record_over_link};
 use pfc_tests::link::{real_time, run_over_link, wall, StepCall, Watch};
 use pfc_tests::loopback::session_to;
 use pfc_tests::procs::{endpoint, free_port, run, wait_listening, Proc};
@@ -119,7 +120,8 @@ fn a_restarted_sim_gets_a_new_run_and_its_sequence_numbers_are_answered() {
     assert_eq!(after_kill.counters.runs, 1);
 
     // The second sim starts from the scenario's initial state, seq 0 again.
-    let (s, _) = run_link(&scenario, service.link_config(), || {});
+    let second = record_over_link(&scenario, service.link_config(), || {});
+    let s = &second.summary;
     let l = s.link.clone().unwrap();
     let st = status(&service);
     println!(
@@ -138,19 +140,17 @@ fn a_restarted_sim_gets_a_new_run_and_its_sequence_numbers_are_answered() {
     assert_eq!(st.counters.holds, 0);
     assert!(!st.stale);
     service.stop();
-    // And it is the run a fresh service gives, bit for bit.
-    let fresh = DemoService::start(&scenario, &sim).unwrap();
-    let (f, _) = run_link(&scenario, fresh.link_config(), || {});
-    fresh.stop();
-    for (x, y, what) in [
-        (s.com_rmse_mm, f.com_rmse_mm, "COM RMSE"),
-        (s.max_torque_jump_nm, f.max_torque_jump_nm, "torque jump"),
-        (s.min_corner_force_n, f.min_corner_force_n, "corner force"),
-        (s.max_foot_slip_mm, f.max_foot_slip_mm, "foot slip"),
-    ] {
-        assert_eq!(x.to_bits(), y.to_bits(), "{what}: {x} vs {y}");
-    }
-    assert_eq!(s.failures, f.failures);
+    // And it is the run a fresh service gives, bit for bit: every step's state and torque,
+    // every change and its acceptance, the summary's figures.
+    let fresh_service = DemoService::start(&scenario, &sim).unwrap();
+    let fresh = record_over_link(&scenario, fresh_service.link_config(), || {});
+    fresh_service.stop();
+    assert!(
+        !fresh.applied.is_empty() && fresh.applied.iter().all(|(_, r)| r.is_ok()),
+        "the scenario's changes before 3.5 s, each accepted: {:?}",
+        fresh.applied
+    );
+    assert_same_bits("the restarted sim's run", &fresh, &second);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -324,38 +324,27 @@ fn in_lock_step_a_delay_only_slows_the_loop() {
     let scenario = wall(0.6);
     let (sim, _, _) = scenario.build().unwrap();
     let service = DemoService::start(&scenario, &sim).unwrap();
-    let (direct, _) = run_link(&scenario, service.link_config(), || {});
+    let direct = record_over_link(&scenario, service.link_config(), || {});
     let relay = Relay::to_port(service.port());
     relay.set_delay(Duration::from_millis(1));
-    let (delayed, _) = run_link(&scenario, link_to(&relay.endpoint(), None), || {});
-    let (a, b) = (direct.link.clone().unwrap(), delayed.link.clone().unwrap());
+    let delayed = record_over_link(&scenario, link_to(&relay.endpoint(), None), || {});
+    let (a, b) = (
+        direct.summary.link.clone().unwrap(),
+        delayed.summary.link.clone().unwrap(),
+    );
     println!("direct {a:?}\ndelayed {b:?}");
     assert_eq!(b.torques, 600);
     assert_eq!(b.holds, 0);
     assert!(b.round_trip_us.p50 >= 2000.0, "{b:?}");
     assert!(b.loop_hz < 500.0, "{}", b.loop_hz);
-    // Bit for bit the same run, only slower.
-    for (x, y, what) in [
-        (direct.com_rmse_mm, delayed.com_rmse_mm, "COM RMSE"),
-        (
-            direct.max_torque_jump_nm,
-            delayed.max_torque_jump_nm,
-            "torque jump",
-        ),
-        (
-            direct.min_corner_force_n,
-            delayed.min_corner_force_n,
-            "corner force",
-        ),
-        (
-            direct.max_foot_slip_mm,
-            delayed.max_foot_slip_mm,
-            "foot slip",
-        ),
-    ] {
-        assert_eq!(x.to_bits(), y.to_bits(), "{what}: {x} vs {y}");
-    }
-    assert_eq!(direct.passed, delayed.passed);
+    // Bit for bit the same run, only slower: every step's state and torque, the change at
+    // 0.5 s and its acceptance, the summary's figures.
+    assert!(
+        !direct.applied.is_empty() && direct.applied.iter().all(|(_, r)| r.is_ok()),
+        "{:?}",
+        direct.applied
+    );
+    assert_same_bits("the delayed run", &direct, &delayed);
     service.stop();
 }
 
