@@ -10,7 +10,8 @@
 //! - On the node's core, [`Core::on_config`], with the requests as JSON (NaN written as
 //!   `null`, and sometimes a byte flipped or the text cut): no panic; a refused reply says
 //!   why and the status's configuration view is unchanged; the next state is answered with a
-//!   finite torque.
+//!   finite torque, bit for bit the torque of a twin core given the same states and only the
+//!   accepted requests.
 //!
 //! Each test prints how many inputs it tried (`-- --nocapture`); `PFC_PROPTEST_SCALE`
 //! multiplies the counts.
@@ -322,11 +323,15 @@ fn random_changes_on_the_controller() {
                             snapshot(&c) == before,
                             "{change:?} refused ({e}) changed the configuration"
                         );
-                        // The next step is the one of a controller that never saw the change.
+                        // The next step is the one of a controller that never saw the change,
+                        // bit for bit (its torque's bits, or both fail).
                         let mut u = untouched;
-                        let a = c.step(t, &q, &v, &w).map(|o| o.tau.clone());
-                        let b = u.step(t, &q, &v, &w).map(|o| o.tau.clone());
-                        prop_assert_eq!(a.as_ref().ok(), b.as_ref().ok());
+                        let bits = |tau: &DVector<f64>| -> Vec<u64> {
+                            tau.iter().map(|x| x.to_bits()).collect()
+                        };
+                        let a = c.step(t, &q, &v, &w).map(|o| bits(&o.tau));
+                        let b = u.step(t, &q, &v, &w).map(|o| bits(&o.tau));
+                        prop_assert_eq!(a.ok(), b.ok());
                     }
                 }
                 bump(&tally.steps);
@@ -378,17 +383,24 @@ fn random_requests_on_the_core() {
         config_burst: 1e12,
         ..CoreSettings::default()
     };
-    let mut core = Core::new(
-        model,
-        "coman23".into(),
-        "pfc/coman23".into(),
-        default_stack(),
-        settings,
-        now,
-    );
+    let new_core = || {
+        Core::new(
+            model.clone(),
+            "coman23".into(),
+            "pfc/coman23".into(),
+            default_stack(),
+            settings.clone(),
+            now,
+        )
+    };
+    // The twin is given the same states and only the requests the core accepted: it never
+    // sees a refused one, so the core's every torque must be the twin's, bit for bit.
+    let (mut core, mut twin) = (new_core(), new_core());
     let mut seq = 1u64;
-    let answer = core.on_state(&encode(&fixtures::state(seq, &q, &v, &w)), now);
-    assert!(matches!(answer, StateOutcome::Answer { .. }));
+    for c in [&mut core, &mut twin] {
+        let answer = c.on_state(&encode(&fixtures::state(seq, &q, &v, &w)), now);
+        assert!(matches!(answer, StateOutcome::Answer { .. }));
+    }
     let id = Cell::new(0u64);
     let (tried, accepted, refused, holds) = (
         Cell::new(0u64),
@@ -397,6 +409,7 @@ fn random_requests_on_the_core() {
         Cell::new(0u64),
     );
     let core = std::cell::RefCell::new(core);
+    let twin = std::cell::RefCell::new(twin);
     let seq = std::cell::RefCell::new(&mut seq);
     let start = Instant::now();
     let damage = prop_oneof![
@@ -412,6 +425,7 @@ fn random_requests_on_the_core() {
                 bump(&tried);
                 id.set(id.get() + 1);
                 let mut core = core.borrow_mut();
+                let mut twin = twin.borrow_mut();
                 let mut seq = seq.borrow_mut();
                 let req = ConfigRequest {
                     version: PROTOCOL_VERSION,
@@ -435,6 +449,8 @@ fn random_requests_on_the_core() {
                 if reply.accepted {
                     bump(&accepted);
                     prop_assert!(reply.error.is_none());
+                    let r = twin.on_config(&payload, now);
+                    prop_assert!(r.accepted, "the twin refused what the core accepted: {r:?}");
                 } else {
                     bump(&refused);
                     let error = reply.error.clone().unwrap_or_default();
@@ -450,14 +466,25 @@ fn random_requests_on_the_core() {
                 }
                 **seq += 1;
                 let state = fixtures::state(**seq, &q, &v, &w);
-                match core.on_state(&encode(&state), now) {
-                    StateOutcome::Answer { torque, .. } => {
+                let payload = encode(&state);
+                let bits = |tau: &[f64]| tau.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                match (core.on_state(&payload, now), twin.on_state(&payload, now)) {
+                    (
+                        StateOutcome::Answer { torque, .. },
+                        StateOutcome::Answer { torque: other, .. },
+                    ) => {
                         prop_assert!(torque.tau.iter().all(|x| x.is_finite()));
                         if torque.status == TorqueStatus::Hold {
                             bump(&holds);
                         }
+                        prop_assert_eq!(torque.status, other.status);
+                        prop_assert_eq!(
+                            bits(&torque.tau),
+                            bits(&other.tau),
+                            "the torque differs from the twin's, which never saw the refused requests"
+                        );
                     }
-                    StateOutcome::Ignored => prop_assert!(false, "a good state was ignored"),
+                    _ => prop_assert!(false, "a good state was ignored"),
                 }
                 Ok(())
             },
