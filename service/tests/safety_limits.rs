@@ -4,7 +4,7 @@
 //! naming the setting, and the configuration stays as it was; torques are clipped and the
 //! clipped joints reported; a later stack cannot loosen the limits the controller started
 //! with. The same refusals through the node's core (`Core::on_config`) reach the client's
-//! reply.
+//! reply. A state with a non-finite number anywhere is refused by the step, naming it.
 
 use std::time::Instant;
 
@@ -217,6 +217,85 @@ fn gains_beyond_max_kp_are_refused() {
 }
 
 /// The joint of coman23 with the largest standing torque, and that torque.
+/// Steps `c` at a state that must be refused as invalid, with a message naming `needle`.
+fn refuses_state(
+    c: &mut Controller,
+    t: f64,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    w: &[pfc_proto::ContactWrench],
+    needle: &str,
+) {
+    match c.step(t, q, v, w) {
+        Err(ControlError::InvalidState(m)) => {
+            assert!(m.contains(needle), "'{m}' should name '{needle}'");
+        }
+        other => panic!(
+            "a state with '{needle}' was not refused as an invalid state: {:?}",
+            other.map(|o| o.tau.clone())
+        ),
+    }
+}
+
+/// A non-finite number anywhere in a state (its time, any entry of q or v, any component of
+/// a measured wrench) is refused by the step as an invalid state naming the entry, and
+/// changes nothing: the next good step's torque is, bit for bit, that of a controller that
+/// never saw the bad states. (Over Zenoh a non-finite number cannot arrive, JSON has none; an
+/// in-process caller can pass one.)
+#[test]
+fn a_non_finite_number_anywhere_in_a_state_is_refused() {
+    let (mut c, s) = controller(ControllerSettings::default());
+    c.step(0.001, &s.q, &s.v, &s.w).unwrap();
+    let mut untouched = c.clone();
+    assert!(!s.w.is_empty(), "the standing state has measured wrenches");
+    let mut tried = 0;
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        refuses_state(&mut c, bad, &s.q, &s.v, &s.w, "t is not finite");
+        for i in 0..s.q.len() {
+            let mut q = s.q.clone();
+            q[i] = bad;
+            refuses_state(
+                &mut c,
+                0.002,
+                &q,
+                &s.v,
+                &s.w,
+                &format!("q[{i}] is not finite"),
+            );
+        }
+        for i in 0..s.v.len() {
+            let mut v = s.v.clone();
+            v[i] = bad;
+            refuses_state(
+                &mut c,
+                0.002,
+                &s.q,
+                &v,
+                &s.w,
+                &format!("v[{i}] is not finite"),
+            );
+        }
+        for k in 0..s.w.len() {
+            for j in 0..6 {
+                let mut w = s.w.clone();
+                if j < 3 {
+                    w[k].force[j] = bad;
+                } else {
+                    w[k].moment[j - 3] = bad;
+                }
+                let needle = format!("wrench of '{}' is not finite", w[k].name);
+                refuses_state(&mut c, 0.002, &s.q, &s.v, &w, &needle);
+            }
+        }
+        tried += 1 + s.q.len() + s.v.len() + 6 * s.w.len();
+    }
+    assert_eq!(tried, 3 * (1 + 30 + 29 + 12));
+    let bits = |tau: &DVector<f64>| tau.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let a = bits(&c.step(0.002, &s.q, &s.v, &s.w).unwrap().tau);
+    let b = bits(&untouched.step(0.002, &s.q, &s.v, &s.w).unwrap().tau);
+    assert_eq!(a, b, "the refused states changed the next torque");
+}
+
 fn loaded_joint() -> (usize, f64) {
     let (mut c, s) = controller(ControllerSettings::default());
     let tau = c.step(0.0, &s.q, &s.v, &s.w).unwrap().tau.clone();
