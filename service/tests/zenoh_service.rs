@@ -458,6 +458,20 @@ async fn a_flood_of_requests_is_rate_limited_and_control_goes_on() {
                 .unwrap(),
         );
     }
+    // Another client, right behind the flood: its own bucket is full and the flood took at
+    // most its own burst (and refill) from the shared one, so it is accepted.
+    let other = rig
+        .sim
+        .session
+        .get(format!("{PREFIX}/config"))
+        .payload(request(
+            "operator",
+            1,
+            r#"{"op":"set_gains","task":"posture","kp":12.0,"duration":0.0}"#,
+        ))
+        .timeout(Duration::from_secs(5))
+        .await
+        .unwrap();
     // States are answered during the flood.
     for _ in 0..20 {
         rig.good_step().await;
@@ -470,7 +484,12 @@ async fn a_flood_of_requests_is_rate_limited_and_control_goes_on() {
             accepted += 1;
         } else {
             assert_eq!(reply.kind, Some(RejectKind::RateLimited), "{reply:?}");
-            assert!(reply.error.unwrap().contains("requests per second"));
+            let error = reply.error.unwrap();
+            assert!(error.contains("requests per second"), "{error}");
+            assert!(
+                error.contains("client 'flood' sent more than"),
+                "the flood is refused by its own limit, not the shared one: {error}"
+            );
             limited += 1;
         }
     }
@@ -479,9 +498,18 @@ async fn a_flood_of_requests_is_rate_limited_and_control_goes_on() {
         accepted >= 20 && limited > 0,
         "{accepted} accepted, {limited} limited"
     );
+    let other = other
+        .recv_async()
+        .await
+        .expect("the other client gets a reply");
+    let other: ConfigReply = decode(&other.result().unwrap().payload().to_bytes()).unwrap();
+    assert!(
+        other.accepted,
+        "the flood refused another client: {other:?}"
+    );
     let st = rig.sim.status().await;
     assert_eq!(st.rejected.config_rate_limited, limited);
-    assert_eq!(st.counters.config_accepted, accepted);
+    assert_eq!(st.counters.config_accepted, accepted + 1);
     assert_eq!(st.health, Health::Ok);
     rig.good_step().await;
     rig.close().await;
