@@ -633,7 +633,13 @@ async fn run_requests_restart_the_controller_or_say_why_not() {
         tokio::time::timeout(Duration::from_millis(300), diagnostics.recv_async()).await
     {
         let d: Diagnostics = decode(&s.payload().to_bytes()).unwrap();
-        assert_eq!(d.tasks.len(), 1);
+        if d.seq > 4 {
+            // The old run's (seqs 0 to 20, its two tasks): one of its last steps may still be
+            // on its way when the subscriber is declared (seen once in 20 runs beside two CPU
+            // hogs). The new run has seqs 0 to 4 only.
+            continue;
+        }
+        assert_eq!(d.tasks.len(), 1, "seq {}: {:?}", d.seq, d.tasks);
         assert_eq!(d.tasks[0].name, "only_com");
         seqs.push(d.seq);
     }
