@@ -74,6 +74,8 @@ async fn malformed_and_truncated_payloads_are_reported_and_the_recording_goes_on
         .await
         .unwrap();
     let progress = bridge.progress();
+    // Publish only once the sim's session sees the recorder's subscribers.
+    wait_for_subscribers(&sim, &keys).await;
 
     let good_trace = encode(&trace(1, 0.001, standing_q()));
     let good_diag = encode(&diagnostics(1, 0.001));

@@ -39,6 +39,8 @@ async fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
         .await
         .unwrap();
     let progress = bridge.progress();
+    // The sim's session publishes only once it sees the recorder's subscribers.
+    wait_for_subscribers(&sim, &keys).await;
 
     let sim_session = sim.clone();
     let k = keys.clone();

@@ -215,6 +215,25 @@ pub fn run_published(
     (summary, link.published)
 }
 
+/// Waits (up to 10 s) until `session` sees a subscriber on each key a recording counts
+/// (traces, diagnostics, events): a put made before a remote subscription has reached the
+/// publishing session goes nowhere (seen once in CI: the first 37 of 5064 messages missing).
+pub async fn wait_for_subscribers(session: &zenoh::Session, keys: &Keys) {
+    for key in [keys.trace(), keys.diagnostics(), keys.events()] {
+        let publisher = session.declare_publisher(key.clone()).await.unwrap();
+        let end = Instant::now() + Duration::from_secs(10);
+        while !publisher
+            .matching_status()
+            .await
+            .is_ok_and(|m| m.matching())
+        {
+            assert!(Instant::now() < end, "no subscriber on {key} after 10 s");
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        publisher.undeclare().await.unwrap();
+    }
+}
+
 /// Waits until `f()` holds, up to `timeout`.
 pub async fn wait_for(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
     let end = Instant::now() + timeout;
