@@ -57,6 +57,16 @@ fn temp(name: &str) -> std::path::PathBuf {
     dir.join(name)
 }
 
+/// A put that a busy machine does not drop (blocking congestion control: the test counts
+/// every message; with the default, which may drop, 2 of 31 went missing once in 20 runs beside
+/// a build).
+async fn put(sim: &zenoh::Session, key: String, payload: Vec<u8>) {
+    sim.put(key, payload)
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .await
+        .unwrap();
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn malformed_and_truncated_payloads_are_reported_and_the_recording_goes_on() {
     let port = 27632;
@@ -106,14 +116,10 @@ async fn malformed_and_truncated_payloads_are_reported_and_the_recording_goes_on
     for (k, (key, payload)) in bad.into_iter().enumerate() {
         let seq = k as u64 + 1;
         let t = seq as f64 * 0.01;
-        sim.put(keys.trace(), encode(&trace(seq, t, standing_q())))
-            .await
-            .unwrap();
-        sim.put(keys.diagnostics(), encode(&diagnostics(seq, t)))
-            .await
-            .unwrap();
+        put(&sim, keys.trace(), encode(&trace(seq, t, standing_q()))).await;
+        put(&sim, keys.diagnostics(), encode(&diagnostics(seq, t))).await;
         n_good += 2;
-        sim.put(key, payload).await.unwrap();
+        put(&sim, key, payload).await;
     }
     let last = Event {
         version: PROTOCOL_VERSION,
@@ -121,7 +127,7 @@ async fn malformed_and_truncated_payloads_are_reported_and_the_recording_goes_on
         source: "sim".into(),
         text: "the end".into(),
     };
-    sim.put(keys.events(), encode(&last)).await.unwrap();
+    put(&sim, keys.events(), encode(&last)).await;
     n_good += 1;
     assert!(
         wait_for(Duration::from_secs(10), || progress.received()

@@ -216,10 +216,15 @@ pub fn run_published(
 }
 
 /// Waits (up to 10 s) until `session` sees a subscriber on each key a recording counts
-/// (traces, diagnostics, events): a put made before a remote subscription has reached the
+/// (scene, traces, diagnostics, events): a put made before a remote subscription has reached the
 /// publishing session goes nowhere (seen once in CI: the first 37 of 5064 messages missing).
 pub async fn wait_for_subscribers(session: &zenoh::Session, keys: &Keys) {
-    for key in [keys.trace(), keys.diagnostics(), keys.events()] {
+    for key in [
+        keys.scene(),
+        keys.trace(),
+        keys.diagnostics(),
+        keys.events(),
+    ] {
         let publisher = session.declare_publisher(key.clone()).await.unwrap();
         let end = Instant::now() + Duration::from_secs(10);
         while !publisher
