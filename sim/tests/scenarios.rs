@@ -265,19 +265,15 @@ fn halving_the_step_changes_a_two_second_run_by_less_than_the_tolerance() {
     );
 }
 
-#[test]
-fn halving_the_step_changes_the_whole_wall_run_by_less_than_the_tolerance() {
-    // The whole wall scenario (the hand's impact on the wall, the 20 N push, the COM shift
-    // and back), at the default step and at half of it: the COM within 0.01 mm, the torques
-    // within 1 N·m and the normal forces within 6 N, the hand's impact on the wall included
-    // (its force peaks at about 6 N within one control period, and a shift of its instant
-    // within the period shows as a difference of that size); the half against the quarter
-    // closer in the COM and the forces.
+/// The whole built-in scenario `name` at its step and at half of it within `tol` (COM m,
+/// normal forces N, torques N·m); the half against the quarter closer in the COM and the
+/// forces.
+fn whole_run_halves_within(name: &str, (com_tol, force_tol, tau_tol): (f64, f64, f64)) {
     let ((com, force, tau), (com2, force2, _)) =
-        step_halvings(&Scenario::load("wall").unwrap(), "whole wall");
-    assert!(com < 1e-5, "COM differs by {com} m");
-    assert!(force < 6.0, "normal forces differ by {force} N");
-    assert!(tau < 1.0, "torques differ by {tau} N·m");
+        step_halvings(&Scenario::load(name).unwrap(), &format!("whole {name}"));
+    assert!(com < com_tol, "COM differs by {com} m");
+    assert!(force < force_tol, "normal forces differ by {force} N");
+    assert!(tau < tau_tol, "torques differ by {tau} N·m");
     assert!(
         com2 < com && force2 < force,
         "halving the step again did not bring the runs closer"
@@ -285,20 +281,21 @@ fn halving_the_step_changes_the_whole_wall_run_by_less_than_the_tolerance() {
 }
 
 #[test]
+fn halving_the_step_changes_the_whole_wall_run_by_less_than_the_tolerance() {
+    // The whole wall scenario (the hand's impact on the wall, the 20 N push, the COM shift
+    // and back): the COM within 0.01 mm, the torques within 1 N·m and the normal forces
+    // within 6 N, the hand's impact on the wall included (its force peaks at about 6 N within
+    // one control period, and a shift of its instant within the period shows as a difference
+    // of that size).
+    whole_run_halves_within("wall", (1e-5, 6.0, 1.0));
+}
+
+#[test]
 fn halving_the_step_changes_the_whole_switch_run_by_less_than_the_tolerance() {
     // The whole switch scenario (the break, single support, the make, the 100 N hold and the
-    // handover), at the default step and at half of it: the COM within 0.01 mm, the normal
-    // forces within 1 N, the torques within 0.1 N·m (measured 2026-12-21: 0.0052 mm, 0.60 N,
-    // 0.048 N·m); the half against the quarter closer in the COM and the forces.
-    let ((com, force, tau), (com2, force2, _)) =
-        step_halvings(&Scenario::load("switch").unwrap(), "whole switch");
-    assert!(com < 1e-5, "COM differs by {com} m");
-    assert!(force < 1.0, "normal forces differ by {force} N");
-    assert!(tau < 0.1, "torques differ by {tau} N·m");
-    assert!(
-        com2 < com && force2 < force,
-        "halving the step again did not bring the runs closer"
-    );
+    // handover): the COM within 0.01 mm, the normal forces within 1 N, the torques within
+    // 0.1 N·m (measured 2026-12-21: 0.0052 mm, 0.60 N, 0.048 N·m).
+    whole_run_halves_within("switch", (1e-5, 1.0, 0.1));
 }
 
 /// IIT's CoMan URDF, when `../shared/robots/coman/` is beside the repository.

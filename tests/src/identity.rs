@@ -2,6 +2,8 @@
 //! runs with each other (feature `sim`): a [`Watch`] that records every f64 passing through a
 //! link, and the comparisons.
 
+use std::collections::BTreeMap;
+
 use pfc_sim::node::LinkConfig;
 use pfc_sim::runner::{run_with, ControlLink, InProcess, LinkError, Series, StepReport, Summary};
 use pfc_sim::scenario::Scenario;
@@ -134,7 +136,7 @@ pub fn assert_identical(name: &str, local: &Recorded, remote: &Recorded) {
 
 /// Asserts that the runs `a` and `b` are the same, bit for bit: every step's state (time,
 /// configuration, velocity, wrenches) and torque, every change (its time and its acceptance),
-/// the summary's figures and its failures; and that every step of `a` had a torque not all
+/// every figure, count and failure of the summary; and that every step of `a` had a torque not all
 /// zero (so that the comparison compared something).
 pub fn assert_same_bits(name: &str, a: &Recorded, b: &Recorded) {
     assert_eq!(
@@ -148,37 +150,28 @@ pub fn assert_same_bits(name: &str, a: &Recorded, b: &Recorded) {
         assert_eq!(x, y, "{name}: step {k} differs");
     }
     assert!(a.steps.iter().all(StepBits::moves), "{name}: a zero torque");
-    let (a, b) = (&a.summary, &b.summary);
-    for (what, x, y) in [
-        ("force RMSE", a.force_rmse_n, b.force_rmse_n),
-        ("COM RMSE", a.com_rmse_mm, b.com_rmse_mm),
-        ("max force jump", a.max_force_jump_n, b.max_force_jump_n),
-        (
-            "max torque jump",
-            a.max_torque_jump_nm,
-            b.max_torque_jump_nm,
-        ),
-        (
-            "min corner force",
-            a.min_corner_force_n,
-            b.min_corner_force_n,
-        ),
-        ("max foot slip", a.max_foot_slip_mm, b.max_foot_slip_mm),
-    ] {
-        assert_eq!(x.to_bits(), y.to_bits(), "{name}: {what}: {x} vs {y}");
+    let (a, b) = (model_figures(&a.summary), model_figures(&b.summary));
+    for (key, x) in &a {
+        assert_eq!(Some(x), b.get(key), "{name}: the summaries' {key} differ");
     }
-    for (what, x, y) in [
-        ("steps", a.steps, b.steps),
-        ("force samples", a.force_samples, b.force_samples),
-        ("COM samples", a.com_samples, b.com_samples),
-        (
-            "non-finite torques",
-            a.non_finite_torques,
-            b.non_finite_torques,
-        ),
-        ("clipped steps", a.clipped_steps, b.clipped_steps),
-    ] {
-        assert_eq!(x, y, "{name}: {what}");
-    }
-    assert_eq!(a.failures, b.failures, "{name}: the failures differ");
+    assert_eq!(a.len(), b.len(), "{name}: the summaries have other fields");
+}
+
+/// A summary's fields but its timings and the link's books (`controller_step_us`,
+/// `sim_period_us`, `realtime_factor`, `link`), each as JSON text: serde_json writes an f64
+/// in its shortest round-trip form (and −0 apart from 0), so equal texts are equal bits.
+fn model_figures(s: &Summary) -> BTreeMap<String, String> {
+    let serde_json::Value::Object(fields) = serde_json::to_value(s).expect("a summary") else {
+        unreachable!("a summary is an object")
+    };
+    fields
+        .into_iter()
+        .filter(|(k, _)| {
+            !matches!(
+                k.as_str(),
+                "controller_step_us" | "sim_period_us" | "realtime_factor" | "link"
+            )
+        })
+        .map(|(k, v)| (k, v.to_string()))
+        .collect()
 }
