@@ -127,6 +127,7 @@ async fn the_library_changes_the_running_controller() {
             row: 0,
             target: 20.0,
         }],
+        force_gains: None,
     };
     client
         .add_contact(hand.clone(), 1.0, None, false)

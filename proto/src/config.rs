@@ -105,6 +105,22 @@ pub struct ContactConfig {
     /// rows support.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub force_control: Vec<ForceRow>,
+    /// The force feedback of this contact's force-controlled rows (default: the settings'
+    /// `force_kp` and `force_ki`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_gains: Option<ForceGains>,
+}
+
+/// The gains of the force feedback on a contact's force-controlled rows:
+/// `f_f* = f_ref + K_p (f_ref − f_meas) + K_i ∫(f_ref − f_meas) dt`, with eq. (2) as the
+/// feed-forward. Zero gains give the paper's law.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceGains {
+    /// Proportional gain `K_p` (dimensionless, N per N of error).
+    pub kp: f64,
+    /// Integral gain `K_i` (1/s).
+    pub ki: f64,
 }
 
 /// A force-controlled row and its target.
@@ -195,7 +211,7 @@ pub enum TransitionMode {
 /// Numerical settings and safety limits of the controller.
 ///
 /// The safety limits are `max_force`, `max_kp`, `max_torque`, `clip_to_effort_limits`,
-/// `max_com_step` and `com_bounds`. A request beyond them is refused, naming the setting. The
+/// `max_com_step`, `com_bounds`, `max_force_kp`, `max_force_ki` and `max_force_correction`. A request beyond them is refused, naming the setting. The
 /// limits a controller is built with are its ceiling: a later `set_stack` may tighten them,
 /// never loosen them (a client that may configure the stack cannot lift its own bounds).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -233,6 +249,20 @@ pub struct ControllerSettings {
     /// Time (s) over which a force-controlled row that starts to support hands its force over
     /// (the torques of the two row layouts are blended), so that the switch makes no jump.
     pub handover_time: f64,
+    /// Default proportional gain `K_p` of the force feedback (dimensionless; 0: the paper's
+    /// feed-forward law). A contact's `force_gains` overrides it.
+    pub force_kp: f64,
+    /// Default integral gain `K_i` of the force feedback, 1/s (0: no integral).
+    pub force_ki: f64,
+    /// Largest force-feedback `K_p` a client may set. A measured force lags the command by at
+    /// least one control period, and the loop oscillates for `K_p ≥ 1`.
+    pub max_force_kp: f64,
+    /// Largest force-feedback `K_i` a client may set, 1/s. With a one-period delay the
+    /// integral loop is stable for `K_i·dt < 1`; the default keeps `K_i·dt ≤ 0.2` at 1 kHz.
+    pub max_force_ki: f64,
+    /// Largest correction `|f_f* − f_ref|` the feedback adds to a row (N, N·m for moment
+    /// rows): the integral stops growing there (anti-windup).
+    pub max_force_correction: f64,
 }
 
 impl Default for ControllerSettings {
@@ -251,6 +281,11 @@ impl Default for ControllerSettings {
             com_bounds: None,
             hold_kp: 400.0,
             handover_time: 0.3,
+            force_kp: 0.0,
+            force_ki: 0.0,
+            max_force_kp: 0.5,
+            max_force_ki: 200.0,
+            max_force_correction: 50.0,
         }
     }
 }
@@ -308,6 +343,14 @@ pub enum ConfigChange {
         target: f64,
         /// Ramp time, s.
         duration: f64,
+    },
+    /// Set the force-feedback gains of a contact's force-controlled rows, at once. The integral
+    /// term is kept as a force, so a new `K_i` makes no jump.
+    SetForceGains {
+        /// Contact name.
+        contact: String,
+        /// The new gains.
+        gains: ForceGains,
     },
     /// Turn a force-controlled row back into a supporting row.
     SupportRow {
@@ -414,6 +457,7 @@ impl ContactConfig {
             directions: None,
             normal: None,
             force_control: Vec::new(),
+            force_gains: None,
         }
     }
 }

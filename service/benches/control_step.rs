@@ -38,6 +38,7 @@ fn contact(name: &str, frame: &str, kind: ContactKind, force: &[(usize, f64)]) -
             .iter()
             .map(|&(row, target)| ForceRow { row, target })
             .collect(),
+        force_gains: None,
     }
 }
 

@@ -2,9 +2,10 @@
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use pfc_dynamics::{Data, Model};
-use pfc_proto::config::{ContactConfig, ContactKind};
+use pfc_proto::config::{ContactConfig, ContactKind, ForceGains};
 
 use crate::error::ControlError;
+use crate::force_feedback::RowFeedback;
 use crate::frame_point::FramePoint;
 use crate::trajectory::MinJerk;
 
@@ -75,6 +76,10 @@ pub struct Contact {
     pub rows: [RowMode; 6],
     /// Transition phase.
     pub phase: Phase,
+    /// The force-feedback gains of this contact (`None`: the settings' defaults).
+    pub gains: Option<ForceGains>,
+    /// The force feedback of each row (used while it is force-controlled).
+    pub feedback: [RowFeedback; 6],
 }
 
 impl Contact {
@@ -90,6 +95,7 @@ impl Contact {
         let point = crate::frame_point::resolve(model, &c.frame)?;
         let directions = directions(c)?;
         let mut rows = [RowMode::Supporting; 6];
+        let mut feedback = [RowFeedback::default(); 6];
         for fr in &c.force_control {
             if fr.row >= c.kind.rows() {
                 return Err(ControlError::WrongDimension {
@@ -105,6 +111,7 @@ impl Contact {
                 )));
             }
             rows[fr.row] = RowMode::Force(MinJerk::hold(fr.target));
+            feedback[fr.row] = RowFeedback::start();
         }
         Ok(Self {
             name: c.name.clone(),
@@ -114,7 +121,16 @@ impl Contact {
             directions,
             rows,
             phase: Phase::Active,
+            gains: c.force_gains,
+            feedback,
         })
+    }
+
+    /// Makes row `k` force-controlled along `ramp`: its feedback starts afresh, with no
+    /// integral (a force-controlled row that is only retargeted keeps its feedback).
+    pub fn start_force(&mut self, k: usize, ramp: MinJerk) {
+        self.rows[k] = RowMode::Force(ramp);
+        self.feedback[k] = RowFeedback::start();
     }
 
     /// Number of rows.

@@ -19,6 +19,7 @@
 pub mod contact;
 pub mod controller;
 pub mod error;
+pub mod force_feedback;
 pub mod frame_point;
 pub mod hierarchy;
 pub mod law;

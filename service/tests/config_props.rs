@@ -97,9 +97,13 @@ fn contact() -> impl Strategy<Value = ContactConfig> {
             (0usize..8, num()).prop_map(|(row, target)| ForceRow { row, target }),
             0..4,
         ),
+        prop::option::of(
+            (prop_oneof![0.0..1.0f64, num()], prop_oneof![0.0..400.0f64, num()])
+                .prop_map(|(kp, ki)| ForceGains { kp, ki }),
+        ),
     )
         .prop_map(
-            |(name, frame, point, directions, normal, force_control)| ContactConfig {
+            |(name, frame, point, directions, normal, force_control, force_gains)| ContactConfig {
                 name,
                 frame,
                 kind: if point {
@@ -110,6 +114,7 @@ fn contact() -> impl Strategy<Value = ContactConfig> {
                 directions,
                 normal,
                 force_control,
+                force_gains,
             },
         )
 }
@@ -179,11 +184,17 @@ fn settings() -> impl Strategy<Value = ControllerSettings> {
             ),
             maybe(prop_oneof![0.0..1.0f64, num()].boxed()),
         ),
+        (
+            maybe(prop_oneof![0.0..1.0f64, num()].boxed()),
+            maybe(prop_oneof![0.0..400.0f64, num()].boxed()),
+            maybe(num().boxed()),
+        ),
     )
         .prop_map(
             |(
                 (righetti, hard, rtol, damping, threshold, max_force),
                 (max_kp, max_torque, clip, com_step, com_bounds, handover),
+                (force_kp, force_ki, max_correction),
             )| {
                 let d = ControllerSettings::default();
                 ControllerSettings {
@@ -208,6 +219,10 @@ fn settings() -> impl Strategy<Value = ControllerSettings> {
                     com_bounds,
                     hold_kp: d.hold_kp,
                     handover_time: handover.unwrap_or(d.handover_time),
+                    force_kp: force_kp.unwrap_or(d.force_kp),
+                    force_ki: force_ki.unwrap_or(d.force_ki),
+                    max_force_correction: max_correction.unwrap_or(d.max_force_correction),
+                    ..d
                 }
             },
         )
@@ -239,6 +254,9 @@ fn change() -> impl Strategy<Value = ConfigChange> {
             ConfigChange::SetForce { contact, row, target, duration }
         }),
         2 => (contact_name(), 0usize..8).prop_map(|(contact, row)| ConfigChange::SupportRow { contact, row }),
+        2 => (contact_name(), prop_oneof![0.0..1.0f64, num()], prop_oneof![0.0..400.0f64, num()]).prop_map(
+            |(contact, kp, ki)| ConfigChange::SetForceGains { contact, gains: ForceGains { kp, ki } }
+        ),
         3 => (prop::option::of(task_name()), vec3(), duration()).prop_map(|(task, target, duration)| {
             ConfigChange::SetCom { task, target, duration }
         }),

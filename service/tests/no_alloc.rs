@@ -2,7 +2,8 @@
 //! it over steps that include every transition a step can perform (a contact break ramp that
 //! ends in the contact's removal and a pose-holding task, a pending contact made on a measured
 //! force above the threshold, its making ramp ending with rows handed over to support, the
-//! handover's blended torques, and its end).
+//! handover's blended torques, and its end), with the force feedback on every force-controlled
+//! row.
 //!
 //! The changes are applied before the counted steps: `Controller::apply` may allocate (it
 //! builds contacts and tasks), the step that carries them out must not.
@@ -27,6 +28,7 @@ fn point(name: &str, frame: &str, force_control: Vec<ForceRow>) -> ContactConfig
         directions: None,
         normal: Some([0.0, 1.0, 0.0]),
         force_control,
+        force_gains: None,
     }
 }
 
@@ -53,6 +55,9 @@ fn stack() -> StackConfig {
             clip_to_effort_limits: false,
             // Short, so that the handover of the made contact's rows ends within the steps.
             handover_time: 0.005,
+            // The force feedback on every force-controlled row.
+            force_kp: 0.2,
+            force_ki: 100.0,
             ..ControllerSettings::default()
         },
     }

@@ -187,6 +187,49 @@ fn com_targets_outside_the_step_or_the_box_are_refused() {
     refused(&mut c, &s, &ConfigChange::SetStack { stack }, "com_bounds");
 }
 
+/// Force-feedback gains beyond `max_force_kp` / `max_force_ki` (which would make the loop
+/// through the measured force oscillate) are refused, naming the setting, wherever they are
+/// asked: `set_force_gains`, a contact's `force_gains`, the settings' defaults; and a stack
+/// may not loosen those limits.
+#[test]
+fn force_gains_beyond_their_limits_are_refused() {
+    let (mut c, s) = controller(ControllerSettings::default());
+    let d = ControllerSettings::default();
+    let set = |kp: f64, ki: f64| ConfigChange::SetForceGains {
+        contact: "l_foot".into(),
+        gains: ForceGains { kp, ki },
+    };
+    refused(&mut c, &s, &set(d.max_force_kp * 1.01, 0.0), "settings.max_force_kp");
+    refused(&mut c, &s, &set(0.1, d.max_force_ki + 1.0), "settings.max_force_ki");
+    refused(&mut c, &s, &set(-0.1, 0.0), "must not be negative");
+    refused(&mut c, &s, &set(f64::NAN, 0.0), "force kp of contact 'l_foot'");
+    let unknown = ConfigChange::SetForceGains {
+        contact: "l_fot".into(),
+        gains: ForceGains::default(),
+    };
+    refused(&mut c, &s, &unknown, "l_fot");
+    let mut stack = default_stack();
+    stack.contacts[1].force_gains = Some(ForceGains { kp: 0.0, ki: 1e4 });
+    let msg = refused(
+        &mut c,
+        &s,
+        &ConfigChange::SetStack {
+            stack: stack.clone(),
+        },
+        "settings.max_force_ki",
+    );
+    assert!(msg.contains("r_foot"), "{msg}");
+    stack.contacts[1].force_gains = None;
+    stack.settings.force_kp = 0.9;
+    let change = ConfigChange::SetStack { stack: stack.clone() };
+    refused(&mut c, &s, &change, "settings.max_force_kp");
+    stack.settings.force_kp = 0.0;
+    stack.settings.max_force_ki = 2.0 * d.max_force_ki;
+    let change = ConfigChange::SetStack { stack };
+    refused(&mut c, &s, &change, "settings.max_force_ki");
+    c.apply(&set(d.max_force_kp, d.max_force_ki), 0.001).unwrap();
+}
+
 #[test]
 fn gains_beyond_max_kp_are_refused() {
     let (mut c, s) = controller(ControllerSettings {
@@ -237,11 +280,41 @@ fn refuses_state(
     }
 }
 
-/// A non-finite number anywhere in a state (its time, any entry of q or v, any component of
-/// a measured wrench) is refused by the step as an invalid state naming the entry, and
-/// changes nothing: the next good step's torque is, bit for bit, that of a controller that
-/// never saw the bad states. (Over Zenoh a non-finite number cannot arrive, JSON has none; an
-/// in-process caller can pass one.)
+/// A non-finite wrench component is no measurement: the step runs as if that contact's
+/// wrench were missing (bit for bit), with a finite torque; a force-controlled row with
+/// feedback on it is counted in `feedback_missing` (`exact/feedback.rs`).
+#[test]
+fn a_non_finite_measured_wrench_counts_as_missing() {
+    let (mut c, s) = controller(ControllerSettings::default());
+    c.step(0.001, &s.q, &s.v, &s.w).unwrap();
+    let bits = |tau: &DVector<f64>| tau.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut tried = 0;
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        for k in 0..s.w.len() {
+            let mut without = s.w.clone();
+            without.remove(k);
+            let want = bits(&c.clone().step(0.002, &s.q, &s.v, &without).unwrap().tau);
+            for j in 0..6 {
+                let mut w = s.w.clone();
+                if j < 3 {
+                    w[k].force[j] = bad;
+                } else {
+                    w[k].moment[j - 3] = bad;
+                }
+                let out = c.clone().step(0.002, &s.q, &s.v, &w).unwrap().clone();
+                assert!(out.tau.iter().all(|x| x.is_finite()));
+                assert_eq!(bits(&out.tau), want, "{bad} in {}[{j}]", w[k].name);
+                tried += 1;
+            }
+        }
+    }
+    assert_eq!(tried, 3 * 12);
+}
+
+/// A non-finite number anywhere in the time, q or v of a state is refused by the step as an
+/// invalid state naming the entry, and changes nothing: the next good step's torque is, bit
+/// for bit, that of a controller that never saw the bad states. (Over Zenoh a non-finite
+/// number cannot arrive, JSON has none; an in-process caller can pass one.)
 #[test]
 fn a_non_finite_number_anywhere_in_a_state_is_refused() {
     let (mut c, s) = controller(ControllerSettings::default());
@@ -275,21 +348,9 @@ fn a_non_finite_number_anywhere_in_a_state_is_refused() {
                 &format!("v[{i}] is not finite"),
             );
         }
-        for k in 0..s.w.len() {
-            for j in 0..6 {
-                let mut w = s.w.clone();
-                if j < 3 {
-                    w[k].force[j] = bad;
-                } else {
-                    w[k].moment[j - 3] = bad;
-                }
-                let needle = format!("wrench of '{}' is not finite", w[k].name);
-                refuses_state(&mut c, 0.002, &s.q, &s.v, &w, &needle);
-            }
-        }
-        tried += 1 + s.q.len() + s.v.len() + 6 * s.w.len();
+        tried += 1 + s.q.len() + s.v.len();
     }
-    assert_eq!(tried, 3 * (1 + 30 + 29 + 12));
+    assert_eq!(tried, 3 * (1 + 30 + 29));
     let bits = |tau: &DVector<f64>| tau.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     let a = bits(&c.step(0.002, &s.q, &s.v, &s.w).unwrap().tau);
     let b = bits(&untouched.step(0.002, &s.q, &s.v, &s.w).unwrap().tau);

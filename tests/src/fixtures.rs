@@ -35,6 +35,7 @@ pub fn surface(name: &str, frame: &str) -> ContactConfig {
         directions: None,
         normal: None,
         force_control: vec![],
+        force_gains: None,
     }
 }
 
@@ -51,6 +52,7 @@ pub fn wall_hand(force_rows: &[(usize, f64)]) -> ContactConfig {
             .iter()
             .map(|&(row, target)| ForceRow { row, target })
             .collect(),
+        force_gains: None,
     }
 }
 

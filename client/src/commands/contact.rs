@@ -123,6 +123,7 @@ impl AddArgs {
             directions: None,
             normal,
             force_control: self.force.clone(),
+            force_gains: None,
         })
     }
 }

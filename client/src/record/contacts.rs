@@ -131,6 +131,7 @@ mod tests {
             supporting,
             direction: [0.0, 0.0, 1.0],
             target: None,
+            correction: None,
             predicted: None,
             measured: None,
             held: false,

@@ -311,9 +311,13 @@ pub struct RowDiagnostics {
     pub supporting: bool,
     /// Row direction, world axes.
     pub direction: [f64; 3],
-    /// Force-controlled: the target `f_f*` (N or N·m).
+    /// Force-controlled: the reference `f_ref` the row must exert (N or N·m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target: Option<f64>,
+    /// Force-controlled with force feedback: the correction added to the reference, so that
+    /// eq. (2) was given `f_f* = target + correction`; absent when zero.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correction: Option<f64>,
     /// Supporting: the force the rigid-contact model predicts `f_s`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub predicted: Option<f64>,
@@ -379,5 +383,13 @@ pub struct Diagnostics {
     /// The joints whose torque was clipped (indices in joint order); absent when none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub clipped_joints: Vec<u32>,
+    /// Force-controlled rows with feedback gains whose measured force was missing or not
+    /// finite in this step: they ran feed-forward (their integral held); absent when none.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub feedback_missing: u32,
 }
 message!(Diagnostics, "Diagnostics");
+
+fn is_zero(x: &u32) -> bool {
+    *x == 0
+}

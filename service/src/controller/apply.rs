@@ -4,7 +4,9 @@
 use pfc_dynamics::spatial::rpy_to_matrix;
 use pfc_proto::config::{ConfigChange, ContactConfig, ControlMode, StackConfig, TransitionMode};
 
-use super::validate::{check_duration, check_limits_within, check_settings, finite};
+use super::validate::{
+    check_duration, check_force_gains, check_limits_within, check_settings, finite,
+};
 use super::{Controller, Pending, MAX_CONTACTS, MAX_TASKS};
 use crate::contact::{Contact, Phase, RowMode};
 use crate::error::ControlError;
@@ -34,7 +36,7 @@ impl Controller {
             if contacts.iter().any(|x: &Contact| x.name == c.name) {
                 return Err(ControlError::DuplicateName(c.name.clone()));
             }
-            self.check_force_targets(c)?;
+            self.check_force_targets(c, &stack.settings)?;
             contacts.push(Contact::from_config(&self.model, c)?);
         }
         let mut tasks = Vec::with_capacity(MAX_TASKS);
@@ -98,17 +100,29 @@ impl Controller {
                 self.transaction(|c| {
                     // A force-controlled row continues its reference (value, rate and its
                     // derivative: no jump in f_f*); any other starts from the force it has now.
-                    let ramp = match c.contacts[ci].rows[k] {
-                        RowMode::Force(r) => r.retarget(t, *target, duration),
-                        _ => MinJerk::new(c.row_force_now(ci, k, t), *target, t, duration),
-                    };
+                    // Its feedback carries on; a row that starts to be force-controlled
+                    // starts its feedback afresh.
+                    let from = c.row_force_now(ci, k, t);
                     let contact = &mut c.contacts[ci];
-                    contact.rows[k] = RowMode::Force(ramp);
+                    match contact.rows[k] {
+                        RowMode::Force(r) => {
+                            contact.rows[k] = RowMode::Force(r.retarget(t, *target, duration))
+                        }
+                        _ => contact.start_force(k, MinJerk::new(from, *target, t, duration)),
+                    }
                     // While the contact is made, a row asked for a force stays force-controlled
                     // when the making ends (it is not handed over to the supports).
                     if let Phase::Making { support, .. } = &mut contact.phase {
                         support[k] = false;
                     }
+                    Ok(())
+                })
+            }
+            ConfigChange::SetForceGains { contact, gains } => {
+                let ci = self.contact_index(contact)?;
+                check_force_gains(&format!("contact '{contact}'"), gains, &self.settings)?;
+                self.transaction(|c| {
+                    c.contacts[ci].gains = Some(*gains);
                     Ok(())
                 })
             }
@@ -255,9 +269,13 @@ impl Controller {
                         return Ok(());
                     }
                     for k in 0..c.contacts[ci].nrows() {
-                        let from = c.row_force_now(ci, k, t);
-                        c.contacts[ci].rows[k] =
-                            RowMode::Force(MinJerk::new(from, 0.0, t, duration));
+                        let ramp = MinJerk::new(c.row_force_now(ci, k, t), 0.0, t, duration);
+                        // A force-controlled row keeps its feedback (the bias it learnt).
+                        let contact = &mut c.contacts[ci];
+                        match contact.rows[k] {
+                            RowMode::Force(_) => contact.rows[k] = RowMode::Force(ramp),
+                            _ => contact.start_force(k, ramp),
+                        }
                     }
                     c.contacts[ci].phase = Phase::Breaking { end: t + duration };
                     Ok(())
@@ -342,7 +360,7 @@ impl Controller {
         if let Some(r) = &release {
             self.task_index(r)?;
         }
-        self.check_force_targets(cfg)?;
+        self.check_force_targets(cfg, &self.settings)?;
         let contact = Contact::from_config(&self.model, cfg)?;
         let mut targets = [None; 6];
         for fr in &cfg.force_control {

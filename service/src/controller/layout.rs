@@ -1,5 +1,6 @@
 //! The row layout of a step: `J_c` with its drift, the split into supporting rows `J_s` and
-//! force-controlled rows `J_f` with their targets `f_f*`, and the torque solve
+//! force-controlled rows `J_f` with their `f_f*` (reference plus force feedback), and the
+//! torque solve
 //! `τ* = (N_sᵀSᵀ)⁺ N_sᵀ (M q̈₁ + h − J_fᵀ f_f*)`.
 
 use pfc_proto::config::ControlMode;
@@ -25,14 +26,18 @@ impl Controller {
             let contact = &self.contacts[ci];
             for k in 0..contact.nrows() {
                 let mode = contact.rows[k];
+                // The reference and the force feedback's correction: f_f* = f_ref + correction.
                 let force = match (mode, righetti, old) {
                     (_, true, _) => None,
-                    (RowMode::Force(target), _, _) => Some(target.sample(t).x),
-                    (RowMode::Handover { .. }, _, true) => Some(mode.held_force()),
+                    (RowMode::Force(target), _, _) => {
+                        Some((target.sample(t).x, contact.feedback[k].correction))
+                    }
+                    (RowMode::Handover { .. }, _, true) => Some((mode.held_force(), 0.0)),
                     _ => None,
                 };
                 match force {
-                    Some(f) => {
+                    Some((f_ref, correction)) => {
+                        let f = f_ref + correction;
                         for c in 0..self.model.nv {
                             self.b[c] -= f * self.j_c[(row, c)];
                         }
@@ -49,15 +54,16 @@ impl Controller {
                         RowMode::Force(target) => target.done(t) && contact.phase == Phase::Active,
                         _ => false,
                     };
-                    if let Some(f) = force {
-                        self.out.f_f_star.push(f);
+                    if let Some((f_ref, correction)) = force {
+                        self.out.f_f_star.push(f_ref + correction);
                     }
                     self.out.rows.push(RowInfo {
                         contact: ci,
                         row: k,
                         supporting: force.is_none(),
                         direction: contact.direction(k).into(),
-                        force: force.unwrap_or(0.0),
+                        force: force.map_or(0.0, |(f_ref, _)| f_ref),
+                        correction: force.map_or(0.0, |(_, c)| c),
                         measured: self.measured[ci].map(|w| contact.row_of_wrench(k, &w)),
                         held: held && !righetti,
                     });

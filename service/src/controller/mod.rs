@@ -6,11 +6,13 @@
 //!   state is validated; the node maps its [`ControlError`]);
 //! - `apply`: run-time changes, as transactions that roll back when the base cannot be held;
 //! - `transitions`: making and breaking contacts, handovers;
+//! - `feedback`: the force feedback on the force-controlled rows;
 //! - `step`: the control step (hierarchy, RNEA, handover blend, safety clip);
 //! - `layout`: the row layout (`J_c`, `J_s`, `J_f`, `f_f*`) and the torque solve of eq. (2);
 //! - `view`: the configuration as status reports it.
 
 mod apply;
+mod feedback;
 mod layout;
 mod step;
 mod transitions;
@@ -28,7 +30,7 @@ use crate::hierarchy::Hierarchy;
 use crate::law::TorqueSolver;
 use crate::task::Task;
 
-pub use validate::{check_limits_within, check_settings, check_state};
+pub use validate::{check_force_gains, check_limits_within, check_settings, check_state};
 
 /// Most contacts a controller holds at once (the workspace is sized for them).
 pub const MAX_CONTACTS: usize = 8;
@@ -47,8 +49,12 @@ pub struct RowInfo {
     pub supporting: bool,
     /// Row direction, world axes.
     pub direction: [f64; 3],
-    /// `f_f*` for a force-controlled row, else the predicted supporting force `f_s`.
+    /// The reference `f_ref` of a force-controlled row (what it should exert), else the
+    /// predicted supporting force `f_s`.
     pub force: f64,
+    /// A force-controlled row: the force feedback's correction, so that eq. (2) is given
+    /// `f_f* = f_ref + correction` (0 with zero gains).
+    pub correction: f64,
     /// The measured force along the row, when the contact's wrench was given.
     pub measured: Option<f64>,
     /// A force-controlled row whose target is held: its ramp has ended and its contact is
@@ -65,7 +71,8 @@ pub struct ControlOutput {
     pub qdd: DVector<f64>,
     /// Every row of `J_c`, contacts in order.
     pub rows: Vec<RowInfo>,
-    /// The force-controlled rows' targets `f_f*`, in row order.
+    /// The force-controlled rows' `f_f*` given to eq. (2) (the reference plus the force
+    /// feedback's correction), in row order.
     pub f_f_star: Vec<f64>,
     /// The supporting rows' forces predicted by the rigid-contact model, in row order.
     pub f_s: Vec<f64>,
@@ -77,6 +84,9 @@ pub struct ControlOutput {
     pub clipped: usize,
     /// Which joints were clipped (indices in joint order, `clipped` of them).
     pub clipped_joints: Vec<usize>,
+    /// Force-controlled rows with feedback gains whose measurement was missing or not finite
+    /// in this step: they ran feed-forward, their integral held.
+    pub feedback_missing: usize,
 }
 
 /// A contact waiting to touch before it is added.
@@ -182,10 +192,11 @@ impl Controller {
                 task_ranks: Vec::with_capacity(MAX_TASKS),
                 clipped: 0,
                 clipped_joints: Vec::with_capacity(n),
+                feedback_missing: 0,
             },
             model,
         };
-        check_state(&c.model, t, q.as_slice(), v.as_slice(), &[])?;
+        check_state(&c.model, t, q.as_slice(), v.as_slice())?;
         c.update_kinematics();
         c.set_stack(stack)?;
         Ok(c)

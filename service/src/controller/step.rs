@@ -16,8 +16,10 @@ impl Controller {
     /// (by contact name; missing ones are taken as unknown).
     ///
     /// Advances the transitions (contacts made when touching, broken contacts removed once
-    /// their force reached zero), runs the hierarchy from `J_c` down to the last task, and
-    /// computes `τ* = (N_sᵀSᵀ)⁺ N_sᵀ (RNEA(q, v, q̈₁) − J_fᵀ f_f*)`. Allocates nothing.
+    /// their force reached zero), updates the force feedback of the force-controlled rows
+    /// from the measured wrenches (a wrench that is not finite counts as missing), runs the
+    /// hierarchy from `J_c` down to the last task, and computes
+    /// `τ* = (N_sᵀSᵀ)⁺ N_sᵀ (RNEA(q, v, q̈₁) − J_fᵀ f_f*)`. Allocates nothing.
     pub fn step(
         &mut self,
         t: f64,
@@ -25,25 +27,28 @@ impl Controller {
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
     ) -> Result<&ControlOutput, ControlError> {
-        check_state(&self.model, t, q.as_slice(), v.as_slice(), wrenches)?;
+        check_state(&self.model, t, q.as_slice(), v.as_slice())?;
         self.q.copy_from(q);
         self.v.copy_from(v);
+        let dt = t - self.time;
         self.time = t;
         self.update_kinematics();
-        for ci in 0..self.contacts.len() {
-            let name = &self.contacts[ci].name;
-            self.measured[ci] = wrenches
+        // A wrench that is not finite is no measurement: its contact runs feed-forward.
+        let measured = |name: &str| {
+            wrenches
                 .iter()
-                .find(|w| &w.name == name)
-                .map(ContactWrench::as_array);
+                .find(|w| w.name == name)
+                .map(ContactWrench::as_array)
+                .filter(|w| w.iter().all(|x| x.is_finite()))
+        };
+        for ci in 0..self.contacts.len() {
+            self.measured[ci] = measured(&self.contacts[ci].name);
         }
         for p in &mut self.pending {
-            p.measured = wrenches
-                .iter()
-                .find(|w| w.name == p.contact.name)
-                .map(ContactWrench::as_array);
+            p.measured = measured(&p.contact.name);
         }
         self.advance_transitions(t);
+        self.update_feedback(t, dt);
 
         // The hierarchy: constraints first, then the tasks in priority order.
         let kc = self.fill_constraints();

@@ -30,15 +30,18 @@ impl Controller {
 
     /// The mode of row `k` of contact `ci` when it starts to support at `t`: a force-controlled
     /// row is handed over (its torque blended into the supporting one over `handover_time`),
-    /// unless transitions are hard.
+    /// unless transitions are hard. The handover starts from the reference plus the force
+    /// feedback's last correction: the `f_f*` that made the row exert the measured force, not
+    /// the model's prediction of it, so a wrong model makes no jump at the switch.
     pub(super) fn handover(&self, ci: usize, k: usize, t: f64) -> RowMode {
         let duration = self.settings.handover_time;
-        match self.contacts[ci].rows[k] {
+        let c = &self.contacts[ci];
+        match c.rows[k] {
             RowMode::Force(r)
                 if self.settings.transitions == TransitionMode::Smooth && duration > 0.0 =>
             {
                 RowMode::Handover {
-                    force: r.sample(t).x,
+                    force: r.sample(t).x + c.feedback[k].correction,
                     t0: t,
                     duration,
                 }
@@ -80,13 +83,11 @@ impl Controller {
                 .map(|w| contact.row_of_wrench(k, &w))
                 .unwrap_or(0.0);
             match (p.targets[k], hard) {
-                (Some(x), false) => {
-                    contact.rows[k] = RowMode::Force(MinJerk::new(from, x, t, p.duration))
-                }
-                (Some(x), true) => contact.rows[k] = RowMode::Force(MinJerk::hold(x)),
+                (Some(x), false) => contact.start_force(k, MinJerk::new(from, x, t, p.duration)),
+                (Some(x), true) => contact.start_force(k, MinJerk::hold(x)),
                 (None, false) => {
                     support[k] = true;
-                    contact.rows[k] = RowMode::Force(MinJerk::new(from, 0.0, t, p.duration));
+                    contact.start_force(k, MinJerk::new(from, 0.0, t, p.duration));
                 }
                 (None, true) => contact.rows[k] = RowMode::Supporting,
             }
@@ -143,7 +144,7 @@ impl Controller {
                         if support[k] {
                             c.rows[k] = match c.rows[k] {
                                 RowMode::Force(r) if handover > 0.0 => RowMode::Handover {
-                                    force: r.sample(t).x,
+                                    force: r.sample(t).x + c.feedback[k].correction,
                                     t0: t,
                                     duration: handover,
                                 },

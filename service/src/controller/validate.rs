@@ -6,9 +6,8 @@
 use nalgebra::DVector;
 use pfc_dynamics::Model;
 use pfc_proto::config::{
-    ContactConfig, ControllerSettings, StackConfig, TaskConfig, TaskKind, TorqueLimit,
+    ContactConfig, ControllerSettings, ForceGains, StackConfig, TaskConfig, TaskKind, TorqueLimit,
 };
-use pfc_proto::ContactWrench;
 
 use super::Controller;
 use crate::error::ControlError;
@@ -30,16 +29,12 @@ pub fn check_sizes(model: &Model, q: usize, v: usize) -> Result<(), ControlError
     Ok(())
 }
 
-/// Checks a state `(t, q, v)` and its measured wrenches for `model`: the sizes, every
-/// number finite, the base quaternion `q[3..7]` of norm 1 (within 1e-6) when the model has a
-/// free flyer. Every failure is a [`ControlError::InvalidState`] saying what is wrong.
-pub fn check_state(
-    model: &Model,
-    t: f64,
-    q: &[f64],
-    v: &[f64],
-    wrenches: &[ContactWrench],
-) -> Result<(), ControlError> {
+/// Checks a state `(t, q, v)` for `model`: the sizes, every number finite, the base
+/// quaternion `q[3..7]` of norm 1 (within 1e-6) when the model has a free flyer. Every failure
+/// is a [`ControlError::InvalidState`] saying what is wrong. The measured wrenches are not
+/// refused: one that is not finite counts as missing (its rows run feed-forward, and the step
+/// reports them in [`ControlOutput::feedback_missing`](super::ControlOutput)).
+pub fn check_state(model: &Model, t: f64, q: &[f64], v: &[f64]) -> Result<(), ControlError> {
     if !t.is_finite() {
         return Err(ControlError::InvalidState("t is not finite".into()));
     }
@@ -55,14 +50,6 @@ pub fn check_state(
         if (norm - 1.0).abs() > 1e-6 {
             return Err(ControlError::InvalidState(format!(
                 "the base quaternion q[3..7] has norm {norm}, not 1"
-            )));
-        }
-    }
-    for w in wrenches {
-        if !w.force.iter().chain(&w.moment).all(|x| x.is_finite()) {
-            return Err(ControlError::InvalidState(format!(
-                "the measured wrench of '{}' is not finite",
-                w.name
             )));
         }
     }
@@ -169,12 +156,21 @@ impl Controller {
         Ok(())
     }
 
-    pub(super) fn check_force_targets(&self, c: &ContactConfig) -> Result<(), ControlError> {
+    /// Checks a contact's force targets against the current settings, and its force gains
+    /// against `settings` (those of the stack it comes with).
+    pub(super) fn check_force_targets(
+        &self,
+        c: &ContactConfig,
+        settings: &ControllerSettings,
+    ) -> Result<(), ControlError> {
         for fr in &c.force_control {
             self.check_force(
                 &format!("force target of '{}' row {}", c.name, fr.row),
                 fr.target,
             )?;
+        }
+        if let Some(g) = &c.force_gains {
+            check_force_gains(&format!("contact '{}'", c.name), g, settings)?;
         }
         Ok(())
     }
@@ -211,6 +207,40 @@ impl Controller {
     }
 }
 
+/// Checks force-feedback gains: finite, not negative, `kp` within `max_force_kp` and `ki`
+/// within `max_force_ki` (beyond them the loop through the measured force oscillates).
+pub fn check_force_gains(
+    what: &str,
+    gains: &ForceGains,
+    settings: &ControllerSettings,
+) -> Result<(), ControlError> {
+    for (name, value, limit, setting) in [
+        ("kp", gains.kp, settings.max_force_kp, "max_force_kp"),
+        ("ki", gains.ki, settings.max_force_ki, "max_force_ki"),
+    ] {
+        let what = format!("force {name} of {what}");
+        if !value.is_finite() {
+            return Err(ControlError::NonFinite(what));
+        }
+        if value < 0.0 {
+            return Err(ControlError::InvalidValue {
+                what,
+                value,
+                why: "gains must not be negative".into(),
+            });
+        }
+        if value > limit {
+            return Err(ControlError::AboveLimit {
+                what,
+                value,
+                limit,
+                setting,
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Checks settings on their own: positive tolerances and limits, `max_torque` with one
 /// positive value per joint (`n` of them) or one for all, `com_bounds` finite with
 /// `min ≤ max`.
@@ -222,6 +252,7 @@ pub fn check_settings(s: &ControllerSettings, n: usize) -> Result<(), ControlErr
         ("max_kp", s.max_kp),
         ("max_com_step", s.max_com_step),
         ("hold_kp", s.hold_kp),
+        ("max_force_correction", s.max_force_correction),
     ];
     for (what, x) in positive {
         if !x.is_finite() {
@@ -238,6 +269,8 @@ pub fn check_settings(s: &ControllerSettings, n: usize) -> Result<(), ControlErr
     for (what, x) in [
         ("constraint_damping", s.constraint_damping),
         ("handover_time", s.handover_time),
+        ("max_force_kp", s.max_force_kp),
+        ("max_force_ki", s.max_force_ki),
     ] {
         if !(x.is_finite() && x >= 0.0) {
             return Err(ControlError::InvalidValue {
@@ -247,6 +280,11 @@ pub fn check_settings(s: &ControllerSettings, n: usize) -> Result<(), ControlErr
             });
         }
     }
+    let defaults = ForceGains {
+        kp: s.force_kp,
+        ki: s.force_ki,
+    };
+    check_force_gains("the settings (force_kp, force_ki)", &defaults, s)?;
     match &s.max_torque {
         None => {}
         Some(TorqueLimit::All(m)) => check_torque_bound("max_torque", *m)?,
@@ -303,7 +341,7 @@ fn check_torque_bound(what: &str, m: f64) -> Result<(), ControlError> {
 
 /// Checks that the safety limits of `new` are not looser than those of `ceiling` (the
 /// settings a controller was built with), for a robot of `n` joints: `max_force`, `max_kp`,
-/// `max_com_step` not above, `max_torque` not above on any joint nor removed,
+/// `max_com_step`, `max_force_kp`, `max_force_ki`, `max_force_correction` not above, `max_torque` not above on any joint nor removed,
 /// `clip_to_effort_limits` not switched off, `com_bounds` not larger nor removed. Both must
 /// have passed [`check_settings`].
 pub fn check_limits_within(
@@ -324,6 +362,13 @@ pub fn check_limits_within(
     above("max_force", new.max_force, ceiling.max_force)?;
     above("max_kp", new.max_kp, ceiling.max_kp)?;
     above("max_com_step", new.max_com_step, ceiling.max_com_step)?;
+    above("max_force_kp", new.max_force_kp, ceiling.max_force_kp)?;
+    above("max_force_ki", new.max_force_ki, ceiling.max_force_ki)?;
+    above(
+        "max_force_correction",
+        new.max_force_correction,
+        ceiling.max_force_correction,
+    )?;
     if ceiling.clip_to_effort_limits && !new.clip_to_effort_limits {
         return Err(ControlError::LimitLoosened {
             setting: "clip_to_effort_limits",

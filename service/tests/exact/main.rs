@@ -7,8 +7,10 @@
 //! (a frame, or a frame plus an offset) and the row directions (world axes, tilted or not).
 //! Covered: 14 stacks (offset points and tilted rows among them), the Righetti baseline,
 //! states in the middle of make, break and `set_force` ramps and of handovers ([`ramps`]),
-//! and each feasible task level met under the rigid-contact accelerations ([`tasks`]).
+//! each feasible task level met under the rigid-contact accelerations ([`tasks`]), and the force
+//! feedback's corrections ([`feedback`]).
 
+mod feedback;
 mod ramps;
 mod refusals;
 mod rigid;

@@ -20,15 +20,15 @@ use crate::stacks::{offset_tilted_foot, offset_tilted_hand, rotated, settings};
 
 /// Rows being handed over at a step: their indices in the output's rows, the forces they
 /// held, and the blend weight `w` the test expects.
-struct Handover<'a> {
-    rows: &'a [usize],
-    held: &'a [f64],
-    w: f64,
+pub struct Handover<'a> {
+    pub rows: &'a [usize],
+    pub held: &'a [f64],
+    pub w: f64,
 }
 
-struct Run {
-    model: Model,
-    ctrl: Controller,
+pub struct Run {
+    pub model: Model,
+    pub ctrl: Controller,
     configs: Vec<ContactConfig>,
     rng: Rng,
     worst: Worst,
@@ -37,7 +37,7 @@ struct Run {
 }
 
 impl Run {
-    fn new(contacts: Vec<ContactConfig>, damping: f64, seed: u64, label: &str) -> Self {
+    pub fn new(contacts: Vec<ContactConfig>, damping: f64, seed: u64, label: &str) -> Self {
         let model = models::coman23();
         let mut rng = Rng(seed);
         let (q, v) = random_state(&model, &mut rng);
@@ -61,7 +61,7 @@ impl Run {
         }
     }
 
-    fn apply(&mut self, change: ConfigChange, t: f64) {
+    pub fn apply(&mut self, change: ConfigChange, t: f64) {
         if let ConfigChange::AddContact { contact, .. } = &change {
             self.configs.push(contact.clone());
         }
@@ -72,7 +72,7 @@ impl Run {
 
     /// A step at `t` at a random state, checked exact with the references `f_f_star` (row
     /// order) and, during a handover, the blend.
-    fn step(
+    pub fn step(
         &mut self,
         t: f64,
         wrenches: &[ContactWrench],
@@ -131,7 +131,7 @@ impl Run {
     }
 
     /// The output rows of contact `name`.
-    fn rows_of(&self, out: &ControlOutput, name: &str) -> Vec<usize> {
+    pub fn rows_of(&self, out: &ControlOutput, name: &str) -> Vec<usize> {
         let ci = self
             .ctrl
             .contacts()
@@ -144,7 +144,7 @@ impl Run {
     }
 }
 
-fn report(runs: &[Run], what: &str) {
+pub fn report(runs: &[Run], what: &str) {
     let mut w = Worst::default();
     let mut blend = 0.0f64;
     for r in runs {
@@ -158,7 +158,7 @@ fn report(runs: &[Run], what: &str) {
     eprintln!("{what}: worst handover blend error (τ, forces; relative) = {blend:e}");
 }
 
-fn dot(d: [f64; 3], x: &[f64]) -> f64 {
+pub fn dot(d: [f64; 3], x: &[f64]) -> f64 {
     d[0] * x[0] + d[1] * x[1] + d[2] * x[2]
 }
 

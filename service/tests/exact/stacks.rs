@@ -45,6 +45,7 @@ pub fn offset_tilted_foot(rows: &[(usize, f64)]) -> ContactConfig {
         directions: Some(rotated([0.2, -0.3, 0.5])),
         normal: None,
         force_control: force_rows(rows),
+        force_gains: None,
     }
 }
 

@@ -202,6 +202,7 @@ impl Core {
 pub fn op_name(c: &ConfigChange) -> &'static str {
     match c {
         ConfigChange::SetForce { .. } => "set_force",
+        ConfigChange::SetForceGains { .. } => "set_force_gains",
         ConfigChange::SupportRow { .. } => "support_row",
         ConfigChange::SetCom { .. } => "set_com",
         ConfigChange::SetFrame { .. } => "set_frame",

@@ -189,6 +189,7 @@ impl Core {
                 supporting: r.supporting,
                 direction: r.direction,
                 target: (!r.supporting).then_some(r.force),
+                correction: (r.correction != 0.0).then_some(r.correction),
                 predicted: r.supporting.then_some(r.force),
                 measured: r.measured,
                 held: r.held,
@@ -219,6 +220,7 @@ impl Core {
             compute_us: us,
             clipped: out.clipped as u32,
             clipped_joints: out.clipped_joints.iter().map(|&k| k as u32).collect(),
+            feedback_missing: out.feedback_missing as u32,
         }
     }
 }
