@@ -43,7 +43,7 @@ enum Command {
     Com(commands::com::ComArgs),
     /// Make or break a contact on the running service.
     Contact(commands::contact::ContactArgs),
-    /// Ramp a task's gains on the running service.
+    /// Ramp a task's gains, or set a contact's force-feedback gains, on the running service.
     Gains(commands::gains::GainsArgs),
     /// The running service's health, configuration, counters and timing.
     Status(commands::status::StatusArgs),

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use pfc_client::net::{ClientConfig, ClientError, PfcClient, ZenohArgs};
-use pfc_proto::config::{ContactConfig, ContactKind, ForceRow, FrameRef};
+use pfc_proto::config::{ContactConfig, ContactKind, ForceGains, ForceRow, FrameRef};
 use pfc_proto::messages::*;
 use pfc_service::node::{self, NodeConfig};
 use pfc_tests::fake_sim::*;
@@ -117,6 +117,15 @@ async fn the_library_changes_the_running_controller() {
         client.set_gains("com", -1.0, None, 0.2).await,
         "kp of task 'com': -1 (gains must not be negative)",
     );
+    let force_gains = |kp: f64, ki: f64| ForceGains { kp, ki };
+    client
+        .set_force_gains("r_foot", force_gains(0.2, 100.0))
+        .await
+        .unwrap();
+    rejected(
+        client.set_force_gains("r_foot", force_gains(0.2, 1e4)).await,
+        "beyond the limit 200 (settings.max_force_ki)",
+    );
     let hand = ContactConfig {
         name: "r_hand".into(),
         frame: FrameRef::Named("r_hand".into()),
@@ -152,8 +161,8 @@ async fn the_library_changes_the_running_controller() {
         RowModeView::Supporting | RowModeView::Handover
     ));
     assert_eq!(cfg.tasks[0].target.unwrap()[1], 0.01);
-    assert_eq!(st.counters.config_accepted, 5);
-    assert_eq!(st.rejected.config_refused, 6);
+    assert_eq!(st.counters.config_accepted, 6);
+    assert_eq!(st.rejected.config_refused, 7);
 
     let mut watch = client.watch().await.unwrap();
     for _ in 0..3 {
@@ -242,6 +251,14 @@ async fn the_cli_changes_the_running_controller() {
         ok(&args("gains --task posture --kp 20"), "accepted: gains");
         refused(&args("gains --task nope --kp 20"), "unknown task 'nope'");
         ok(
+            &args("gains --contact r_foot --kp 0.2 --ki 100"),
+            "accepted: force feedback of 'r_foot'",
+        );
+        refused(
+            &args("gains --contact r_foot --kp 0.2 --ki 1e4"),
+            "settings.max_force_ki",
+        );
+        ok(
             &args("contact add --name r_hand --frame r_hand --normal 0,1,0 --force 0=20"),
             "contact 'r_hand' on 'r_hand' added once touching",
         );
@@ -262,11 +279,11 @@ async fn the_cli_changes_the_running_controller() {
 
         let out = ok(&args("status --json"), "\"health\":\"ok\"");
         let st: StatusReply = decode(out.trim().as_bytes()).unwrap();
-        assert_eq!(st.counters.config_accepted, 6);
-        assert_eq!(st.rejected.config_refused, 5);
+        assert_eq!(st.counters.config_accepted, 7);
+        assert_eq!(st.rejected.config_refused, 6);
         assert_eq!(st.config.unwrap().pending_contacts, vec!["r_hand"]);
         let text = ok(&args("status"), "pfc/coman23 (robot coman23): Ok");
-        assert!(text.contains("rejected: config_refused 5"), "{text}");
+        assert!(text.contains("rejected: config_refused 6"), "{text}");
         assert!(text.contains("task 0 com (com)"), "{text}");
 
         let out = ok(&args("watch --count 3 --json"), "\"rows\"");

@@ -29,7 +29,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use pfc_net::QueryError;
-use pfc_proto::config::{ConfigChange, ContactConfig};
+use pfc_proto::config::{ConfigChange, ContactConfig, ForceGains};
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::{
     decode, ConfigReply, ConfigRequest, DecodeError, Diagnostics, StatusReply, PROTOCOL_VERSION,
@@ -327,6 +327,19 @@ impl PfcClient {
             kp,
             kd,
             duration,
+        }])
+        .await
+    }
+
+    /// Sets the force-feedback gains of a contact's force-controlled rows, at once.
+    pub async fn set_force_gains(
+        &self,
+        contact: &str,
+        gains: ForceGains,
+    ) -> Result<ConfigReply, ClientError> {
+        self.configure(vec![ConfigChange::SetForceGains {
+            contact: contact.into(),
+            gains,
         }])
         .await
     }
