@@ -19,7 +19,7 @@ fn the_demo_run_of_the_switch_scenario_is_recorded_from_the_real_nodes() {
     let mut scenario = Scenario::load("switch").unwrap();
     scenario.duration = 1.0;
     let (sim, q0, v0) = scenario.build().unwrap();
-    let service = DemoService::start(&scenario, &sim).unwrap();
+    let service = DemoService::start(&scenario).unwrap();
     let dir = std::env::temp_dir().join(format!("pfc-record-demo-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let rrd = dir.join("switch.rrd");

@@ -37,6 +37,7 @@ def load_scenario(path):
 
     with open(path) as f:
         s = json.load(f)
+    refuse_plant(s.get("plant"), path)
     robot = s["robot"]
     if robot == "coman23":
         s["urdf"] = COMAN23_URDF
@@ -58,6 +59,39 @@ def load_scenario(path):
     c.setdefault("stiffness", 2e5)
     c.setdefault("damping", 1e3)
     return s
+
+
+# A scenario's `plant` section when it is the default (sim/src/plant.rs, PlantConfig).
+DEFAULT_PLANT = {
+    "robot": None,
+    "link_errors": None,
+    "force_noise_n": 0.0,
+    "moment_noise_nm": 0.0,
+    "force_bias_n": 0.0,
+    "encoder_noise_rad": 0.0,
+    "delay_periods": 0,
+    "torque_scale": 1.0,
+    "torque_offset_nm": 0.0,
+    "noise_seed": 0,
+}
+
+
+def refuse_plant(plant, path):
+    """This plant is MuJoCo's model of the scenario's robot, measured exactly: a scenario whose
+    `plant` section asks for anything else (another URDF, inertial errors, noise, delay, torque
+    errors: what pfc's simulator does, sim/src/plant.rs) is refused rather than run as if it
+    did not."""
+    if plant is None:
+        return
+    unknown = sorted(set(plant) - set(DEFAULT_PLANT))
+    if unknown:
+        raise ValueError(f"{path}: unknown plant field(s) {', '.join(unknown)}")
+    changed = sorted(k for k, v in plant.items() if v != DEFAULT_PLANT[k] and k != "noise_seed")
+    if changed:
+        raise ValueError(
+            f"{path}: the MuJoCo plant cannot run a plant that differs from the model "
+            f"(plant.{', plant.'.join(changed)} set); run it on pfc-sim, or remove the plant section"
+        )
 
 
 def frame_ref(r):

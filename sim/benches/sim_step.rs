@@ -11,7 +11,14 @@ fn bench(c: &mut Criterion) {
     let scenario = Scenario::load("wall").unwrap();
     let (mut sim, q0, v0) = scenario.build().unwrap();
     // Settle onto the springs with the controller, then time from there.
-    let mut ctrl = Controller::new(sim.model().clone(), &scenario.stack, &q0, &v0, 0.0).unwrap();
+    let mut ctrl = Controller::new(
+        scenario.controller_model().unwrap(),
+        &scenario.stack,
+        &q0,
+        &v0,
+        0.0,
+    )
+    .unwrap();
     let mut wrenches: Vec<ContactWrench> = sim
         .groups()
         .iter()

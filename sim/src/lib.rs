@@ -6,6 +6,8 @@
 //! - [`scenario`]: the scenario file format (robot, environment, initial state, controller
 //!   stack, timed events, pass thresholds) and the shipped `wall` and `switch` scenarios.
 //! - [`runner`]: the closed loop with the controller in one process, and its summary.
+//! - [`plant`]: how the simulated plant differs from the controller's model (other URDF,
+//!   inertial errors, sensor noise and bias, encoder noise, delay, torque errors).
 //! - [`fallback`]: the real-time safe fallback's joint damping, capped per joint.
 #![warn(missing_docs)]
 
@@ -14,6 +16,7 @@ mod error;
 pub mod fallback;
 #[cfg(feature = "node")]
 pub mod node;
+pub mod plant;
 pub mod runner;
 pub mod scenario;
 mod simulator;

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::contact::{ContactParams, ContactPoint, Plane, SensorGroup};
 use crate::error::SimError;
+use crate::plant::PlantConfig;
 use crate::simulator::{Simulator, DEFAULT_DT};
 
 /// The shipped scenarios, by name.
@@ -31,7 +32,9 @@ pub struct Scenario {
     /// What it shows.
     #[serde(default)]
     pub description: String,
-    /// `coman23` or a URDF path (relative paths are taken from the current directory).
+    /// The controller's robot: `coman23` or a URDF path (relative paths are taken from the
+    /// current directory; from the file's folder by [`Scenario::load`]). The simulator runs
+    /// it too, unless `plant` says otherwise.
     pub robot: String,
     /// Simulated time, s.
     pub duration: f64,
@@ -61,6 +64,10 @@ pub struct Scenario {
     /// What the run is measured on and must meet.
     #[serde(default)]
     pub metrics: MetricsConfig,
+    /// How the simulated plant differs from the controller's model (default: not at all; not
+    /// written when default).
+    #[serde(default, skip_serializing_if = "PlantConfig::is_default")]
+    pub plant: PlantConfig,
 }
 
 fn default_control_hz() -> f64 {
@@ -244,11 +251,10 @@ impl Scenario {
             ))
         })?;
         let mut s = Self::from_json(&text)?;
-        let robot = std::path::Path::new(&s.robot);
-        if s.robot != "coman23" && robot.is_relative() {
-            if let Some(dir) = std::path::Path::new(name_or_path).parent() {
-                s.robot = dir.join(robot).to_string_lossy().into_owned();
-            }
+        let dir = std::path::Path::new(name_or_path).parent();
+        resolve_robot(&mut s.robot, dir);
+        if let Some(robot) = &mut s.plant.robot {
+            resolve_robot(robot, dir);
         }
         Ok(s)
     }
@@ -262,6 +268,7 @@ impl Scenario {
     }
 
     fn check(&self) -> Result<(), SimError> {
+        self.plant.check()?;
         let bad = |why: String| Err(SimError::Scenario(why));
         if !(self.duration.is_finite() && self.duration > 0.0) {
             return bad(format!("duration {} must be positive", self.duration));
@@ -334,10 +341,40 @@ impl Scenario {
         (1.0 / (self.control_hz * self.sim_dt)).round() as usize
     }
 
-    /// Builds the simulator, its model and the initial state `(q, v)`.
+    /// The controller's model: the nominal model of `robot` (the simulator's is
+    /// [`Scenario::plant_model`]).
+    pub fn controller_model(&self) -> Result<Model, SimError> {
+        pfc_dynamics::models::load(&self.robot)
+            .map_err(|e| SimError::Scenario(format!("robot '{}': {e}", self.robot)))
+    }
+
+    /// The plant's model, the one the simulator runs: `plant.robot` (checked to have the
+    /// controller's joints, and named like the controller's robot), else `robot`, with
+    /// `plant.link_errors` applied.
+    pub fn plant_model(&self) -> Result<Model, SimError> {
+        let mut model = match &self.plant.robot {
+            None => self.controller_model()?,
+            Some(robot) => {
+                let mut plant = pfc_dynamics::models::load(robot)
+                    .map_err(|e| SimError::Scenario(format!("plant.robot '{robot}': {e}")))?;
+                let controller = self.controller_model()?;
+                check_same_joints(&controller, &plant, robot)?;
+                // Named like the controller's robot: the keys and the run request name it.
+                plant.name = controller.name;
+                plant
+            }
+        };
+        if let Some(errors) = &self.plant.link_errors {
+            errors.apply(&mut model);
+        }
+        Ok(model)
+    }
+
+    /// Builds the simulator on the plant's model ([`Scenario::plant_model`]) and the initial
+    /// state `(q, v)` (the plant's; the controller starts from it too). The controller's
+    /// model is [`Scenario::controller_model`].
     pub fn build(&self) -> Result<(Simulator, DVector<f64>, DVector<f64>), SimError> {
-        let model = pfc_dynamics::models::load(&self.robot)
-            .map_err(|e| SimError::Scenario(format!("robot '{}': {e}", self.robot)))?;
+        let model = self.plant_model()?;
         let resolve = |r: &FrameRef| -> Result<pfc_dynamics::FramePoint, SimError> {
             let name = r.base_name();
             let frame = model
@@ -433,4 +470,40 @@ impl Scenario {
         }
         Ok(q)
     }
+}
+
+/// A relative robot path (not `coman23`) taken from `dir`.
+fn resolve_robot(robot: &mut String, dir: Option<&std::path::Path>) {
+    if robot != "coman23" && std::path::Path::new(robot.as_str()).is_relative() {
+        if let Some(dir) = dir {
+            *robot = dir.join(robot.as_str()).to_string_lossy().into_owned();
+        }
+    }
+}
+
+/// The plant's robot `name` must have the controller's joints: the same names in the same
+/// order, with the same sizes.
+fn check_same_joints(controller: &Model, plant: &Model, name: &str) -> Result<(), SimError> {
+    let joints = |m: &Model| -> Vec<(String, usize, usize)> {
+        m.joints
+            .iter()
+            .skip(1)
+            .map(|j| (j.name.clone(), j.idx_q, j.idx_v))
+            .collect()
+    };
+    if controller.nq != plant.nq || controller.nv != plant.nv || joints(controller) != joints(plant)
+    {
+        let names = |m: &Model| -> Vec<String> {
+            m.joints.iter().skip(1).map(|j| j.name.clone()).collect()
+        };
+        return Err(SimError::Scenario(format!(
+            "plant.robot '{name}' has other joints than the controller's robot \
+             (nq {} and {}; joints [{}] and [{}])",
+            plant.nq,
+            controller.nq,
+            names(plant).join(", "),
+            names(controller).join(", ")
+        )));
+    }
+    Ok(())
 }

@@ -1,7 +1,11 @@
 //! The simulator's step allocates nothing: a counting global allocator proves it, with the
-//! robot standing on its sole corners (implicit contacts) and in free flight (Runge-Kutta).
+//! robot standing on its sole corners (implicit contacts) and in free flight (Runge-Kutta),
+//! and on a plant with every option on (perturbed model, sensing, torque errors).
 
+use pfc_proto::ContactWrench;
+use pfc_sim::plant::{LinkErrors, PlantConfig, Sensing};
 use pfc_sim::scenario::Scenario;
+use pfc_sim::Simulator;
 use pfc_tests::alloc::{allocations_during, CountingAllocator};
 
 #[global_allocator]
@@ -31,4 +35,58 @@ fn simulator_steps_do_not_allocate() {
         }
     });
     assert_eq!(flying, 0, "free flight: {flying} allocations");
+}
+
+/// A plant with every option on: the simulator on a perturbed (and explicitly named) robot,
+/// and the sensing (noise, bias, encoder noise, delay, torque errors) of each period.
+#[test]
+fn a_perturbed_plant_and_its_sensing_do_not_allocate() {
+    let mut scenario = Scenario::load("wall").unwrap();
+    scenario.plant = PlantConfig {
+        robot: Some("coman23".into()),
+        link_errors: Some(LinkErrors {
+            mass: 0.1,
+            inertia: 0.1,
+            com_m: 0.003,
+            seed: 5,
+        }),
+        force_noise_n: 0.5,
+        moment_noise_nm: 0.05,
+        force_bias_n: 0.3,
+        encoder_noise_rad: 1e-4,
+        delay_periods: 4,
+        torque_scale: 0.95,
+        torque_offset_nm: 0.1,
+        noise_seed: 2,
+    };
+    let (mut sim, _, _) = scenario.build().unwrap();
+    let mut wrenches: Vec<ContactWrench> = sim
+        .groups()
+        .iter()
+        .map(|g| ContactWrench {
+            name: g.name.clone(),
+            force: [0.0; 3],
+            moment: [0.0; 3],
+        })
+        .collect();
+    let tau = vec![0.5; sim.model().nv - 6];
+    let mut sensing = Sensing::new(&scenario.plant, sim.q(), sim.v(), &wrenches, tau.len());
+    let mut period = |sim: &mut Simulator, wrenches: &mut [ContactWrench], k: usize| {
+        for (g, w) in wrenches.iter_mut().enumerate() {
+            let x = sim.wrench(g);
+            w.force = [x[0], x[1], x[2]];
+            w.moment = [x[3], x[4], x[5]];
+        }
+        let given = sensing.measure(k as f64 * 1e-3, sim.q(), sim.v(), wrenches);
+        std::hint::black_box(given.wrenches[0].force);
+        sim.set_torque(sensing.applied(&tau)).unwrap();
+        sim.step().unwrap();
+    };
+    period(&mut sim, &mut wrenches, 0); // warm up
+    let n = allocations_during(|| {
+        for k in 1..200 {
+            period(&mut sim, &mut wrenches, k);
+        }
+    });
+    assert_eq!(n, 0, "plant: {n} allocations");
 }

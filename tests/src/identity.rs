@@ -108,7 +108,8 @@ pub fn record_over_link(scenario: &Scenario, cfg: LinkConfig, during: impl FnOnc
 /// If it does not pass.
 pub fn in_process(scenario: &Scenario) -> Recorded {
     let (sim, q0, v0) = scenario.build().unwrap();
-    let mut link = InProcess::new(scenario, sim.model(), &q0, &v0).unwrap();
+    let mut link =
+        InProcess::new(scenario, &scenario.controller_model().unwrap(), &q0, &v0).unwrap();
     let r = record(scenario, sim, &mut link);
     assert!(r.summary.passed, "{:?}", r.summary.failures);
     r

@@ -52,7 +52,7 @@ fn disturbed<T: Send + 'static>(
     let scenario = Scenario::load("wall").unwrap();
     let local = identity::in_process(&scenario);
     let (sim, q0, v0) = scenario.build().unwrap();
-    let service = DemoService::start(&scenario, &sim).unwrap();
+    let service = DemoService::start(&scenario).unwrap();
     let cfg = service.link_config();
     let keys = cfg.keys.clone();
     let mut link = ZenohLink::connect(cfg, &scenario, &sim, &q0, &v0).unwrap();

@@ -95,8 +95,7 @@ fn late_in_last(fell_back: &[bool], n: usize) -> usize {
 #[test]
 fn a_restarted_sim_gets_a_new_run_and_its_sequence_numbers_are_answered() {
     let scenario = wall(3.5);
-    let (sim, _, _) = scenario.build().unwrap();
-    let service = DemoService::start(&scenario, &sim).unwrap();
+    let service = DemoService::start(&scenario).unwrap();
     let ep = service.endpoint().to_string();
 
     // The first sim: a pfc-sim process in lock-step, killed (SIGKILL) in the middle of its run.
@@ -142,7 +141,7 @@ fn a_restarted_sim_gets_a_new_run_and_its_sequence_numbers_are_answered() {
     service.stop();
     // And it is the run a fresh service gives, bit for bit: every step's state and torque,
     // every change and its acceptance, the summary's figures.
-    let fresh_service = DemoService::start(&scenario, &sim).unwrap();
+    let fresh_service = DemoService::start(&scenario).unwrap();
     let fresh = record_over_link(&scenario, fresh_service.link_config(), || {});
     fresh_service.stop();
     assert!(
@@ -227,8 +226,7 @@ fn a_router_restart_is_bridged_by_the_fallback_and_the_run_resumes() {
 #[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn delays_beyond_the_deadline_are_counted_stale_then_fallback_and_a_stall_too() {
     let scenario = wall(2.5);
-    let (sim, _, _) = scenario.build().unwrap();
-    let service = DemoService::start(&scenario, &sim).unwrap();
+    let service = DemoService::start(&scenario).unwrap();
     let relay = Relay::to_port(service.port());
     let cfg = real_time(link_to(&relay.endpoint(), None));
     let (s, fell_back) = run_link(&scenario, cfg, || {
@@ -278,8 +276,7 @@ fn delays_beyond_the_deadline_are_counted_stale_then_fallback_and_a_stall_too() 
 #[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn a_cut_connection_is_reconnected_and_the_run_resumes() {
     let scenario = standing(2.5);
-    let (sim, _, _) = scenario.build().unwrap();
-    let service = DemoService::start(&scenario, &sim).unwrap();
+    let service = DemoService::start(&scenario).unwrap();
     let relay = Relay::to_port(service.port());
     let cfg = real_time(link_to(&relay.endpoint(), None));
     let (s, fell_back) = run_link(&scenario, cfg, || {
@@ -322,8 +319,7 @@ fn a_cut_connection_is_reconnected_and_the_run_resumes() {
 #[test]
 fn in_lock_step_a_delay_only_slows_the_loop() {
     let scenario = wall(0.6);
-    let (sim, _, _) = scenario.build().unwrap();
-    let service = DemoService::start(&scenario, &sim).unwrap();
+    let service = DemoService::start(&scenario).unwrap();
     let direct = record_over_link(&scenario, service.link_config(), || {});
     let relay = Relay::to_port(service.port());
     relay.set_delay(Duration::from_millis(1));
@@ -398,8 +394,7 @@ fn configure(s: &zenoh::Session, keys: &Keys, payload: Vec<u8>) -> Vec<ConfigRep
 fn a_client_vanishing_mid_request_leaves_the_service_serving() {
     // No scenario events: the sim's own requests would count too.
     let scenario = standing(2.0);
-    let (sim, _, _) = scenario.build().unwrap();
-    let service = DemoService::start(&scenario, &sim).unwrap();
+    let service = DemoService::start(&scenario).unwrap();
     let keys = Keys::for_robot("coman23").unwrap();
     let cfg = real_time(service.link_config());
     let (s, _) = run_link(&scenario, cfg, || {

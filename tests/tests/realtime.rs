@@ -38,8 +38,7 @@ fn run_real_time(
 #[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn real_time_keeps_the_wall_clock() {
     let scenario = wall(2.0);
-    let (sim, _, _) = scenario.build().unwrap();
-    let service = DemoService::start(&scenario, &sim).unwrap();
+    let service = DemoService::start(&scenario).unwrap();
     let (s, _) = run_real_time(&scenario, service.link_config(), || {});
     service.stop();
     let l = s.link.unwrap();
@@ -76,8 +75,7 @@ fn largest_jump(taus: &[(Vec<f64>, bool)], from: usize) -> f64 {
 #[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn a_service_restart_is_bridged_by_the_fallback_and_blended_back() {
     let scenario = wall(4.0);
-    let (sim, _, _) = scenario.build().unwrap();
-    let service = DemoService::start(&scenario, &sim).unwrap();
+    let service = DemoService::start(&scenario).unwrap();
     let port = service.port();
     let cfg = service.link_config();
     let mut service = Some(service);
@@ -86,7 +84,7 @@ fn a_service_restart_is_bridged_by_the_fallback_and_blended_back() {
         let down = Instant::now();
         service.take().unwrap().stop();
         std::thread::sleep(Duration::from_millis(200));
-        service = Some(DemoService::start_on(&scenario, &sim, port).unwrap());
+        service = Some(DemoService::start_on(&scenario, port).unwrap());
         println!("service down for {:?}", down.elapsed());
     });
     let l = s.link.clone().unwrap();

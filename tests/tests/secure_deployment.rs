@@ -70,7 +70,7 @@ fn wall_runs_through_the_router_with_the_access_rules_on() {
 
     // pfc-service --robot coman23 --config deploy/zenoh/client.json5 --cfg "$(auth service)"
     let (sim, q0, v0) = scenario.build().unwrap();
-    let mut config = NodeConfig::new(sim.model().clone(), scenario.stack.clone());
+    let mut config = NodeConfig::new(scenario.controller_model().unwrap(), scenario.stack.clone());
     config.zenoh = role_args("service", &endpoint, creds.password("service"));
     let service = DemoService::start_node(config, endpoint.clone()).expect("the service connects");
 

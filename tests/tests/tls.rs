@@ -237,7 +237,7 @@ fn run_wall(transport: Transport, scenario: &Scenario, local: &Recorded) -> Link
     };
 
     let (sim, q0, v0) = scenario.build().unwrap();
-    let mut config = NodeConfig::new(sim.model().clone(), scenario.stack.clone());
+    let mut config = NodeConfig::new(scenario.controller_model().unwrap(), scenario.stack.clone());
     config.zenoh = role("service");
     let service = DemoService::start_node(config, endpoint).expect("the service connects");
     let mut cfg = LinkConfig::new(service.link_config().keys, role("sim"));

@@ -79,7 +79,7 @@ pub fn run_scenario_recorded(
     mut on_progress: impl FnMut(&Progress),
 ) -> anyhow::Result<(Summary, Option<DemoRecordSummary>)> {
     let (sim, q0, v0) = scenario.build()?;
-    let service = DemoService::start(scenario, &sim)?;
+    let service = DemoService::start(scenario)?;
     let mut cfg = service.link_config();
     cfg.pacing = pacing;
     // --- Rerun (issue 6).

@@ -9,7 +9,6 @@ use pfc_proto::keys::Keys;
 use pfc_service::node::{self, NodeConfig, ZenohArgs};
 use pfc_sim::node::LinkConfig;
 use pfc_sim::scenario::Scenario;
-use pfc_sim::Simulator;
 
 /// A service node serving a scenario's robot on a free loopback port, in this process but in
 /// its own Zenoh session.
@@ -21,17 +20,18 @@ pub struct DemoService {
 }
 
 impl DemoService {
-    /// Starts the service for `sim`'s robot with `scenario`'s stack on a free port.
-    pub fn start(scenario: &Scenario, sim: &Simulator) -> anyhow::Result<Self> {
+    /// Starts the service for `scenario`'s robot (its controller model, not the plant's)
+    /// with its stack on a free port.
+    pub fn start(scenario: &Scenario) -> anyhow::Result<Self> {
         // A port the OS says is free now; a race with another program is reported by zenoh.
         let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
-        Self::start_on(scenario, sim, port)
+        Self::start_on(scenario, port)
     }
 
     /// The same on 127.0.0.1:`port`.
-    pub fn start_on(scenario: &Scenario, sim: &Simulator, port: u16) -> anyhow::Result<Self> {
+    pub fn start_on(scenario: &Scenario, port: u16) -> anyhow::Result<Self> {
         let address = format!("127.0.0.1:{port}");
-        let mut config = NodeConfig::new(sim.model().clone(), scenario.stack.clone());
+        let mut config = NodeConfig::new(scenario.controller_model()?, scenario.stack.clone());
         config.zenoh = ZenohArgs::tcp(&[&address], &[]);
         Self::start_node(config, format!("tcp/{address}"))
     }

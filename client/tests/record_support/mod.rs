@@ -54,7 +54,7 @@ impl PublishingLink {
             ..CoreSettings::default()
         };
         let core = Core::new(
-            sim.model().clone(),
+            scenario.controller_model().expect("the controller's model"),
             scenario.robot.clone(),
             keys.prefix().to_string(),
             scenario.stack.clone(),

@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 
-use super::link::{LinkError, StepReport};
+use super::link::{LinkError, RowReport, StepReport};
 use super::rows::{pooled_held, rms, RowForces};
 use super::summary::{judge, percentiles, LinkSummary, Summary};
 use crate::scenario::{MetricsConfig, Scenario};
@@ -165,12 +165,21 @@ impl<'a> Metrics<'a> {
         }
         // Every force-controlled row, whole and held.
         let (groups, sensors) = (sim.groups(), &self.sensors);
-        self.rows.add(t, &report.rows, |contact| {
-            groups
-                .iter()
-                .position(|g| g.name == contact)
-                .map(|g| sensors.normals[g])
-        });
+        let group = |contact: &str| groups.iter().position(|g| g.name == contact);
+        // The true force along a row the controller measured (it may be given noisy or
+        // delayed wrenches): the controller's own formula on the sensor's true wrench.
+        let true_force = |r: &RowReport| {
+            r.measured?;
+            let w = sim.wrench(group(&r.contact)?);
+            let (d, b) = (r.direction, if r.row < 3 { 0 } else { 3 });
+            Some(d[0] * w[b] + d[1] * w[b + 1] + d[2] * w[b + 2])
+        };
+        self.rows.add(
+            t,
+            &report.rows,
+            |contact| group(contact).map(|g| sensors.normals[g]),
+            true_force,
+        );
         if let Some(e) = report.com_error {
             self.com_se += e * e;
             self.com_n += 1;

@@ -25,6 +25,7 @@ use series::SeriesWriter;
 pub use summary::{percentiles, LinkSummary, StepTimes, Summary};
 
 use crate::error::SimError;
+use crate::plant::Sensing;
 use crate::scenario::Scenario;
 use crate::simulator::Simulator;
 
@@ -32,16 +33,21 @@ use crate::simulator::Simulator;
 /// the per-step series goes to `series`.
 pub fn run(scenario: &Scenario, series: Series<'_>) -> Result<Summary, SimError> {
     let (sim, q0, v0) = scenario.build()?;
-    let mut link = InProcess::new(scenario, sim.model(), &q0, &v0)?;
+    let mut link = InProcess::new(scenario, &scenario.controller_model()?, &q0, &v0)?;
     run_with(scenario, sim, &mut link, series)
 }
 
 /// Runs `scenario` closed-loop on `sim` (from [`Scenario::build`]) with any controller link,
 /// in lock-step: each control step waits for the link's torques.
 ///
-/// Each control period: the changes due are applied, the sensors are read, the controller
+/// Each control period: the sensors are read, the changes due are applied, the controller
 /// steps, its torque (or the previous one, if it gave none) is held over the period while
 /// the simulator advances; the metrics look after the control step and after the period.
+///
+/// The scenario's [`plant`](crate::plant) stands between the two ([`Sensing`]): the
+/// controller is given the measured state (noise, bias, delay; a change is applied at the
+/// time of the state the controller is given next), the simulator applies `scale·τ +
+/// offset`. The metrics read the simulator (the true state and forces) and the commanded τ.
 pub fn run_with(
     scenario: &Scenario,
     mut sim: Simulator,
@@ -58,18 +64,20 @@ pub fn run_with(
     let mut tau = vec![0.0; sim.model().nv - 6];
     let mut metrics = Metrics::new(scenario, &sim, n_steps);
     let mut series = SeriesWriter::new(series);
+    let mut sensing = Sensing::new(&scenario.plant, sim.q(), sim.v(), &wrenches, tau.len());
     let wall = Instant::now();
     for k in 0..n_steps {
         let t = k as f64 * period;
+        read_wrenches(&sim, &mut wrenches);
+        let given = sensing.measure(t, sim.q(), sim.v(), &wrenches);
         while let Some(e) = events.next_if(|e| e.t <= t + 1e-9) {
-            if let Err(why) = link.apply(&e.change, t) {
+            if let Err(why) = link.apply(&e.change, given.t) {
                 metrics.refused(e.t, &why);
             }
         }
-        read_wrenches(&sim, &mut wrenches);
 
         let started = Instant::now();
-        let result = link.step(t, sim.q(), sim.v(), &wrenches);
+        let result = link.step(given.t, given.q, given.v, given.wrenches);
         let step_us = started.elapsed().as_secs_f64() * 1e6;
         if let Ok(report) = &result {
             tau.copy_from_slice(&report.tau);
@@ -77,7 +85,7 @@ pub fn run_with(
         }
         metrics.after_control(&sim, t, result.as_deref(), &tau, step_us);
 
-        sim.set_torque(&tau)?;
+        sim.set_torque(sensing.applied(&tau))?;
         link.observe(&sim, k, n_steps, t, &tau);
         let started = Instant::now();
         sim.advance(sub)?;

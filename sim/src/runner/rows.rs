@@ -56,12 +56,14 @@ impl RowForces {
     }
 
     /// Adds the step at `t` (past settling): each force-controlled row's error.
-    /// `normal_of(contact)` is the unit normal of the sensor named like the contact, if any.
+    /// `normal_of(contact)` is the unit normal of the sensor named like the contact, if any;
+    /// `true_force(row)` the true force along the row (None: not measured).
     pub fn add(
         &mut self,
         t: f64,
         rows: &[RowReport],
         normal_of: impl Fn(&str) -> Option<Vector3<f64>>,
+        true_force: impl Fn(&RowReport) -> Option<f64>,
     ) {
         for acc in &mut self.rows {
             let still = rows.iter().any(|r| {
@@ -103,7 +105,7 @@ impl RowForces {
             if info.held && acc.held_since.is_none() {
                 acc.held_since = Some(t);
             }
-            let Some(m) = info.measured else { continue };
+            let Some(m) = true_force(info) else { continue };
             let e = m - info.force;
             let f = &mut acc.figures;
             acc.se += e * e;
