@@ -5,7 +5,7 @@
 use pfc_proto::config::ForceGains;
 
 use super::Controller;
-use crate::contact::RowMode;
+use crate::contact::{Phase, RowMode};
 use crate::force_feedback::{Bounds, Update};
 
 /// Longest time step the integral takes (s): after a gap in the states (a lost link), the
@@ -29,8 +29,17 @@ impl Controller {
         for ci in 0..self.contacts.len() {
             let measured = self.measured[ci];
             let c = &mut self.contacts[ci];
+            // While a contact is made, the rows that will support run their ramp to zero
+            // feed-forward: the handover that follows is smooth whatever force they exert.
+            let ramping_to_support = match c.phase {
+                Phase::Making { support, .. } => support,
+                _ => [false; 6],
+            };
             let gains = c.gains.unwrap_or(defaults);
             for k in 0..c.kind.rows() {
+                if ramping_to_support[k] {
+                    continue;
+                }
                 if let RowMode::Force(r) = c.rows[k] {
                     let m = measured.map(|w| c.row_of_wrench(k, &w));
                     let (_, how) = c.feedback[k].update(gains, r.sample(t).x, m, dt, bounds);
