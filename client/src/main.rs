@@ -49,6 +49,8 @@ enum Command {
     Status(commands::status::StatusArgs),
     /// Live diagnostics of the running service.
     Watch(commands::watch::WatchArgs),
+    /// A scenario on plants with growing model errors, for four controllers (a table).
+    Sweep(commands::sweep::SweepArgs),
     /// A Zenoh router, for service, sim and clients on different machines.
     Router(commands::router::RouterArgs),
     /// Record the run (scene, traces, diagnostics, events) into Rerun: a saved .rrd or live.
@@ -100,6 +102,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Gains(args) => done(commands::gains::run(args)),
         Command::Status(args) => done(commands::status::run(args)),
         Command::Watch(args) => done(commands::watch::run(args)),
+        Command::Sweep(args) => done(commands::sweep::run(args)),
         Command::Router(args) => done(commands::router::run(args)),
         #[cfg(feature = "rerun")]
         Command::Record(args) => done(commands::record::run(args)),

@@ -8,6 +8,7 @@
 //! - [`runner`]: the closed loop with the controller in one process, and its summary.
 //! - [`plant`]: how the simulated plant differs from the controller's model (other URDF,
 //!   inertial errors, sensor noise and bias, encoder noise, delay, torque errors).
+//! - [`sweep`]: a scenario on plants with growing model errors, for four controllers.
 //! - [`fallback`]: the real-time safe fallback's joint damping, capped per joint.
 #![warn(missing_docs)]
 
@@ -20,6 +21,7 @@ pub mod plant;
 pub mod runner;
 pub mod scenario;
 mod simulator;
+pub mod sweep;
 pub mod trace;
 
 pub use contact::{ContactParams, ContactPoint, PairState, Plane, SensorGroup};

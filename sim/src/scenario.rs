@@ -1,8 +1,9 @@
 //! Scenario files: the robot, the environment, the initial state, the controller stack, timed
 //! events and the thresholds a run must meet (JSON).
 //!
-//! The shipped scenarios (`wall`, `switch`, `switch_hard`) are in `sim/scenarios/` and built
-//! in; [`Scenario::load`] takes one of those names or a file path.
+//! The shipped scenarios (`wall`, `switch`, `switch_hard`, and `wall_robust`, `switch_robust`
+//! on a plant the model does not match) are in `sim/scenarios/` and built in;
+//! [`Scenario::load`] takes one of those names or a file path.
 
 use std::collections::BTreeMap;
 
@@ -17,10 +18,12 @@ use crate::plant::PlantConfig;
 use crate::simulator::{Simulator, DEFAULT_DT};
 
 /// The shipped scenarios, by name.
-pub const BUILT_IN: [(&str, &str); 3] = [
+pub const BUILT_IN: [(&str, &str); 5] = [
     ("wall", include_str!("../scenarios/wall.json")),
     ("switch", include_str!("../scenarios/switch.json")),
     ("switch_hard", include_str!("../scenarios/switch_hard.json")),
+    ("wall_robust", include_str!("../scenarios/wall_robust.json")),
+    ("switch_robust", include_str!("../scenarios/switch_robust.json")),
 ];
 
 /// A scenario: everything a closed-loop run needs.

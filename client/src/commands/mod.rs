@@ -11,4 +11,5 @@ pub mod gains;
 pub mod record;
 pub mod router;
 pub mod status;
+pub mod sweep;
 pub mod watch;
