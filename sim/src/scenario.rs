@@ -1,8 +1,9 @@
 //! Scenario files: the robot, the environment, the initial state, the controller stack, timed
 //! events and the thresholds a run must meet (JSON).
 //!
-//! The shipped scenarios (`wall`, `switch`, `switch_hard`, and `wall_robust`, `switch_robust`
-//! on a plant the model does not match) are in `sim/scenarios/` and built in;
+//! The shipped scenarios (`wall`, `switch`, `switch_hard`; on a plant the model does not match,
+//! `wall_model_error`, `switch_model_error` and, with sensor noise and delay, `wall_robust`,
+//! `switch_robust`) are in `sim/scenarios/` and built in;
 //! [`Scenario::load`] takes one of those names or a file path.
 
 use std::collections::BTreeMap;
@@ -18,12 +19,14 @@ use crate::plant::PlantConfig;
 use crate::simulator::{Simulator, DEFAULT_DT};
 
 /// The shipped scenarios, by name.
-pub const BUILT_IN: [(&str, &str); 5] = [
+pub const BUILT_IN: [(&str, &str); 7] = [
     ("wall", include_str!("../scenarios/wall.json")),
     ("switch", include_str!("../scenarios/switch.json")),
     ("switch_hard", include_str!("../scenarios/switch_hard.json")),
     ("wall_robust", include_str!("../scenarios/wall_robust.json")),
     ("switch_robust", include_str!("../scenarios/switch_robust.json")),
+    ("wall_model_error", include_str!("../scenarios/wall_model_error.json")),
+    ("switch_model_error", include_str!("../scenarios/switch_model_error.json")),
 ];
 
 /// A scenario: everything a closed-loop run needs.

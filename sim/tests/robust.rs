@@ -47,6 +47,17 @@ fn the_robust_scenarios_pass_with_the_force_feedback_and_not_without() {
     }
 }
 
+#[test]
+fn the_model_error_scenarios_meet_the_papers_force_figure() {
+    for name in ["wall_model_error", "switch_model_error"] {
+        let s = Scenario::load(name).unwrap();
+        assert!(s.plant.link_errors.is_some() && s.plant.force_noise_n == 0.0);
+        let summary = run_scenario(&s);
+        assert!(summary.passed, "{name}: {:?}", summary.failures);
+        assert!(summary.normal_force_rmse_n <= 0.01);
+    }
+}
+
 /// The goal: with ±10 % link errors, the force RMSE of the normal row at most the
 /// paper's 0.01 N, on three draws of the errors; eq. (2) alone misses it on the switch.
 #[test]
