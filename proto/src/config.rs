@@ -204,7 +204,8 @@ pub enum TransitionMode {
     /// Ramp the controlled force (the paper's smooth transitions).
     #[default]
     Smooth,
-    /// The hard switch: contacts added or removed in one step, whatever the duration asked.
+    /// The hard switch: contacts added (once they touch, or at once when `immediate`) or
+    /// removed in one step, whatever the duration asked.
     Hard,
 }
 

@@ -376,8 +376,9 @@ impl Controller {
         };
         self.transaction(|c| {
             c.pending.push(pending);
-            // An immediate contact (or any contact in hard-switch mode) is made at once.
-            if immediate || c.settings.transitions == TransitionMode::Hard {
+            // An immediate contact is made at once; any other when it touches (in hard-switch
+            // mode too, where it then switches in one step).
+            if immediate {
                 let idx = c.pending.len() - 1;
                 c.make_contact(idx, t);
             }
