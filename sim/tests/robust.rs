@@ -58,13 +58,14 @@ fn the_model_error_scenarios_meet_the_papers_force_figure() {
     }
 }
 
-/// The goal: with ±10 % link errors, the force RMSE of the normal row at most the
-/// paper's 0.01 N, on three draws of the errors; eq. (2) alone misses it on the switch.
+/// The goals, with ±10 % link errors on four draws of the errors: the normal row's
+/// force RMSE at most the paper's 0.01 N, the switch's foot force changing by at most 2 N a
+/// step, no sole corner unloaded; eq. (2) alone misses the force figure on the switch.
 #[test]
-fn with_link_errors_alone_the_feedback_meets_the_papers_force_figure() {
+fn with_link_errors_alone_the_feedback_meets_the_goals() {
     for name in ["wall_robust", "switch_robust"] {
         let base = Scenario::load(name).unwrap();
-        for seed in [1, 2, 3] {
+        for seed in [1, 2, 3, 4] {
             let mut s = base.clone();
             s.plant.link_errors.as_mut().unwrap().seed = seed;
             let fb = run_scenario(&variant(&s, 0.1, Law::Feedback, false));
@@ -76,6 +77,11 @@ fn with_link_errors_alone_the_feedback_meets_the_papers_force_figure() {
             );
             assert!(fb.min_corner_force_n > 1.0, "{name}, seed {seed}: a corner unloads");
             if name == "switch_robust" {
+                assert!(
+                    fb.max_force_jump_n <= 2.0,
+                    "{name}, seed {seed}: a {} N step",
+                    fb.max_force_jump_n
+                );
                 let ff = run_scenario(&variant(&s, 0.1, Law::FeedForward, false));
                 assert!(
                     ff.normal_force_rmse_n > 0.01,
