@@ -123,7 +123,9 @@ async fn the_library_changes_the_running_controller() {
         .await
         .unwrap();
     rejected(
-        client.set_force_gains("r_foot", force_gains(0.2, 1e4)).await,
+        client
+            .set_force_gains("r_foot", force_gains(0.2, 1e4))
+            .await,
         "beyond the limit 200 (settings.max_force_ki)",
     );
     let hand = ContactConfig {

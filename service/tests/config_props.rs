@@ -98,7 +98,10 @@ fn contact() -> impl Strategy<Value = ContactConfig> {
             0..4,
         ),
         prop::option::of(
-            (prop_oneof![0.0..1.0f64, num()], prop_oneof![0.0..400.0f64, num()])
+            (
+                prop_oneof![0.0..1.0f64, num()],
+                prop_oneof![0.0..400.0f64, num()],
+            )
                 .prop_map(|(kp, ki)| ForceGains { kp, ki }),
         ),
     )

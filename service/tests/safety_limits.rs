@@ -199,10 +199,25 @@ fn force_gains_beyond_their_limits_are_refused() {
         contact: "l_foot".into(),
         gains: ForceGains { kp, ki },
     };
-    refused(&mut c, &s, &set(d.max_force_kp * 1.01, 0.0), "settings.max_force_kp");
-    refused(&mut c, &s, &set(0.1, d.max_force_ki + 1.0), "settings.max_force_ki");
+    refused(
+        &mut c,
+        &s,
+        &set(d.max_force_kp * 1.01, 0.0),
+        "settings.max_force_kp",
+    );
+    refused(
+        &mut c,
+        &s,
+        &set(0.1, d.max_force_ki + 1.0),
+        "settings.max_force_ki",
+    );
     refused(&mut c, &s, &set(-0.1, 0.0), "must not be negative");
-    refused(&mut c, &s, &set(f64::NAN, 0.0), "force kp of contact 'l_foot'");
+    refused(
+        &mut c,
+        &s,
+        &set(f64::NAN, 0.0),
+        "force kp of contact 'l_foot'",
+    );
     let unknown = ConfigChange::SetForceGains {
         contact: "l_fot".into(),
         gains: ForceGains::default(),
@@ -221,13 +236,16 @@ fn force_gains_beyond_their_limits_are_refused() {
     assert!(msg.contains("r_foot"), "{msg}");
     stack.contacts[1].force_gains = None;
     stack.settings.force_kp = 0.9;
-    let change = ConfigChange::SetStack { stack: stack.clone() };
+    let change = ConfigChange::SetStack {
+        stack: stack.clone(),
+    };
     refused(&mut c, &s, &change, "settings.max_force_kp");
     stack.settings.force_kp = 0.0;
     stack.settings.max_force_ki = 2.0 * d.max_force_ki;
     let change = ConfigChange::SetStack { stack };
     refused(&mut c, &s, &change, "settings.max_force_ki");
-    c.apply(&set(d.max_force_kp, d.max_force_ki), 0.001).unwrap();
+    c.apply(&set(d.max_force_kp, d.max_force_ki), 0.001)
+        .unwrap();
 }
 
 #[test]

@@ -24,9 +24,18 @@ pub const BUILT_IN: [(&str, &str); 7] = [
     ("switch", include_str!("../scenarios/switch.json")),
     ("switch_hard", include_str!("../scenarios/switch_hard.json")),
     ("wall_robust", include_str!("../scenarios/wall_robust.json")),
-    ("switch_robust", include_str!("../scenarios/switch_robust.json")),
-    ("wall_model_error", include_str!("../scenarios/wall_model_error.json")),
-    ("switch_model_error", include_str!("../scenarios/switch_model_error.json")),
+    (
+        "switch_robust",
+        include_str!("../scenarios/switch_robust.json"),
+    ),
+    (
+        "wall_model_error",
+        include_str!("../scenarios/wall_model_error.json"),
+    ),
+    (
+        "switch_model_error",
+        include_str!("../scenarios/switch_model_error.json"),
+    ),
 ];
 
 /// A scenario: everything a closed-loop run needs.

@@ -121,12 +121,7 @@ pub fn variant(base: &Scenario, error: f64, law: Law, sensing: bool) -> Scenario
 }
 
 /// Runs every cell of `scenarios × errors × Law::ALL`, on `threads` threads; cells in order.
-pub fn sweep(
-    scenarios: &[Scenario],
-    errors: &[f64],
-    sensing: bool,
-    threads: usize,
-) -> Vec<Cell> {
+pub fn sweep(scenarios: &[Scenario], errors: &[f64], sensing: bool, threads: usize) -> Vec<Cell> {
     let jobs: Vec<(usize, f64, Law)> = (0..scenarios.len())
         .flat_map(|i| {
             errors
@@ -149,7 +144,10 @@ pub fn sweep(
             });
         }
     });
-    cells.into_iter().map(|c| c.expect("every job ran")).collect()
+    cells
+        .into_iter()
+        .map(|c| c.expect("every job ran"))
+        .collect()
 }
 
 fn run_cell(base: &Scenario, error: f64, law: Law, sensing: bool) -> Cell {

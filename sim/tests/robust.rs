@@ -31,7 +31,10 @@ fn the_robust_scenarios_pass_with_the_force_feedback_and_not_without() {
         assert!(s.stack.settings.force_ki > 0.0);
         let with = run_scenario(&s);
         assert!(with.passed, "{name}: {:?}", with.failures);
-        assert!(with.normal_force_samples > 1000, "{name}: the normal row was held");
+        assert!(
+            with.normal_force_samples > 1000,
+            "{name}: the normal row was held"
+        );
         assert_eq!(with.clipped_steps + with.non_finite_torques, 0);
         // The same plant under eq. (2) alone: the switch's foot is 0.4 N off its 100 N.
         let without = run_scenario(&variant(&s, 0.1, Law::FeedForward, true));
@@ -75,7 +78,10 @@ fn with_link_errors_alone_the_feedback_meets_the_goals() {
                 "{name}, seed {seed}: {} N",
                 fb.normal_force_rmse_n
             );
-            assert!(fb.min_corner_force_n > 1.0, "{name}, seed {seed}: a corner unloads");
+            assert!(
+                fb.min_corner_force_n > 1.0,
+                "{name}, seed {seed}: a corner unloads"
+            );
             if name == "switch_robust" {
                 assert!(
                     fb.max_force_jump_n <= 2.0,
@@ -107,7 +113,10 @@ fn the_sweeps_variants_are_what_they_say() {
     assert!(kept.plant.link_errors.is_none());
     assert_eq!(kept.plant.force_noise_n, base.plant.force_noise_n);
     let ff = variant(&base, 0.1, Law::FeedForward, false);
-    assert_eq!((ff.stack.settings.force_kp, ff.stack.settings.force_ki), (0.0, 0.0));
+    assert_eq!(
+        (ff.stack.settings.force_kp, ff.stack.settings.force_ki),
+        (0.0, 0.0)
+    );
     let r = variant(&base, 0.1, Law::Righetti, false);
     assert_eq!(r.stack.settings.mode, ControlMode::Righetti);
     let h = variant(&base, 0.1, Law::HardSwitch, false);
@@ -126,7 +135,9 @@ fn the_sweeps_variants_are_what_they_say() {
     };
     let t = table(&[cell]);
     assert!(
-        t.contains("| switch_robust | ±10 % | Righetti | — (no force row) | — | — | — | diverged |"),
+        t.contains(
+            "| switch_robust | ±10 % | Righetti | — (no force row) | — | — | — | diverged |"
+        ),
         "{t}"
     );
 }

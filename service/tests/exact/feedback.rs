@@ -28,7 +28,11 @@ fn force_feedback_corrections_are_exact_and_hand_over_from_the_last_command() {
     for (damping, seed) in [(0.0, 31), (50.0, 32)] {
         let mut hand = offset_tilted_hand(&[(0, 20.0)]);
         hand.force_gains = Some(GAINS);
-        let contacts = vec![surface("l_foot", "l_sole"), surface("r_foot", "r_sole"), hand];
+        let contacts = vec![
+            surface("l_foot", "l_sole"),
+            surface("r_foot", "r_sole"),
+            hand,
+        ];
         let mut run = Run::new(contacts, damping, seed, "force feedback on the hand");
         let out = run.step(0.0, &[], Some(&[20.0]), None);
         let row = run.rows_of(&out, "r_hand")[0];
