@@ -3,7 +3,8 @@
 //! the hard switch), in this process; prints a Markdown table.
 //!
 //! ```text
-//! pfc sweep wall_robust switch_robust --errors 0,5,10,20 --json sweep.json
+//! pfc sweep wall_model_error switch_model_error --errors 0,5,10,20 --json sweep.json
+//! pfc sweep wall_robust switch_robust --sensing    # with their noise and delay
 //! ```
 
 use std::path::PathBuf;
@@ -17,7 +18,7 @@ use pfc_sim::sweep::{sweep, table};
 pub struct SweepArgs {
     /// Scenarios (built-in names or files); their force feedback gains are the feedback
     /// controller's.
-    #[arg(default_values_t = ["wall_robust".to_string(), "switch_robust".to_string()])]
+    #[arg(default_values_t = ["wall_model_error".to_string(), "switch_model_error".to_string()])]
     pub scenarios: Vec<String>,
     /// The bounds of the mass and inertia errors, in percent.
     #[arg(long, value_delimiter = ',', default_values_t = [0.0, 5.0, 10.0, 20.0])]
