@@ -77,21 +77,39 @@ DEFAULT_PLANT = {
 
 
 def refuse_plant(plant, path):
-    """This plant is MuJoCo's model of the scenario's robot, measured exactly: a scenario whose
-    `plant` section asks for anything else (another URDF, inertial errors, noise, delay, torque
-    errors: what pfc's simulator does, sim/src/plant.rs) is refused rather than run as if it
-    did not."""
+    """This plant is MuJoCo's model of the scenario's robot, measured exactly, with the
+    scenario's `plant.link_errors` if it has them (`apply_link_errors`): a scenario whose
+    `plant` section asks for anything else (another URDF, noise, delay, torque errors: what
+    pfc's simulator does, sim/src/plant.rs) is refused rather than run as if it did not."""
     if plant is None:
         return
     unknown = sorted(set(plant) - set(DEFAULT_PLANT))
     if unknown:
         raise ValueError(f"{path}: unknown plant field(s) {', '.join(unknown)}")
-    changed = sorted(k for k, v in plant.items() if v != DEFAULT_PLANT[k] and k != "noise_seed")
+    changed = sorted(
+        k for k, v in plant.items() if v != DEFAULT_PLANT[k] and k not in ("noise_seed", "link_errors")
+    )
     if changed:
         raise ValueError(
             f"{path}: the MuJoCo plant cannot run a plant that differs from the model "
             f"(plant.{', plant.'.join(changed)} set); run it on pfc-sim, or remove the plant section"
         )
+
+
+def apply_link_errors(model, errors):
+    """Scales each body's mass by U[1 − mass, 1 + mass] and its principal inertias by one
+    U[1 − inertia, 1 + inertia], and moves its centre of mass by U[−com_m, com_m] per axis: the
+    bounds of sim/src/plant.rs's `LinkErrors` on MuJoCo's bodies (fixed links fused, the world
+    and massless bodies left alone), drawn by numpy from `seed`. The same bounds, not the same
+    draw as pfc's simulator."""
+    rng = np.random.default_rng(int(errors.get("seed", 0)))
+    mass, inertia, com = (float(errors.get(k, 0.0)) for k in ("mass", "inertia", "com_m"))
+    for b in range(1, model.nbody):
+        if model.body_mass[b] <= 0.0:
+            continue
+        model.body_mass[b] *= 1.0 + mass * rng.uniform(-1.0, 1.0)
+        model.body_inertia[b] *= 1.0 + inertia * rng.uniform(-1.0, 1.0)
+        model.body_ipos[b] += com * rng.uniform(-1.0, 1.0, 3)
 
 
 def frame_ref(r):
@@ -358,6 +376,10 @@ def build(scenario, settings=None, integrator="implicitfast"):
         local.append(r.T @ n)
     model = make(local)
     data = mujoco.MjData(model)
+    errors = (scenario.get("plant") or {}).get("link_errors")
+    if errors:
+        apply_link_errors(model, errors)
+        mujoco.mj_setConst(model, data)
     plant = Plant(
         scenario=scenario,
         model=model,
