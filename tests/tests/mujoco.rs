@@ -169,7 +169,9 @@ fn wall_coman_iit_in_mujoco() {
 /// `name` (a scenario under sim/scenarios) with every force gain zero (eq. (2) alone), written
 /// to a temporary file whose absolute path `run_mujoco` takes.
 fn feed_forward_copy(name: &str) -> PathBuf {
-    let path = Path::new(REPO).join("sim/scenarios").join(format!("{name}.json"));
+    let path = Path::new(REPO)
+        .join("sim/scenarios")
+        .join(format!("{name}.json"));
     let mut s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     s["stack"]["settings"]["force_ki"] = 0.0.into();
@@ -191,9 +193,18 @@ fn wall_model_error_in_mujoco() {
     let copy = feed_forward_copy("wall_model_error");
     let ff = run_mujoco(copy.to_str().unwrap(), "coman23", &[]).unwrap();
     let _ = std::fs::remove_file(&copy);
-    assert_eq!(ff["passed"], false, "eq. (2) alone passes: {}", ff["force_rmse_n"]);
+    assert_eq!(
+        ff["passed"], false,
+        "eq. (2) alone passes: {}",
+        ff["force_rmse_n"]
+    );
     let rmse = |s: &serde_json::Value| s["force_rmse_n"].as_f64().unwrap();
-    assert!(rmse(&ff) > 10.0 * rmse(&fb), "{} vs {}", rmse(&ff), rmse(&fb));
+    assert!(
+        rmse(&ff) > 10.0 * rmse(&fb),
+        "{} vs {}",
+        rmse(&ff),
+        rmse(&fb)
+    );
 }
 
 /// The switch on the same erroneous MuJoCo bodies: the foot's normal row within 0.01 N (eq.
@@ -206,7 +217,11 @@ fn switch_model_error_in_mujoco() {
         return;
     };
     let figure = |s: &serde_json::Value, k: &str| s[k].as_f64().unwrap();
-    assert!(figure(&fb, "normal_force_rmse_n") <= 0.01, "{}", fb["failures"]);
+    assert!(
+        figure(&fb, "normal_force_rmse_n") <= 0.01,
+        "{}",
+        fb["failures"]
+    );
     assert!(figure(&fb, "max_force_jump_n") < 3.0, "{}", fb["failures"]);
     assert!(figure(&fb, "min_corner_force_n") > 1.0);
     let copy = feed_forward_copy("switch_model_error");
