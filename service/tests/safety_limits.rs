@@ -595,3 +595,71 @@ fn the_reply_names_the_bound() {
     assert!(error.contains("settings.max_force"), "{error}");
     assert_eq!(core.status(now).config, before);
 }
+
+/// Through the node: a force row with feedback whose contact's wrench is missing from a state
+/// is answered with a finite torque, and the diagnostics (decoded from their JSON) count it in
+/// `feedback_missing` and carry the row's `correction`.
+#[test]
+fn the_diagnostics_report_a_missing_force_measurement() {
+    let model = pfc_dynamics::models::coman23();
+    let mut stack = default_stack();
+    stack.settings.force_ki = 100.0;
+    let now = Instant::now();
+    let settings = CoreSettings {
+        diagnostics_every: 1,
+        ..CoreSettings::default()
+    };
+    let mut core = Core::new(
+        model.clone(),
+        "coman23".into(),
+        "pfc/coman23".into(),
+        stack,
+        settings,
+        now,
+    );
+    let (q, v, w) = fixtures::standing(&model);
+    let diagnostics = |core: &mut Core, k: u64, w: &[pfc_proto::ContactWrench]| match core
+        .on_state(&encode(&fixtures::state(k, &q, &v, w)), now)
+    {
+        pfc_service::node::StateOutcome::Answer {
+            torque,
+            diagnostics,
+        } => {
+            assert_eq!(torque.status, TorqueStatus::Ok, "{:?}", torque.reason);
+            assert!(torque.tau.iter().all(|x| x.is_finite()));
+            let d = diagnostics.expect("diagnostics at every step");
+            decode::<Diagnostics>(&encode(&*d)).unwrap()
+        }
+        other => panic!("state {k} not answered: {other:?}"),
+    };
+    diagnostics(&mut core, 1, &w);
+    let reply = core.on_config(
+        fixtures::request(
+            "c",
+            1,
+            r#"{"op":"set_force","contact":"r_foot","row":2,"target":160,"duration":0}"#,
+        )
+        .as_bytes(),
+        now,
+    );
+    assert!(reply.accepted, "{:?}", reply.error);
+    let row = |d: &Diagnostics| {
+        d.rows
+            .iter()
+            .find(|r| r.contact == "r_foot" && r.row == 2)
+            .unwrap()
+            .clone()
+    };
+    let d = diagnostics(&mut core, 2, &w);
+    assert_eq!(d.feedback_missing, 0);
+    let measured = row(&d).measured.unwrap();
+    assert!(
+        (row(&d).correction.unwrap() - 100.0 * (160.0 - measured) * 1e-3).abs() < 1e-9,
+        "{:?}",
+        row(&d)
+    );
+    let without: Vec<_> = w.iter().filter(|x| x.name != "r_foot").cloned().collect();
+    let d = diagnostics(&mut core, 3, &without);
+    assert_eq!(d.feedback_missing, 1);
+    assert_eq!(row(&d).measured, None);
+}
