@@ -5,6 +5,7 @@ use pfc_dynamics::spatial::rpy_to_matrix;
 use pfc_dynamics::{Data, Model};
 use pfc_proto::config::{TaskConfig, TaskKind};
 
+use crate::controller::validate::check_gain;
 use crate::error::ControlError;
 use crate::frame_point::FramePoint;
 use crate::trajectory::{MinJerk, MinJerk3, RotationRamp};
@@ -63,30 +64,13 @@ pub fn check_gains(
     max_kp: f64,
 ) -> Result<(f64, f64), ControlError> {
     let kd = kd.unwrap_or(2.0 * kp.max(0.0).sqrt());
-    for (what, value, limit, setting) in [
-        ("kp", kp, max_kp, "max_kp"),
-        ("kd", kd, 2.0 * max_kp.sqrt(), "max_kp (Kd ≤ 2·√max_kp)"),
-    ] {
-        let what = format!("{what} of task '{task}'");
-        if !value.is_finite() {
-            return Err(ControlError::NonFinite(what));
-        }
-        if value < 0.0 {
-            return Err(ControlError::InvalidValue {
-                what,
-                value,
-                why: "gains must not be negative".into(),
-            });
-        }
-        if value > limit {
-            return Err(ControlError::AboveLimit {
-                what,
-                value,
-                limit,
-                setting,
-            });
-        }
-    }
+    check_gain(format!("kp of task '{task}'"), kp, max_kp, "max_kp")?;
+    check_gain(
+        format!("kd of task '{task}'"),
+        kd,
+        2.0 * max_kp.sqrt(),
+        "max_kp (Kd ≤ 2·√max_kp)",
+    )?;
     Ok((kp, kd))
 }
 

@@ -5,6 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use pfc_proto::ContactWrench;
 use pfc_service::Controller;
+use pfc_sim::runner::{empty_wrenches, read_wrenches};
 use pfc_sim::scenario::Scenario;
 
 fn bench(c: &mut Criterion) {
@@ -19,26 +20,14 @@ fn bench(c: &mut Criterion) {
         0.0,
     )
     .unwrap();
-    let mut wrenches: Vec<ContactWrench> = sim
-        .groups()
-        .iter()
-        .map(|g| ContactWrench {
-            name: g.name.clone(),
-            force: [0.0; 3],
-            moment: [0.0; 3],
-        })
-        .collect();
+    let mut wrenches = empty_wrenches(&sim);
     let sub = scenario.steps_per_control();
     let mut t = 0.0;
     let period = |sim: &mut pfc_sim::Simulator,
                   ctrl: &mut Controller,
                   wrenches: &mut [ContactWrench],
                   t: &mut f64| {
-        for (g, w) in wrenches.iter_mut().enumerate() {
-            let x = sim.wrench(g);
-            w.force = [x[0], x[1], x[2]];
-            w.moment = [x[3], x[4], x[5]];
-        }
+        read_wrenches(sim, wrenches);
         let tau = ctrl
             .step(*t, sim.q(), sim.v(), wrenches)
             .unwrap()

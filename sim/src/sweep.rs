@@ -12,11 +12,12 @@
 //! removed, so that the table shows the model error alone.
 
 use std::fmt::Write as _;
+use std::sync::atomic::AtomicUsize;
+use std::sync::atomic::Ordering::Relaxed;
 
 use pfc_proto::config::{ConfigChange, ControlMode, TransitionMode};
 use serde::Serialize;
 
-use crate::error::SimError;
 use crate::plant::{LinkErrors, PlantConfig};
 use crate::runner::{run, Series, Summary};
 use crate::scenario::Scenario;
@@ -129,25 +130,30 @@ pub fn sweep(scenarios: &[Scenario], errors: &[f64], sensing: bool, threads: usi
                 .flat_map(move |&e| Law::ALL.into_iter().map(move |l| (i, e, l)))
         })
         .collect();
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut cells: Vec<Option<Cell>> = vec![None; jobs.len()];
-    let slots = std::sync::Mutex::new(&mut cells);
-    std::thread::scope(|scope| {
-        for _ in 0..threads.max(1) {
-            scope.spawn(|| loop {
-                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(&(i, error, law)) = jobs.get(k) else {
-                    break;
-                };
-                let cell = run_cell(&scenarios[i], error, law, sensing);
-                slots.lock().expect("no thread panics holding it")[k] = Some(cell);
-            });
-        }
+    let next = AtomicUsize::new(0);
+    // Each thread takes the next job until none is left, and returns its cells.
+    let mut done: Vec<(usize, Cell)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads.max(1))
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, Relaxed);
+                        let Some(&(i, error, law)) = jobs.get(k) else {
+                            return mine;
+                        };
+                        mine.push((k, run_cell(&scenarios[i], error, law, sensing)));
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().expect("a sweep run panicked"))
+            .collect()
     });
-    cells
-        .into_iter()
-        .map(|c| c.expect("every job ran"))
-        .collect()
+    done.sort_by_key(|(k, _)| *k);
+    done.into_iter().map(|(_, c)| c).collect()
 }
 
 fn run_cell(base: &Scenario, error: f64, law: Law, sensing: bool) -> Cell {
@@ -167,12 +173,8 @@ fn run_cell(base: &Scenario, error: f64, law: Law, sensing: bool) -> Cell {
     };
     match run(&s, Series(None)) {
         Ok(summary) => cell(Some(&summary), summary.failures.clone()),
-        Err(e) => cell(None, vec![diverged(&e)]),
+        Err(e) => cell(None, vec![format!("the run stopped: {e}")]),
     }
-}
-
-fn diverged(e: &SimError) -> String {
-    format!("the run stopped: {e}")
 }
 
 /// The sweep as a Markdown table, one row per cell.

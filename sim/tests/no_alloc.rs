@@ -4,6 +4,7 @@
 
 use pfc_proto::ContactWrench;
 use pfc_sim::plant::{LinkErrors, PlantConfig, Sensing};
+use pfc_sim::runner::{empty_wrenches, read_wrenches};
 use pfc_sim::scenario::Scenario;
 use pfc_sim::Simulator;
 use pfc_tests::alloc::{allocations_during, CountingAllocator};
@@ -60,23 +61,11 @@ fn a_perturbed_plant_and_its_sensing_do_not_allocate() {
         noise_seed: 2,
     };
     let (mut sim, _, _) = scenario.build().unwrap();
-    let mut wrenches: Vec<ContactWrench> = sim
-        .groups()
-        .iter()
-        .map(|g| ContactWrench {
-            name: g.name.clone(),
-            force: [0.0; 3],
-            moment: [0.0; 3],
-        })
-        .collect();
+    let mut wrenches = empty_wrenches(&sim);
     let tau = vec![0.5; sim.model().nv - 6];
     let mut sensing = Sensing::new(&scenario.plant, sim.q(), sim.v(), &wrenches, tau.len());
     let mut period = |sim: &mut Simulator, wrenches: &mut [ContactWrench], k: usize| {
-        for (g, w) in wrenches.iter_mut().enumerate() {
-            let x = sim.wrench(g);
-            w.force = [x[0], x[1], x[2]];
-            w.moment = [x[3], x[4], x[5]];
-        }
+        read_wrenches(sim, wrenches);
         let given = sensing.measure(k as f64 * 1e-3, sim.q(), sim.v(), wrenches);
         std::hint::black_box(given.wrenches[0].force);
         sim.set_torque(sensing.applied(&tau)).unwrap();

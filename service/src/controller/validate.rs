@@ -214,29 +214,45 @@ pub fn check_force_gains(
     gains: &ForceGains,
     settings: &ControllerSettings,
 ) -> Result<(), ControlError> {
-    for (name, value, limit, setting) in [
-        ("kp", gains.kp, settings.max_force_kp, "max_force_kp"),
-        ("ki", gains.ki, settings.max_force_ki, "max_force_ki"),
-    ] {
-        let what = format!("force {name} of {what}");
-        if !value.is_finite() {
-            return Err(ControlError::NonFinite(what));
-        }
-        if value < 0.0 {
-            return Err(ControlError::InvalidValue {
-                what,
-                value,
-                why: "gains must not be negative".into(),
-            });
-        }
-        if value > limit {
-            return Err(ControlError::AboveLimit {
-                what,
-                value,
-                limit,
-                setting,
-            });
-        }
+    check_gain(
+        format!("force kp of {what}"),
+        gains.kp,
+        settings.max_force_kp,
+        "max_force_kp",
+    )?;
+    check_gain(
+        format!("force ki of {what}"),
+        gains.ki,
+        settings.max_force_ki,
+        "max_force_ki",
+    )
+}
+
+/// Checks one gain `what`: finite, not negative, at most `limit` (the value of
+/// `settings.<setting>`).
+pub fn check_gain(
+    what: String,
+    value: f64,
+    limit: f64,
+    setting: &'static str,
+) -> Result<(), ControlError> {
+    if !value.is_finite() {
+        return Err(ControlError::NonFinite(what));
+    }
+    if value < 0.0 {
+        return Err(ControlError::InvalidValue {
+            what,
+            value,
+            why: "gains must not be negative".into(),
+        });
+    }
+    if value > limit {
+        return Err(ControlError::AboveLimit {
+            what,
+            value,
+            limit,
+            setting,
+        });
     }
     Ok(())
 }

@@ -8,8 +8,7 @@ use pfc_proto::config::*;
 use pfc_proto::ContactWrench;
 use pfc_tests::fixtures::surface;
 
-use crate::ramps::{dot, report, Handover, Run};
-use crate::rigid::min_jerk;
+use crate::ramps::{dot, report, Run};
 use crate::stacks::offset_tilted_hand;
 
 const GAINS: ForceGains = ForceGains { kp: 0.3, ki: 150.0 };
@@ -64,22 +63,7 @@ fn force_feedback_corrections_are_exact_and_hand_over_from_the_last_command() {
             command = 20.0 + integral;
         }
         // Handed over from the last f_f* (reference plus correction), not from the reference.
-        run.apply(
-            ConfigChange::SupportRow {
-                contact: "r_hand".into(),
-                row: 0,
-            },
-            0.005,
-        );
-        for t in [0.05, 0.15, 0.25] {
-            let w = min_jerk(0.0, 1.0, 0.005, 0.3, t)[0];
-            let h = Handover {
-                rows: &[row],
-                held: &[command],
-                w,
-            };
-            run.step(t, &[], Some(&[]), Some(h));
-        }
+        run.hand_over(("r_hand", 0), 0.005, (row, command), &[0.05, 0.15, 0.25]);
         runs.push(run);
     }
     report(&runs, "force feedback");

@@ -130,6 +130,34 @@ impl Run {
         out
     }
 
+    /// `support_row` on `contact` row `row` at `t0`, then a step at each of `times`, each
+    /// checked as the handover of output row `out_row` from `held` (the minimum-jerk weight
+    /// over the default `handover_time`, 0.3 s); no force-controlled row is left.
+    pub fn hand_over(
+        &mut self,
+        (contact, row): (&str, usize),
+        t0: f64,
+        (out_row, held): (usize, f64),
+        times: &[f64],
+    ) {
+        self.apply(
+            ConfigChange::SupportRow {
+                contact: contact.into(),
+                row,
+            },
+            t0,
+        );
+        for &t in times {
+            let w = min_jerk(0.0, 1.0, t0, 0.3, t)[0];
+            let h = Handover {
+                rows: &[out_row],
+                held: &[held],
+                w,
+            };
+            self.step(t, &[], Some(&[]), Some(h));
+        }
+    }
+
     /// The output rows of contact `name`.
     pub fn rows_of(&self, out: &ControlOutput, name: &str) -> Vec<usize> {
         let ci = self
@@ -217,26 +245,7 @@ fn a_contact_made_ramped_and_handed_over_stays_exact() {
         run.step(0.96, &[], Some(&[15.0]), None);
         // `support_row` on the 15 N row: handed over from 15 N.
         run.step(1.0, &[], Some(&[15.0]), None);
-        run.apply(
-            ConfigChange::SupportRow {
-                contact: "r_hand".into(),
-                row: 0,
-            },
-            1.0,
-        );
-        for t in [1.0, 1.08, 1.2] {
-            let w = min_jerk(0.0, 1.0, 1.0, 0.3, t)[0];
-            run.step(
-                t,
-                &[],
-                Some(&[]),
-                Some(Handover {
-                    rows: &hand_rows[..1],
-                    held: &[15.0],
-                    w,
-                }),
-            );
-        }
+        run.hand_over(("r_hand", 0), 1.0, (hand_rows[0], 15.0), &[1.0, 1.08, 1.2]);
         run.step(1.35, &[], Some(&[]), None);
         runs.push(run);
     }

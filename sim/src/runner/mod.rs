@@ -95,8 +95,9 @@ pub fn run_with(
     Ok(metrics.finish(scenario, wall.elapsed().as_secs_f64(), link.summary()))
 }
 
-/// One wrench per sensor group, named like it.
-fn empty_wrenches(sim: &Simulator) -> Vec<ContactWrench> {
+/// One wrench per sensor group of `sim`, named like it, zero (to be filled by
+/// [`read_wrenches`]).
+pub fn empty_wrenches(sim: &Simulator) -> Vec<ContactWrench> {
     sim.groups()
         .iter()
         .map(|g| ContactWrench {
@@ -107,8 +108,9 @@ fn empty_wrenches(sim: &Simulator) -> Vec<ContactWrench> {
         .collect()
 }
 
-/// The wrenches the sensors measure now.
-fn read_wrenches(sim: &Simulator, wrenches: &mut [ContactWrench]) {
+/// The wrenches the sensors measure now, into `wrenches` (from [`empty_wrenches`]); allocates
+/// nothing.
+pub fn read_wrenches(sim: &Simulator, wrenches: &mut [ContactWrench]) {
     for (g, w) in wrenches.iter_mut().enumerate() {
         let x = sim.wrench(g);
         w.force = [x[0], x[1], x[2]];
