@@ -541,20 +541,30 @@ fn a_new_stack_cannot_loosen_the_starting_limits() {
     c.apply(&set_force(60.0), 0.001).unwrap();
 }
 
+/// The node's core on coman23 with `stack`, at `now`.
+fn core_with(stack: StackConfig, settings: CoreSettings, now: Instant) -> Core {
+    Core::new(
+        pfc_dynamics::models::coman23(),
+        "coman23".into(),
+        "pfc/coman23".into(),
+        stack,
+        settings,
+        now,
+    )
+}
+
+/// `core`'s reply to a request of client "c" with one change (JSON).
+fn configure(core: &mut Core, id: u64, change: &str, now: Instant) -> ConfigReply {
+    core.on_config(fixtures::request("c", id, change).as_bytes(), now)
+}
+
 #[test]
 fn the_reply_names_the_bound() {
     let model = pfc_dynamics::models::coman23();
     let mut stack = default_stack();
     stack.settings.max_force = 150.0;
     let now = Instant::now();
-    let mut core = Core::new(
-        model.clone(),
-        "coman23".into(),
-        "pfc/coman23".into(),
-        stack,
-        CoreSettings::default(),
-        now,
-    );
+    let mut core = core_with(stack, CoreSettings::default(), now);
     let (q, v, w) = fixtures::standing(&model);
     let answer = core.on_state(&encode(&fixtures::state(1, &q, &v, &w)), now);
     assert!(matches!(
@@ -562,13 +572,10 @@ fn the_reply_names_the_bound() {
         pfc_service::node::StateOutcome::Answer { .. }
     ));
     let before = core.status(now).config;
-    let reply = core.on_config(
-        fixtures::request(
-            "c",
-            1,
-            r#"{"op":"set_force","contact":"r_foot","row":2,"target":151,"duration":1}"#,
-        )
-        .as_bytes(),
+    let reply = configure(
+        &mut core,
+        1,
+        r#"{"op":"set_force","contact":"r_foot","row":2,"target":151,"duration":1}"#,
         now,
     );
     assert!(!reply.accepted);
@@ -581,13 +588,10 @@ fn the_reply_names_the_bound() {
     );
     assert_eq!(core.status(now).config, before);
     // Loosening through set_stack: refused, naming the setting.
-    let reply = core.on_config(
-        fixtures::request(
-            "c",
-            2,
-            r#"{"op":"set_stack","stack":{"contacts":[{"name":"l_foot","frame":"l_sole","kind":"surface"},{"name":"r_foot","frame":"r_sole","kind":"surface"}],"tasks":[]}}"#,
-        )
-        .as_bytes(),
+    let reply = configure(
+        &mut core,
+        2,
+        r#"{"op":"set_stack","stack":{"contacts":[{"name":"l_foot","frame":"l_sole","kind":"surface"},{"name":"r_foot","frame":"r_sole","kind":"surface"}],"tasks":[]}}"#,
         now,
     );
     assert!(!reply.accepted);
@@ -609,14 +613,7 @@ fn the_diagnostics_report_a_missing_force_measurement() {
         diagnostics_every: 1,
         ..CoreSettings::default()
     };
-    let mut core = Core::new(
-        model.clone(),
-        "coman23".into(),
-        "pfc/coman23".into(),
-        stack,
-        settings,
-        now,
-    );
+    let mut core = core_with(stack, settings, now);
     let (q, v, w) = fixtures::standing(&model);
     let diagnostics = |core: &mut Core, k: u64, w: &[pfc_proto::ContactWrench]| match core
         .on_state(&encode(&fixtures::state(k, &q, &v, w)), now)
@@ -633,13 +630,10 @@ fn the_diagnostics_report_a_missing_force_measurement() {
         other => panic!("state {k} not answered: {other:?}"),
     };
     diagnostics(&mut core, 1, &w);
-    let reply = core.on_config(
-        fixtures::request(
-            "c",
-            1,
-            r#"{"op":"set_force","contact":"r_foot","row":2,"target":160,"duration":0}"#,
-        )
-        .as_bytes(),
+    let reply = configure(
+        &mut core,
+        1,
+        r#"{"op":"set_force","contact":"r_foot","row":2,"target":160,"duration":0}"#,
         now,
     );
     assert!(reply.accepted, "{:?}", reply.error);
