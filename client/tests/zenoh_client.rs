@@ -139,6 +139,7 @@ async fn the_library_changes_the_running_controller() {
             target: 20.0,
         }],
         force_gains: None,
+        limits: Default::default(),
     };
     client
         .add_contact(hand.clone(), 1.0, None, false)

@@ -22,6 +22,8 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::limits::{ContactLimits, InternalForces, Sole, SolePolygon, SoleRectangle};
+
 /// The whole controller stack.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -109,6 +111,10 @@ pub struct ContactConfig {
     /// `force_kp` and `force_ki`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub force_gains: Option<ForceGains>,
+    /// What the contact can transmit (friction, minimum normal force, sole), which the
+    /// constrained choice of the supporting forces keeps. Default: [`ContactLimits::default`].
+    #[serde(default, skip_serializing_if = "ContactLimits::is_default")]
+    pub limits: ContactLimits,
 }
 
 /// The gains of the force feedback on a contact's force-controlled rows:
@@ -264,6 +270,8 @@ pub struct ControllerSettings {
     /// Largest correction `|f_f* − f_ref|` the feedback adds to a row (N, N·m for moment
     /// rows): the integral stops growing there (anti-windup).
     pub max_force_correction: f64,
+    /// The choice of the supporting forces (the QP over eq. (2)'s free part).
+    pub internal_forces: InternalForces,
 }
 
 impl Default for ControllerSettings {
@@ -287,6 +295,7 @@ impl Default for ControllerSettings {
             max_force_kp: 0.5,
             max_force_ki: 200.0,
             max_force_correction: 50.0,
+            internal_forces: InternalForces::default(),
         }
     }
 }
@@ -459,6 +468,7 @@ impl ContactConfig {
             normal: None,
             force_control: Vec::new(),
             force_gains: None,
+            limits: ContactLimits::default(),
         }
     }
 }

@@ -5,6 +5,7 @@
 
 pub mod config;
 pub mod keys;
+pub mod limits;
 pub mod messages;
 pub mod wrench;
 

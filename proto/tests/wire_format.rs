@@ -223,6 +223,7 @@ fn encode_into_reuses_the_buffer() {
         clipped: 0,
         received_us: None,
         stamp_us: None,
+        certificate: None,
     };
     let mut buf = b"old content that is longer than nothing".to_vec();
     encode_into(&t, &mut buf);

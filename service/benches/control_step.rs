@@ -39,6 +39,7 @@ fn contact(name: &str, frame: &str, kind: ContactKind, force: &[(usize, f64)]) -
             .map(|&(row, target)| ForceRow { row, target })
             .collect(),
         force_gains: None,
+        limits: Default::default(),
     }
 }
 

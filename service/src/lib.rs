@@ -16,6 +16,7 @@
 // Row loops index several per-row arrays (modes, targets, support flags) at once.
 #![allow(clippy::needless_range_loop)]
 
+pub mod certificate;
 pub mod contact;
 pub mod controller;
 pub mod error;
@@ -23,8 +24,11 @@ pub mod force_feedback;
 pub mod frame_point;
 pub mod hierarchy;
 pub mod law;
+pub mod limits;
 #[cfg(feature = "node")]
 pub mod node;
+pub mod qp;
+pub mod support;
 pub mod task;
 pub mod trajectory;
 

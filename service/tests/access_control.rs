@@ -262,6 +262,7 @@ async fn run(port: u16, acl: bool) -> Findings {
         clipped: 0,
         received_us: None,
         stamp_us: None,
+        certificate: None,
     };
     observer
         .put(format!("{PREFIX}/torque"), encode(&forged))

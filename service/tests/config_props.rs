@@ -104,22 +104,55 @@ fn contact() -> impl Strategy<Value = ContactConfig> {
             )
                 .prop_map(|(kp, ki)| ForceGains { kp, ki }),
         ),
+        limits(),
     )
         .prop_map(
-            |(name, frame, point, directions, normal, force_control, force_gains)| ContactConfig {
-                name,
-                frame,
-                kind: if point {
-                    ContactKind::Point
-                } else {
-                    ContactKind::Surface
-                },
-                directions,
-                normal,
-                force_control,
-                force_gains,
+            |(name, frame, point, directions, normal, force_control, force_gains, limits)| {
+                ContactConfig {
+                    name,
+                    frame,
+                    kind: if point {
+                        ContactKind::Point
+                    } else {
+                        ContactKind::Surface
+                    },
+                    directions,
+                    normal,
+                    force_control,
+                    force_gains,
+                    limits,
+                }
             },
         )
+}
+
+/// Contact limits: mostly the defaults or plausible ones, else hostile (NaN or negative
+/// friction, too few or many faces, a degenerate, non-convex or oversized sole).
+fn limits() -> impl Strategy<Value = ContactLimits> {
+    let sole = prop_oneof![
+        ([num(), num()], [num(), num()]).prop_map(|(x, y)| Sole::Rectangle(SoleRectangle { x, y })),
+        prop::collection::vec([num(), num()], 0..10)
+            .prop_map(|polygon| Sole::Polygon(SolePolygon { polygon })),
+    ];
+    prop_oneof![
+        3 => Just(ContactLimits::default()),
+        2 => (0.2..1.2f64, 3usize..8, 0.0..20.0f64).prop_map(|(friction, friction_faces, min_normal_force)| {
+            ContactLimits {
+                friction,
+                friction_faces,
+                min_normal_force,
+                sole: None,
+            }
+        }),
+        2 => (num(), 0usize..20, num(), prop::option::of(sole)).prop_map(
+            |(friction, friction_faces, min_normal_force, sole)| ContactLimits {
+                friction,
+                friction_faces,
+                min_normal_force,
+                sole,
+            }
+        ),
+    ]
 }
 
 fn task() -> impl Strategy<Value = TaskConfig> {

@@ -29,6 +29,7 @@ fn point(name: &str, frame: &str, force_control: Vec<ForceRow>) -> ContactConfig
         normal: Some([0.0, 1.0, 0.0]),
         force_control,
         force_gains: None,
+        limits: Default::default(),
     }
 }
 

@@ -36,6 +36,7 @@ pub fn surface(name: &str, frame: &str) -> ContactConfig {
         normal: None,
         force_control: vec![],
         force_gains: None,
+        limits: Default::default(),
     }
 }
 
@@ -53,6 +54,7 @@ pub fn wall_hand(force_rows: &[(usize, f64)]) -> ContactConfig {
             .map(|&(row, target)| ForceRow { row, target })
             .collect(),
         force_gains: None,
+        limits: Default::default(),
     }
 }
 

@@ -124,6 +124,7 @@ impl AddArgs {
             normal,
             force_control: self.force.clone(),
             force_gains: None,
+            limits: Default::default(),
         })
     }
 }

@@ -40,6 +40,7 @@
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
+pub use certificate::*;
 pub use client_to_service::*;
 pub use service_to_client::*;
 pub use service_to_sim::*;
@@ -137,6 +138,9 @@ macro_rules! message {
         }
     };
 }
+
+/// The certificate of a torque (in `Torque` and `Diagnostics`).
+pub mod certificate;
 
 /// Sent by the simulator (or the robot) to the service.
 pub mod sim_to_service;

@@ -387,6 +387,9 @@ pub struct Diagnostics {
     /// finite in this step: they ran feed-forward (their integral held); absent when none.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub feedback_missing: u32,
+    /// The certificate of the torque published (see [`Certificate`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
 }
 message!(Diagnostics, "Diagnostics");
 

@@ -42,6 +42,10 @@ pub struct Torque {
     /// The service's wall clock when it published this, µs since the UNIX epoch.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stamp_us: Option<u64>,
+    /// How exactly this torque realises eq. (2) and how far the supporting contacts are from
+    /// their limits (absent on a hold).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
 }
 message!(Torque, "Torque");
 

@@ -8,6 +8,7 @@ use pfc_proto::config::ControlMode;
 use super::{Controller, RowInfo};
 use crate::contact::{Phase, RowMode};
 use crate::error::ControlError;
+use crate::support::RowForce;
 
 impl Controller {
     /// Gathers `J_s`, `J_f` and `f_f*` for one row layout and solves the torques: the current
@@ -22,6 +23,8 @@ impl Controller {
         }
         let mut ks = 0;
         let mut row = 0;
+        let constrained = self.settings.internal_forces.constrained;
+        self.support_rows.clear();
         for ci in 0..self.contacts.len() {
             let contact = &self.contacts[ci];
             for k in 0..contact.nrows() {
@@ -41,11 +44,13 @@ impl Controller {
                         for c in 0..self.model.nv {
                             self.b[c] -= f * self.j_c[(row, c)];
                         }
+                        self.row_forces[ci][k] = RowForce::Fixed(f);
                     }
                     None => {
                         for c in 0..self.model.nv {
                             self.j_s[(ks, c)] = self.j_c[(row, c)];
                         }
+                        self.row_forces[ci][k] = RowForce::Support(ks);
                         ks += 1;
                     }
                 }
@@ -70,22 +75,39 @@ impl Controller {
                 }
                 row += 1;
             }
+            if constrained {
+                let frame = contact.point.placement(&self.model, &self.data).rotation;
+                crate::support::push_rows(
+                    contact,
+                    &frame,
+                    &self.row_forces[ci],
+                    &mut self.support_rows,
+                );
+            }
         }
+        let tau_max: &[f64] = if self.settings.internal_forces.torque_limits {
+            &self.tau_limit
+        } else {
+            &[]
+        };
+        let limits = constrained.then_some((&self.support_rows[..], tau_max, usize::from(old)));
         if old {
             self.f_s_old.clear();
             self.f_s_old.resize(ks, 0.0);
-            self.torque.solve(
+            self.torque.solve_constrained(
                 &self.j_s.rows(0, ks),
                 &self.b,
+                limits,
                 &mut self.tau_old,
                 &mut self.f_s_old,
             )?;
         } else {
             self.out.f_s.clear();
             self.out.f_s.resize(ks, 0.0);
-            self.torque.solve(
+            self.torque.solve_constrained(
                 &self.j_s.rows(0, ks),
                 &self.b,
+                limits,
                 &mut self.out.tau,
                 &mut self.out.f_s,
             )?;

@@ -9,9 +9,11 @@
 //! - `feedback`: the force feedback on the force-controlled rows;
 //! - `step`: the control step (hierarchy, RNEA, handover blend, safety clip);
 //! - `layout`: the row layout (`J_c`, `J_s`, `J_f`, `f_f*`) and the torque solve of eq. (2);
+//! - `certify`: the certificate of the torque (residuals of eq. (2), contact margins);
 //! - `view`: the configuration as status reports it.
 
 mod apply;
+mod certify;
 mod feedback;
 mod layout;
 mod step;
@@ -24,10 +26,13 @@ use pfc_dynamics::linalg::Tolerance;
 use pfc_dynamics::{com_from_kinematics, kinematics_for_control, update_com_jacobian, Data, Model};
 use pfc_proto::config::{ControllerSettings, StackConfig};
 
+use crate::certificate::{Certificate, ForcePredictor};
 use crate::contact::Contact;
 use crate::error::ControlError;
 use crate::hierarchy::Hierarchy;
-use crate::law::TorqueSolver;
+use crate::law::{SupportRow, TorqueSolver};
+use crate::limits::MAX_CONTACT_ROWS;
+use crate::support::RowForce;
 use crate::task::Task;
 
 pub use validate::{check_force_gains, check_limits_within, check_settings, check_state};
@@ -87,6 +92,8 @@ pub struct ControlOutput {
     /// Force-controlled rows with feedback gains whose measurement was missing or not finite
     /// in this step: they ran feed-forward, their integral held.
     pub feedback_missing: usize,
+    /// How exactly τ realises eq. (2), and the supporting contacts' margins.
+    pub certificate: Certificate,
 }
 
 /// A contact waiting to touch before it is added.
@@ -135,6 +142,13 @@ pub struct Controller {
     tau_old: DVector<f64>,
     f_s_old: Vec<f64>,
     tau_limit: Vec<f64>,
+    // The constrained choice of the internal forces and the certificate.
+    support_rows: Vec<SupportRow>,
+    row_forces: [[RowForce; 6]; MAX_CONTACTS],
+    predictor: ForcePredictor,
+    residual: DVector<f64>,
+    row_buf: DVector<f64>,
+    df: Vec<f64>,
     out: ControlOutput,
 }
 
@@ -176,12 +190,18 @@ impl Controller {
             j_task: DMatrix::zeros(nv.max(6), nv),
             t_rhs: vec![0.0; nv.max(6)],
             hierarchy: Hierarchy::new(nv, MAX_ROWS, tol),
-            torque: TorqueSolver::new(nv, MAX_ROWS, tol),
+            torque: TorqueSolver::with_limits(nv, MAX_ROWS, MAX_CONTACTS * MAX_CONTACT_ROWS, tol),
             b: DVector::zeros(nv),
             b_rnea: DVector::zeros(nv),
             tau_old: DVector::zeros(n),
             f_s_old: Vec::with_capacity(MAX_ROWS),
             tau_limit: Vec::new(),
+            support_rows: Vec::with_capacity(MAX_CONTACTS * MAX_CONTACT_ROWS),
+            row_forces: [[RowForce::Fixed(0.0); 6]; MAX_CONTACTS],
+            predictor: ForcePredictor::new(&model, MAX_ROWS),
+            residual: DVector::zeros(nv),
+            row_buf: DVector::zeros(MAX_ROWS),
+            df: vec![0.0; 2 * MAX_ROWS],
             out: ControlOutput {
                 tau: DVector::zeros(n),
                 qdd: DVector::zeros(nv),
@@ -193,6 +213,7 @@ impl Controller {
                 clipped: 0,
                 clipped_joints: Vec::with_capacity(n),
                 feedback_missing: 0,
+                certificate: Certificate::with_capacity(MAX_CONTACTS),
             },
             model,
         };

@@ -108,6 +108,8 @@ impl Controller {
             }
         }
         let ks = self.solve_layout(t, false)?;
+        self.out.certificate.base_rank = self.torque.last_base_rank();
+        self.out.certificate.qp = self.torque.qp_info();
         if blend < 1.0 {
             let ks_old = self.solve_layout(t, true)?;
             self.out.tau.scale_mut(blend);
@@ -148,6 +150,7 @@ impl Controller {
                 self.out.clipped_joints.push(k);
             }
         }
+        self.certify(kc);
         Ok(&self.out)
     }
 }

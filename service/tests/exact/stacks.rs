@@ -46,6 +46,7 @@ pub fn offset_tilted_foot(rows: &[(usize, f64)]) -> ContactConfig {
         normal: None,
         force_control: force_rows(rows),
         force_gains: None,
+        limits: Default::default(),
     }
 }
 

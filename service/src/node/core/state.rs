@@ -89,8 +89,13 @@ impl Core {
         self.counters.torques += 1;
         self.steps_ok += 1;
         let every = self.diagnostics_every;
+        let c = self.controller.as_ref().expect("stepped above");
+        let certificate = Some(crate::certificate::view(
+            &c.output().certificate,
+            c.contacts(),
+        ));
         let diagnostics = (every > 0 && (self.steps_ok - 1).is_multiple_of(every))
-            .then(|| Box::new(self.diagnostics(&state, us)));
+            .then(|| Box::new(self.diagnostics(&state, us, certificate.clone())));
         StateOutcome::Answer {
             torque: Torque {
                 version: PROTOCOL_VERSION,
@@ -102,6 +107,7 @@ impl Core {
                 clipped,
                 received_us: Some(self.received_us),
                 stamp_us: Some(wall_clock_us()),
+                certificate,
             },
             diagnostics,
         }
@@ -172,12 +178,18 @@ impl Core {
                 clipped: 0,
                 received_us: Some(self.received_us),
                 stamp_us: Some(wall_clock_us()),
+                certificate: None,
             },
             diagnostics: None,
         }
     }
 
-    fn diagnostics(&self, state: &State, us: f64) -> Diagnostics {
+    fn diagnostics(
+        &self,
+        state: &State,
+        us: f64,
+        certificate: Option<pfc_proto::messages::Certificate>,
+    ) -> Diagnostics {
         let c = self.controller.as_ref().expect("a step ran");
         let out = c.output();
         let rows = out
@@ -221,6 +233,7 @@ impl Core {
             clipped: out.clipped as u32,
             clipped_joints: out.clipped_joints.iter().map(|&k| k as u32).collect(),
             feedback_missing: out.feedback_missing as u32,
+            certificate,
         }
     }
 }
