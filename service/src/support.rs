@@ -25,12 +25,14 @@ pub enum RowForce {
 }
 
 /// Appends the QP rows of `contact` (rows `forces[..contact.nrows()]`, frame rotation `frame`,
-/// world ← contact frame) to `out`, up to its capacity. Returns the number appended.
+/// world ← contact frame) to `out`, up to `max` rows in all (not the vector's capacity, which
+/// a clone of the controller does not keep). Returns the number appended.
 pub fn push_rows(
     contact: &Contact,
     frame: &Matrix3<f64>,
     forces: &[RowForce],
     out: &mut Vec<SupportRow>,
+    max: usize,
 ) -> usize {
     let nr = contact.nrows();
     if !forces[..nr]
@@ -43,7 +45,7 @@ pub fn push_rows(
     let k = contact.limits.rows(frame, &mut rows);
     let mut added = 0;
     for w in &rows[..k] {
-        if out.len() == out.capacity() {
+        if out.len() >= max {
             break;
         }
         let mut r = SupportRow {

@@ -7,12 +7,19 @@
 //!
 //! The changes are applied before the counted steps: `Controller::apply` may allocate (it
 //! builds contacts and tasks), the step that carries them out must not.
+//!
+//! With the QP on (the default) and its limits binding — small soles (a rectangle, a
+//! polygon), tight friction, large minimum normal forces, torque bounds — a step allocates
+//! nothing either, over states where the QP is optimal with active limits, infeasible (the
+//! least-violating fallback), warm-started from the previous step's active set, and where the
+//! torque is clipped (the certificate's rigid-contact force prediction).
 
 use nalgebra::DVector;
 use pfc_dynamics::models;
 use pfc_proto::config::*;
 use pfc_proto::ContactWrench;
 use pfc_service::contact::RowMode;
+use pfc_service::law::QpOutcome;
 use pfc_service::Controller;
 use pfc_tests::alloc::{allocations_during, CountingAllocator};
 use pfc_tests::fixtures::surface;
@@ -182,6 +189,102 @@ fn control_steps_with_transitions_do_not_allocate() {
         n, 0,
         "Controller::step allocated {n} times; per step: {per_step:?}"
     );
+}
+
+/// Two feet on small soles (`sole`) with friction `mu` and a minimum normal force
+/// `min_normal`, 8 friction faces, the right hand with a normal force row, torques within
+/// `max_torque`.
+fn limited_stack(mu: f64, min_normal: f64, sole: Sole, max_torque: f64) -> StackConfig {
+    let limits = ContactLimits {
+        friction: mu,
+        friction_faces: 8,
+        min_normal_force: min_normal,
+        sole: Some(sole),
+    };
+    let mut s = stack();
+    for c in &mut s.contacts[..2] {
+        c.limits = limits.clone();
+    }
+    s.settings.max_torque = Some(TorqueLimit::All(max_torque));
+    s.settings.force_kp = 0.0;
+    s.settings.force_ki = 0.0;
+    s
+}
+
+/// A state with the joints away from the neutral and larger velocities than [`state`]'s.
+fn varied_state(model: &pfc_dynamics::Model, k: usize) -> (DVector<f64>, DVector<f64>) {
+    let mut q = model.neutral();
+    q[2] = 0.51;
+    for (j, x) in q.iter_mut().enumerate().skip(7) {
+        *x = 0.2 * ((j * 5 + k) as f64 * 0.7).sin();
+    }
+    let v = DVector::from_fn(model.nv, |i, _| 0.3 * ((i * 7 + k * 3) as f64).cos());
+    (q, v)
+}
+
+#[test]
+fn qp_steps_with_binding_limits_do_not_allocate() {
+    let model = models::coman23();
+    let states: Vec<_> = (0..30).map(|k| varied_state(&model, k)).collect();
+    let small = Sole::Rectangle(SoleRectangle {
+        x: [-0.02, 0.05],
+        y: [-0.02, 0.02],
+    });
+    let pentagon = Sole::Polygon(SolePolygon {
+        polygon: vec![
+            [0.05, 0.0],
+            [0.02, 0.02],
+            [-0.02, 0.02],
+            [-0.02, -0.02],
+            [0.02, -0.02],
+        ],
+    });
+    let mut outcomes = Vec::with_capacity(6 * states.len());
+    let mut total = 0;
+    for (mu, min_normal, sole, max_torque) in [
+        (0.8, 20.0, small.clone(), 200.0),
+        (0.3, 60.0, small.clone(), 200.0),
+        (0.2, 80.0, pentagon, 200.0),
+        (0.05, 140.0, small, 4.0),
+    ] {
+        let s = limited_stack(mu, min_normal, sole, max_torque);
+        let (q0, v0) = &states[0];
+        let mut ctrl = Controller::new(model.clone(), &s, q0, v0, 0.0).unwrap();
+        let mut failures = 0;
+        let n = allocations_during(|| {
+            for (k, (q, v)) in states.iter().enumerate() {
+                // Each state twice: the second step starts warm from the first's active set.
+                for rep in 0..2 {
+                    let t = (2 * k + rep) as f64 * 0.001;
+                    match ctrl.step(t, q, v, &[]) {
+                        Ok(out) => outcomes.push((
+                            out.certificate.qp.outcome,
+                            out.certificate.qp.active,
+                            out.clipped,
+                        )),
+                        Err(_) => failures += 1,
+                    }
+                }
+            }
+        });
+        assert_eq!(failures, 0, "μ {mu}: failed steps");
+        total += n;
+    }
+    assert_eq!(total, 0, "the steps allocated {total} times");
+    // The cases did happen.
+    let count =
+        |f: &dyn Fn(&(QpOutcome, usize, usize)) -> bool| outcomes.iter().filter(|o| f(o)).count();
+    let optimal_active = count(&|o| o.0 == QpOutcome::Optimal && o.1 > 0);
+    let infeasible = count(&|o| o.0 == QpOutcome::Infeasible);
+    let clipped = count(&|o| o.2 > 0);
+    eprintln!(
+        "{} QP steps: {optimal_active} optimal with active limits, {infeasible} infeasible, \
+         {clipped} clipped",
+        outcomes.len()
+    );
+    assert!(optimal_active > 10, "{outcomes:?}");
+    assert!(infeasible > 5, "{outcomes:?}");
+    assert!(clipped > 0, "{outcomes:?}");
 }
 
 #[test]

@@ -5,7 +5,7 @@
 
 use pfc_proto::config::ControlMode;
 
-use super::{Controller, RowInfo};
+use super::{Controller, RowInfo, MAX_SUPPORT_ROWS};
 use crate::contact::{Phase, RowMode};
 use crate::error::ControlError;
 use crate::support::RowForce;
@@ -82,6 +82,7 @@ impl Controller {
                     &frame,
                     &self.row_forces[ci],
                     &mut self.support_rows,
+                    MAX_SUPPORT_ROWS,
                 );
             }
         }

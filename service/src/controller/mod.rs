@@ -42,6 +42,8 @@ pub const MAX_CONTACTS: usize = 8;
 /// Most motion tasks a controller holds at once.
 pub const MAX_TASKS: usize = 16;
 const MAX_ROWS: usize = 6 * MAX_CONTACTS;
+/// Most limit rows on the supporting forces in one layout.
+const MAX_SUPPORT_ROWS: usize = MAX_CONTACTS * MAX_CONTACT_ROWS;
 
 /// The layout of one row of `J_c` in a step's output.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -190,13 +192,13 @@ impl Controller {
             j_task: DMatrix::zeros(nv.max(6), nv),
             t_rhs: vec![0.0; nv.max(6)],
             hierarchy: Hierarchy::new(nv, MAX_ROWS, tol),
-            torque: TorqueSolver::with_limits(nv, MAX_ROWS, MAX_CONTACTS * MAX_CONTACT_ROWS, tol),
+            torque: TorqueSolver::with_limits(nv, MAX_ROWS, MAX_SUPPORT_ROWS, tol),
             b: DVector::zeros(nv),
             b_rnea: DVector::zeros(nv),
             tau_old: DVector::zeros(n),
             f_s_old: Vec::with_capacity(MAX_ROWS),
             tau_limit: Vec::new(),
-            support_rows: Vec::with_capacity(MAX_CONTACTS * MAX_CONTACT_ROWS),
+            support_rows: Vec::with_capacity(MAX_SUPPORT_ROWS),
             row_forces: [[RowForce::Fixed(0.0); 6]; MAX_CONTACTS],
             predictor: ForcePredictor::new(&model, MAX_ROWS),
             residual: DVector::zeros(nv),

@@ -7,10 +7,13 @@
 //! (a frame, or a frame plus an offset) and the row directions (world axes, tilted or not).
 //! Covered: 14 stacks (offset points and tilted rows among them), the Righetti baseline,
 //! states in the middle of make, break and `set_force` ramps and of handovers ([`ramps`]),
-//! each feasible task level met under the rigid-contact accelerations ([`tasks`]), and the force
-//! feedback's corrections ([`feedback`]).
+//! each feasible task level met under the rigid-contact accelerations ([`tasks`]), the force
+//! feedback's corrections ([`feedback`]), and the internal forces chosen by the QP within the
+//! contacts' limits and the torque bounds, with the certificate's margins recomputed and the
+//! infeasible QPs flagged ([`qp`]).
 
 mod feedback;
+mod qp;
 mod ramps;
 mod refusals;
 mod rigid;
@@ -23,7 +26,7 @@ use pfc_proto::config::*;
 use pfc_service::Controller;
 use pfc_tests::rng::SplitMix64 as Rng;
 
-use rigid::{kinematics, point_of, point_rows, random_state, rigid, Worst};
+use rigid::{kinematics, point_of, point_rows, random_state, rigid, targets, Worst};
 
 #[test]
 fn torques_give_the_force_targets_and_the_accelerations_under_rigid_contacts() {
@@ -43,19 +46,8 @@ fn torques_give_the_force_targets_and_the_accelerations_under_rigid_contacts() {
                     .unwrap_or_else(|e| panic!("{name}: {e}"))
                     .clone();
                 assert_eq!(out.clipped, 0);
-                // The configured targets, in row order.
-                let targets: Vec<f64> = stack
-                    .contacts
-                    .iter()
-                    .flat_map(|c| {
-                        let mut t: Vec<_> =
-                            c.force_control.iter().map(|f| (f.row, f.target)).collect();
-                        t.sort_by_key(|x| x.0);
-                        t.into_iter().map(|x| x.1)
-                    })
-                    .collect();
                 let rigid = rigid(&model, &ctrl, &stack.contacts, &q, &v);
-                worst.check(name, &rigid, &out, Some(&targets), true);
+                worst.check(name, &rigid, &out, Some(&targets(&stack.contacts)), true);
             }
         }
     }

@@ -163,6 +163,20 @@ pub fn constraint_rows(
     (j_c, drift)
 }
 
+/// The configured force targets of `contacts`, in row order (contacts in order, each
+/// contact's force-controlled rows by row index): the `f_f*` of a step without feedback or
+/// ramps.
+pub fn targets(contacts: &[ContactConfig]) -> Vec<f64> {
+    contacts
+        .iter()
+        .flat_map(|c| {
+            let mut t: Vec<_> = c.force_control.iter().map(|f| (f.row, f.target)).collect();
+            t.sort_by_key(|x| x.0);
+            t.into_iter().map(|x| x.1)
+        })
+        .collect()
+}
+
 /// The rigid-contact dynamics under a torque τ: `M`, `h`, `J_c` and the solution of
 /// `[M −J_cᵀ; J_c 0][q̈; f] = [Sᵀτ − h; −J̇_c q̇ − K_d J_c q̇]`.
 pub struct Rigid {
