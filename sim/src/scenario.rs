@@ -19,8 +19,10 @@ use crate::plant::PlantConfig;
 use crate::simulator::{Simulator, DEFAULT_DT};
 
 /// The shipped scenarios, by name.
-pub const BUILT_IN: [(&str, &str); 7] = [
+pub const BUILT_IN: [(&str, &str); 9] = [
     ("wall", include_str!("../scenarios/wall.json")),
+    ("wall_1row", include_str!("../scenarios/wall_1row.json")),
+    ("wall_lean", include_str!("../scenarios/wall_lean.json")),
     ("switch", include_str!("../scenarios/switch.json")),
     ("switch_hard", include_str!("../scenarios/switch_hard.json")),
     ("wall_robust", include_str!("../scenarios/wall_robust.json")),
@@ -209,6 +211,25 @@ pub struct MetricsConfig {
     /// `allow_clipping` is not read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regression: Option<Thresholds>,
+    /// Measure how far the COM leans before a sole corner unloads (the summary's `lean`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lean: Option<LeanConfig>,
+}
+
+/// What `metrics.lean` measures: the COM's horizontal distance from where it is at `from`,
+/// until a corner of a supporting sole carries less than `corner_n`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LeanConfig {
+    /// When the lean starts, s.
+    pub from: f64,
+    /// The corner force below which the lean has reached its limit, N (default 1).
+    #[serde(default = "one_newton")]
+    pub corner_n: f64,
+}
+
+fn one_newton() -> f64 {
+    1.0
 }
 
 impl Default for MetricsConfig {
@@ -220,6 +241,7 @@ impl Default for MetricsConfig {
             jump_sensors: Vec::new(),
             thresholds: Thresholds::default(),
             regression: None,
+            lean: None,
         }
     }
 }
@@ -272,6 +294,19 @@ impl Scenario {
             resolve_robot(robot, dir);
         }
         Ok(s)
+    }
+
+    /// The same scenario with the paper's least-norm internal forces: the QP over eq. (2)'s
+    /// free part off (`settings.internal_forces.constrained = false`) in its stack and in every
+    /// stack its events set.
+    pub fn with_least_norm_internal_forces(mut self) -> Self {
+        self.stack.settings.internal_forces.constrained = false;
+        for e in &mut self.events {
+            if let ConfigChange::SetStack { stack } = &mut e.change {
+                stack.settings.internal_forces.constrained = false;
+            }
+        }
+        self
     }
 
     /// Parses and checks a scenario document.

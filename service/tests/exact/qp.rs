@@ -49,6 +49,15 @@ fn limited(c: ContactConfig, limits: ContactLimits) -> ContactConfig {
     ContactConfig { limits, ..c }
 }
 
+/// The settings of `stacks.rs` with the internal forces chosen by the QP within the limits and
+/// the torque bounds (the defaults, whatever the other checks use).
+fn qp_settings() -> ControllerSettings {
+    ControllerSettings {
+        internal_forces: InternalForces::default(),
+        ..settings()
+    }
+}
+
 /// The stacks of the QP check, by name: tasks as in `stacks.rs`, no clipping to the effort
 /// limits.
 fn stacks() -> Vec<(&'static str, StackConfig)> {
@@ -59,7 +68,7 @@ fn stacks() -> Vec<(&'static str, StackConfig)> {
     };
     let bounded = ControllerSettings {
         max_torque: Some(TorqueLimit::All(25.0)),
-        ..settings()
+        ..qp_settings()
     };
     let sole = limits(0.8, 10.0, rectangle([-0.07, 0.13], [-0.05, 0.05]));
     let tight = limits(0.3, 60.0, rectangle([-0.02, 0.05], [-0.02, 0.02]));
@@ -85,24 +94,29 @@ fn stacks() -> Vec<(&'static str, StackConfig)> {
     let r = |lim: &ContactLimits| limited(surface("r_foot", "r_sole"), lim.clone());
     let hand =
         |mu: f64, min: f64, rows: &[(usize, f64)]| limited(wall_hand(rows), limits(mu, min, None));
+    let generous = limits(2.0, 0.0, rectangle([-0.3, 0.3], [-0.3, 0.3]));
     vec![
+        (
+            "two feet with generous soles and friction",
+            s(vec![l(&generous), r(&generous)], qp_settings()),
+        ),
         (
             "two feet with soles + hand, 1 force row",
             s(
                 vec![l(&sole), r(&sole), hand(0.8, 0.0, &[(0, 20.0)])],
-                settings(),
+                qp_settings(),
             ),
         ),
         (
             "tight limits + hand, 1 force row",
             s(
                 vec![l(&tight), r(&tight), hand(0.3, 0.0, &[(0, 20.0)])],
-                settings(),
+                qp_settings(),
             ),
         ),
         (
             "two feet with soles + hand supporting, 5 N minimum",
-            s(vec![l(&sole), r(&sole), hand(0.8, 5.0, &[])], settings()),
+            s(vec![l(&sole), r(&sole), hand(0.8, 5.0, &[])], qp_settings()),
         ),
         (
             "right foot 3 force rows, its moments supporting in the sole",
@@ -114,12 +128,15 @@ fn stacks() -> Vec<(&'static str, StackConfig)> {
                         sole.clone(),
                     ),
                 ],
-                settings(),
+                qp_settings(),
             ),
         ),
         (
-            "two feet with soles, torques within 25 N·m",
-            s(vec![l(&sole), r(&sole)], bounded),
+            "two feet with soles + hand, 1 force row, torques within 25 N·m",
+            s(
+                vec![l(&sole), r(&sole), hand(0.8, 0.0, &[(0, 20.0)])],
+                bounded,
+            ),
         ),
         (
             "offset rotated foot and right foot with hexagonal soles + offset tilted hand",
@@ -129,7 +146,7 @@ fn stacks() -> Vec<(&'static str, StackConfig)> {
                     r(&hexagon),
                     limited(offset_tilted_hand(&[]), limits(0.5, 5.0, None)),
                 ],
-                settings(),
+                qp_settings(),
             ),
         ),
     ]
@@ -148,6 +165,11 @@ struct Recomputed {
     friction: f64,
     /// Distance of the CoP inside the sole (negative outside), m.
     cop: Option<f64>,
+    /// Whether the supporting rows can change `n·f` (a supporting force row not orthogonal to
+    /// `n`), and `f` (a supporting force row): else the limit is the fixed rows' alone, which
+    /// the QP leaves out (`support.rs`) and this test does not expect to hold.
+    normal_free: bool,
+    force_free: bool,
 }
 
 /// The signed distance of `p` from the edges of a sole (positive inside), for a rectangle by
@@ -196,13 +218,21 @@ fn recomputed_margins(
             .find(|c| c.name == contact.name)
             .unwrap_or_else(|| panic!("no configuration of contact '{}'", contact.name))
             .clone();
+        let (frame, _) = point_of(model, &cfg.frame);
+        let rot: Matrix3<f64> = update_frame_placement(model, &mut data, frame).rotation;
+        let n = cfg.normal.map_or_else(
+            || rot.column(2).into_owned(),
+            |n| Vector3::from(n).normalize(),
+        );
         let (mut fw, mut mw) = (Vector3::zeros(), Vector3::zeros());
-        let mut supporting = false;
+        let (mut supporting, mut normal_free, mut force_free) = (false, false, false);
         for (r, info) in rows.iter().enumerate().filter(|(_, i)| i.contact == ci) {
             supporting |= info.supporting;
             let d = Vector3::from(info.direction);
             if info.row < 3 {
                 fw += d * f[r];
+                force_free |= info.supporting;
+                normal_free |= info.supporting && n.dot(&d).abs() > 1e-9;
             } else {
                 mw += d * f[r];
             }
@@ -210,12 +240,6 @@ fn recomputed_margins(
         if !supporting {
             continue;
         }
-        let (frame, _) = point_of(model, &cfg.frame);
-        let rot: Matrix3<f64> = update_frame_placement(model, &mut data, frame).rotation;
-        let n = cfg.normal.map_or_else(
-            || rot.column(2).into_owned(),
-            |n| Vector3::from(n).normalize(),
-        );
         let f_n = n.dot(&fw);
         let f_t = (fw - n * f_n).norm();
         let cop = cfg.limits.sole.as_ref().and_then(|sole| {
@@ -231,6 +255,8 @@ fn recomputed_margins(
             friction: cfg.limits.friction * f_n - f_t,
             cop,
             cfg,
+            normal_free,
+            force_free,
         });
     }
     out
@@ -249,8 +275,8 @@ struct Achieved {
     limits: f64,
     /// τ against the least-norm τ with no active limit (relative).
     least_norm: f64,
-    /// The warm-started τ against the first (relative).
-    warm: f64,
+    /// The QP's reported violation at an optimal step (relative to the scale).
+    violation: f64,
     /// The certificate's predicted ‖f_f − f_f*‖ of a clipped τ against the rigid-contact one.
     predicted: f64,
 }
@@ -283,6 +309,7 @@ fn the_qp_keeps_the_limits_and_eq_2_stays_exact() {
     let mut counts = BTreeMap::<String, [usize; 3]>::new();
     let mut worst = Worst::default();
     let mut got = Achieved::default();
+    let mut unconstrained_steps = 0;
     for (name, stack) in stacks() {
         for damping in [0.0, 50.0] {
             let mut stack = stack.clone();
@@ -316,8 +343,15 @@ fn the_qp_keeps_the_limits_and_eq_2_stays_exact() {
                 // Eq. (2) exact, whatever y the QP chose; with no active limit, τ is the
                 // literal one.
                 let optimal = cert.qp.outcome == QpOutcome::Optimal;
-                let free = optimal && cert.qp.active == 0;
-                worst.check(&what, &rig, &out, Some(&targets(&stack.contacts)), free);
+                let unconstrained = optimal && cert.qp.active == 0;
+                unconstrained_steps += usize::from(unconstrained);
+                worst.check(
+                    &what,
+                    &rig,
+                    &out,
+                    Some(&targets(&stack.contacts)),
+                    unconstrained,
+                );
                 // The certificate: residuals at round-off, no force error, every margin the
                 // recomputed one.
                 let scale = 1.0 + out.tau.amax() + rig.f.amax();
@@ -334,9 +368,9 @@ fn the_qp_keeps_the_limits_and_eq_2_stays_exact() {
                     assert_eq!(m.contact, c.contact, "{what}");
                     let e_n = (m.normal - c.margins.normal).abs() / scale;
                     let e_f = (m.friction - c.margins.friction).abs() / scale;
-                    assert!(e_n < 1e-7, "{what}: normal {} vs {:?}", m.normal, c.margins);
+                    assert!(e_n < 1e-9, "{what}: normal {} vs {:?}", m.normal, c.margins);
                     assert!(
-                        e_f < 1e-7,
+                        e_f < 1e-9,
                         "{what}: friction {} vs {:?}",
                         m.friction,
                         c.margins
@@ -359,50 +393,48 @@ fn the_qp_keeps_the_limits_and_eq_2_stays_exact() {
                         if cert.qp.active > 0 {
                             entry[1] += 1;
                         }
-                        assert!(cert.qp.violation < 1e-8 * scale, "{what}: {cert:?}");
-                        // Every limit holds on the rigid-contact forces.
-                        let tol = 1e-7 * scale;
+                        assert!(cert.qp.violation < 1e-9 * scale, "{what}: {cert:?}");
+                        got.violation = got.violation.max(cert.qp.violation / scale);
+                        // Every limit the supporting rows can change holds on the
+                        // rigid-contact forces (a CoP row always has a supporting term).
+                        let tol = 1e-9 * scale;
                         for m in &mine {
+                            let only_if = |free: bool, x: f64| if free { x } else { 0.0 };
                             let lim = &m.cfg.limits;
-                            let below = lim.min_normal_force - m.normal;
+                            let below = only_if(m.normal_free, lim.min_normal_force - m.normal);
+                            assert!(below <= tol, "{what}: f_n {} under the minimum", m.normal);
+                            let outside = only_if(m.force_free, -m.friction);
                             assert!(
-                                below <= tol,
-                                "{what}: f_n {} < {}",
-                                m.normal,
-                                lim.min_normal_force
-                            );
-                            assert!(
-                                m.friction >= -tol,
-                                "{what}: outside the friction cone by {}",
-                                m.friction
+                                outside <= tol,
+                                "{what}: outside the friction cone by {outside}"
                             );
                             let out_of_sole = m.cop.map_or(0.0, |c| -c);
                             assert!(
                                 out_of_sole <= 1e-9,
                                 "{what}: CoP outside the sole by {out_of_sole} m"
                             );
-                            got.limits = got.limits.max(below).max(-m.friction).max(out_of_sole);
+                            got.limits = got.limits.max(below).max(outside).max(out_of_sole);
                         }
                         if let Some(TorqueLimit::All(m)) = stack.settings.max_torque {
                             assert!(out.tau.amax() <= m * (1.0 + 1e-9), "{what}");
                         }
                         // Against the least-norm τ.
                         let tau_ln = first_step(&model, &off, &q, &v).output().tau.clone();
-                        if free {
+                        if unconstrained {
                             let e = rel(&out.tau, &tau_ln);
                             assert!(
-                                e < 1e-8,
+                                e < 1e-9,
                                 "{what}: no active limit, τ off least-norm by {e:e}"
                             );
                             got.least_norm = got.least_norm.max(e);
                         } else {
                             assert!(out.tau.norm() >= tau_ln.norm() * (1.0 - 1e-12), "{what}");
                         }
-                        // The same state again: warm-started at the optimum, no search.
+                        // The same state again: warm-started at the optimum, no search, and the
+                        // same τ bit for bit (the answer is the problem's, not the path's:
+                        // `law/internal_forces.rs`).
                         let again = ctrl.step(0.0, &q, &v, &[]).unwrap();
-                        let e = rel(&again.tau, &out.tau);
-                        assert!(e < 1e-10, "{what}: warm start moved τ by {e:e}");
-                        got.warm = got.warm.max(e);
+                        assert_eq!(again.tau, out.tau, "{what}: the warm start moved τ");
                         let qp = again.certificate.qp;
                         assert_eq!(qp.iterations, qp.active, "{what}: warm start searched");
                     }
@@ -416,7 +448,10 @@ fn the_qp_keeps_the_limits_and_eq_2_stays_exact() {
         }
     }
     worst.print("the QP's stacks");
-    eprintln!("per stack [optimal, optimal with active limits, infeasible]: {counts:?}");
+    eprintln!(
+        "per stack [optimal, optimal with active limits, infeasible]: {counts:?}; \
+         {unconstrained_steps} optimal with no active limit"
+    );
     eprintln!("worst: {got:?}");
     // Not vacuous: the limits bind at optimal steps of most stacks (these random states, with
     // tilted bases and random velocities, make many QPs infeasible: those are checked too).
@@ -428,6 +463,8 @@ fn the_qp_keeps_the_limits_and_eq_2_stays_exact() {
     );
     let infeasible: usize = counts.values().map(|c| c[2]).sum();
     assert!(infeasible >= 50, "{counts:?}");
+    // And at least one optimum with no active limit (checked against eq. (2) and least norm).
+    assert!(unconstrained_steps >= 1, "{counts:?}");
 }
 
 /// A hand supporting with a 400 N minimum normal force the feet cannot oppose with μ = 0.05:
@@ -447,7 +484,7 @@ fn an_infeasible_qp_takes_the_least_violating_forces_and_says_so() {
             limited(wall_hand(&[]), limits(0.8, 400.0, None)),
         ],
         tasks: vec![TaskConfig::posture("posture", 10.0)],
-        settings: settings(),
+        settings: qp_settings(),
     };
     let ctrl = first_step(&model, &stack, &q, &v);
     let out = ctrl.output().clone();

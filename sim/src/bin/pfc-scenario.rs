@@ -11,10 +11,11 @@ use pfc_sim::scenario::Scenario;
 #[derive(Parser)]
 #[command(
     name = "pfc-scenario",
-    about = "Run a pfc scenario (wall, switch, switch_hard or a file) in one process"
+    about = "Run a pfc scenario (a built-in one, such as wall, wall_1row or switch, or a file) in one process"
 )]
 struct Args {
-    /// A built-in scenario (wall, switch, switch_hard) or a scenario file.
+    /// A built-in scenario (wall, wall_1row, wall_lean, switch, switch_hard, ...) or a
+    /// scenario file.
     scenario: String,
     /// Write the summary as JSON to this file.
     #[arg(long)]
@@ -22,6 +23,10 @@ struct Args {
     /// Write the per-control-step time series (JSON lines) to this file.
     #[arg(long)]
     series: Option<std::path::PathBuf>,
+    /// Run with the paper's least-norm internal forces (the QP over the supporting forces
+    /// off), for comparison.
+    #[arg(long)]
+    least_norm: bool,
 }
 
 fn main() -> ExitCode {
@@ -37,7 +42,10 @@ fn main() -> ExitCode {
 
 fn real_main() -> anyhow::Result<bool> {
     let args = Args::parse();
-    let scenario = Scenario::load(&args.scenario)?;
+    let mut scenario = Scenario::load(&args.scenario)?;
+    if args.least_norm {
+        scenario = scenario.with_least_norm_internal_forces();
+    }
     let mut file = match &args.series {
         Some(p) => Some(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,

@@ -3,6 +3,7 @@
 
 use nalgebra::Vector3;
 
+use super::lean::LeanTracker;
 use super::link::{LinkError, RowReport, StepReport};
 use super::rows::{pooled_held, rms, RowForces};
 use super::summary::{judge, percentiles, LinkSummary, Summary};
@@ -64,6 +65,9 @@ pub(super) struct Metrics<'a> {
     prev_tau: Option<Vec<f64>>,
     step_us: Vec<f64>,
     sim_us: Vec<f64>,
+    lean: Option<LeanTracker>,
+    /// The time of the last control step.
+    t: f64,
     s: Summary,
 }
 
@@ -89,6 +93,8 @@ impl<'a> Metrics<'a> {
             prev_tau: None,
             step_us: Vec::with_capacity(n_steps),
             sim_us: Vec::with_capacity(n_steps),
+            lean: cfg.lean.as_ref().map(LeanTracker::new),
+            t: 0.0,
             s: Summary {
                 scenario: scenario.name.clone(),
                 duration_s: scenario.duration,
@@ -101,6 +107,11 @@ impl<'a> Metrics<'a> {
                 ..Summary::default()
             },
         }
+    }
+
+    /// Whether the scenario's lean (`metrics.lean`) has reached its limit.
+    pub fn lean_reached(&self) -> bool {
+        self.lean.as_ref().is_some_and(LeanTracker::reached)
     }
 
     /// The sensor groups as the metrics read them.
@@ -124,6 +135,7 @@ impl<'a> Metrics<'a> {
         step_us: f64,
     ) {
         self.step_us.push(step_us);
+        self.t = t;
         self.measuring = t >= self.cfg.settle_time;
         match result {
             Ok(report) => self.report(sim, t, report),
@@ -159,6 +171,9 @@ impl<'a> Metrics<'a> {
                 .rows
                 .iter()
                 .any(|r| &r.contact == name && r.supporting);
+        }
+        if let Some(lean) = &mut self.lean {
+            lean.com(t, report.com);
         }
         if !self.measuring {
             return;
@@ -204,7 +219,11 @@ impl<'a> Metrics<'a> {
             }
             self.prev_normal[g] = Some(normal);
             if self.measuring && self.sensors.sole[g] && self.supporting[g] {
-                s.min_corner_force_n = s.min_corner_force_n.min(min_corner_force(sim, g));
+                let corner = min_corner_force(sim, g);
+                s.min_corner_force_n = s.min_corner_force_n.min(corner);
+                if let Some(lean) = &mut self.lean {
+                    lean.corner(self.t, &sim.groups()[g].name, corner);
+                }
                 let drift = group_position(sim, g) - self.foot_start[g];
                 s.max_foot_slip_mm = s
                     .max_foot_slip_mm
@@ -234,6 +253,7 @@ impl<'a> Metrics<'a> {
         s.sim_period_us = percentiles(&mut self.sim_us).p50;
         s.realtime_factor = scenario.duration / wall_s;
         s.link = link;
+        s.lean = self.lean.map(LeanTracker::finish);
         judge(scenario, &mut s);
         s
     }

@@ -7,6 +7,7 @@
 //! - [`rows`](RowForce): each force-controlled row's figures, whole and held;
 //! - [`series`](Series): the per-step time series.
 
+mod lean;
 mod link;
 mod metrics;
 mod rows;
@@ -17,6 +18,7 @@ use std::time::Instant;
 
 use pfc_proto::ContactWrench;
 
+pub use lean::Lean;
 pub use link::{ControlLink, InProcess, LinkError, RowReport, StepReport};
 use metrics::Metrics;
 pub use rows::RowForce;
@@ -91,6 +93,10 @@ pub fn run_with(
         sim.advance(sub)?;
         metrics.after_step(&sim, started.elapsed().as_secs_f64() * 1e6);
         series.write(t, &sim, metrics.sensors(), &tau, step_us)?;
+        if metrics.lean_reached() {
+            // The lean has found its limit: what follows is the robot tipping over.
+            break;
+        }
     }
     Ok(metrics.finish(scenario, wall.elapsed().as_secs_f64(), link.summary()))
 }

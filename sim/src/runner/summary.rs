@@ -62,6 +62,9 @@ pub struct Summary {
     pub min_corner_force_n: f64,
     /// Largest horizontal drift of a supporting foot's sensor frame, mm.
     pub max_foot_slip_mm: f64,
+    /// How far the COM leaned before a limit (with `metrics.lean`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lean: Option<super::lean::Lean>,
     /// Control steps the controller failed (in process: no finite torque); the previous
     /// torque was held.
     pub non_finite_torques: usize,
