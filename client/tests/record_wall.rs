@@ -152,9 +152,38 @@ async fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
         "plots/com/x_target",
         "plots/task_error/com",
         "plots/timing/compute_us",
+        "plots/margins/l_foot/friction_n",
+        "plots/margins/r_foot/normal_n",
+        "plots/qp/violation_n",
+        "plots/qp/active",
     ] {
         assert_eq!(e(p).scalars.len() as u64, DIAGNOSTICS, "{p}");
     }
+    // The certificate's margins: both feet carry the robot, inside their friction cones; no
+    // sole is configured, so there is no CoP margin.
+    for foot in ["l_foot", "r_foot"] {
+        let (_, n) = e(&format!("plots/margins/{foot}/normal_n"))
+            .scalars
+            .last()
+            .unwrap()
+            .clone();
+        let (_, f) = e(&format!("plots/margins/{foot}/friction_n"))
+            .scalars
+            .last()
+            .unwrap()
+            .clone();
+        assert!(
+            n[0] > 100.0 && f[0] > 0.5 * n[0],
+            "{foot}: normal {n:?} N, margin {f:?} N"
+        );
+        assert!(!file
+            .entities
+            .contains_key(&format!("plots/margins/{foot}/cop_m")));
+    }
+    assert!(e("plots/qp/violation_n")
+        .scalars
+        .iter()
+        .all(|(_, v)| v[0] <= 1e-9));
     // Torques: one entity, 23 joints per sample, the applied torque of every trace (not the
     // diagnostics', though the first one is published before the first trace).
     let tau = e("plots/torque");

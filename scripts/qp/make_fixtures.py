@@ -7,10 +7,15 @@ pfc's solver takes min ½xᵀHx + gᵀx s.t. C x ≥ d, so H = G, g = −a, C = 
 Problems: random strictly convex H (A Aᵀ + δI, some ill-conditioned), random constraints made
 feasible around a random point (so a known share is active at the optimum), a few with
 redundant, parallel or degenerate constraints, and infeasible ones (x ≥ 1 and −x ≥ 0 along a
-random direction). Writes service/tests/fixtures/qp_quadprog.json.
+random direction). Writes service/tests/fixtures/qp_quadprog.json, which service/tests/qp.rs
+reads (160 cases: 150 feasible, 147 of them solved by quadprog).
+
+Run from the repository root, in a venv with the pinned versions (quadprog 0.1.14, numpy 2.4.6;
+Python 3.11 here), which reproduce the committed file byte for byte:
 
     python3 -m venv /var/tmp/venv-qp && /var/tmp/venv-qp/bin/pip install quadprog==0.1.14 numpy==2.4.6
     /var/tmp/venv-qp/bin/python scripts/qp/make_fixtures.py
+    git diff --stat service/tests/fixtures/qp_quadprog.json   # nothing: the fixtures are these
 """
 
 import json

@@ -7,6 +7,15 @@
 //! - `right_foot_3_force_rows`: two feet, the right foot's 3 force rows force-controlled
 //!   (its moment rows support); COM xy; posture (all nv). Test 2 of the paper.
 //! - `righetti_wall_hand`: the contacts of the first, every row supporting (mode `righetti`).
+//! - `wall_hand_1_force_row_least_norm`: the first with the paper's least-norm internal forces
+//!   (the QP off: `settings.internal_forces.constrained = false`).
+//! - `wall_hand_1_force_row_tight`: the first with limits that bind (μ 0.3, 60 N minimum normal
+//!   force, a 7 × 4 cm sole): the QP has active constraints at every step.
+//!
+//! Every surface contact has `wall_1row`'s limits (μ 0.8, 5 N minimum normal force, the CoP in
+//! the rhombus of the sole's edge midpoints scaled by 0.8), and the QP over the internal forces
+//! is on (the default) unless said otherwise. The same state is stepped again and again, so the
+//! QP starts warm from the optimal active set, as in a slowly varying loop.
 //!
 //! The state: standing (soles on z = 0), joints slightly bent, small velocities.
 
@@ -39,7 +48,17 @@ fn contact(name: &str, frame: &str, kind: ContactKind, force: &[(usize, f64)]) -
             .map(|&(row, target)| ForceRow { row, target })
             .collect(),
         force_gains: None,
-        limits: Default::default(),
+        limits: if kind == ContactKind::Surface {
+            ContactLimits {
+                min_normal_force: 5.0,
+                sole: Some(Sole::Polygon(SolePolygon {
+                    polygon: vec![[0.11, 0.0], [0.03, 0.04], [-0.05, 0.0], [0.03, -0.04]],
+                })),
+                ..ContactLimits::default()
+            }
+        } else {
+            ContactLimits::default()
+        },
     }
 }
 
@@ -94,11 +113,39 @@ fn bench(c: &mut Criterion) {
             "righetti_wall_hand",
             stack(wall_contacts(), ControlMode::Righetti),
         ),
+        ("wall_hand_1_force_row_least_norm", {
+            let mut s = stack(wall_contacts(), ControlMode::PartialForce);
+            s.settings.internal_forces.constrained = false;
+            s
+        }),
+        ("wall_hand_1_force_row_tight", {
+            let mut s = stack(wall_contacts(), ControlMode::PartialForce);
+            for c in s
+                .contacts
+                .iter_mut()
+                .filter(|c| c.kind == ContactKind::Surface)
+            {
+                c.limits = ContactLimits {
+                    friction: 0.3,
+                    min_normal_force: 60.0,
+                    sole: Some(Sole::Rectangle(SoleRectangle {
+                        x: [-0.02, 0.05],
+                        y: [-0.02, 0.02],
+                    })),
+                    ..ContactLimits::default()
+                };
+            }
+            s
+        }),
     ];
     let mut g = c.benchmark_group("control_step");
     for (name, stack) in configs {
         let mut ctrl = Controller::new(model.clone(), &stack, &q, &v, 0.0).unwrap();
-        ctrl.step(0.0, &q, &v, &[]).unwrap();
+        let qp = ctrl.step(0.0, &q, &v, &[]).unwrap().certificate.qp;
+        eprintln!(
+            "{name}: QP {:?}, {} of {} limits active",
+            qp.outcome, qp.active, qp.constraints
+        );
         g.bench_function(name, |b| {
             b.iter(|| black_box(ctrl.step(0.0, &q, &v, &[]).unwrap().tau[0]))
         });

@@ -19,7 +19,7 @@ use pfc_dynamics::models;
 use pfc_proto::config::*;
 use pfc_proto::ContactWrench;
 use pfc_service::contact::RowMode;
-use pfc_service::law::QpOutcome;
+use pfc_service::law::{QpInfo, QpOutcome};
 use pfc_service::Controller;
 use pfc_tests::alloc::{allocations_during, CountingAllocator};
 use pfc_tests::fixtures::surface;
@@ -206,6 +206,7 @@ fn limited_stack(mu: f64, min_normal: f64, sole: Sole, max_torque: f64) -> Stack
         c.limits = limits.clone();
     }
     s.settings.max_torque = Some(TorqueLimit::All(max_torque));
+    // No wrench is measured in these steps: the paper's law, without the force feedback.
     s.settings.force_kp = 0.0;
     s.settings.force_ki = 0.0;
     s
@@ -220,6 +221,15 @@ fn varied_state(model: &pfc_dynamics::Model, k: usize) -> (DVector<f64>, DVector
     }
     let v = DVector::from_fn(model.nv, |i, _| 0.3 * ((i * 7 + k * 3) as f64).cos());
     (q, v)
+}
+
+/// What a QP step did.
+#[derive(Debug)]
+struct Outcome {
+    qp: QpInfo,
+    clipped: usize,
+    /// A repeated state solved from the warm start with no search.
+    warm: bool,
 }
 
 #[test]
@@ -239,14 +249,15 @@ fn qp_steps_with_binding_limits_do_not_allocate() {
             [0.02, -0.02],
         ],
     });
-    let mut outcomes = Vec::with_capacity(6 * states.len());
-    let mut total = 0;
-    for (mu, min_normal, sole, max_torque) in [
+    let cases = [
         (0.8, 20.0, small.clone(), 200.0),
         (0.3, 60.0, small.clone(), 200.0),
         (0.2, 80.0, pentagon, 200.0),
         (0.05, 140.0, small, 4.0),
-    ] {
+    ];
+    // Room for every step's outcome, reserved before counting.
+    let mut outcomes = Vec::with_capacity(2 * states.len() * cases.len());
+    for (mu, min_normal, sole, max_torque) in cases {
         let s = limited_stack(mu, min_normal, sole, max_torque);
         let (q0, v0) = &states[0];
         let mut ctrl = Controller::new(model.clone(), &s, q0, v0, 0.0).unwrap();
@@ -257,32 +268,37 @@ fn qp_steps_with_binding_limits_do_not_allocate() {
                 for rep in 0..2 {
                     let t = (2 * k + rep) as f64 * 0.001;
                     match ctrl.step(t, q, v, &[]) {
-                        Ok(out) => outcomes.push((
-                            out.certificate.qp.outcome,
-                            out.certificate.qp.active,
-                            out.clipped,
-                        )),
+                        Ok(out) => {
+                            let qp = out.certificate.qp;
+                            outcomes.push(Outcome {
+                                qp,
+                                clipped: out.clipped,
+                                warm: rep == 1 && qp.iterations == qp.active,
+                            });
+                        }
                         Err(_) => failures += 1,
                     }
                 }
             }
         });
-        assert_eq!(failures, 0, "μ {mu}: failed steps");
-        total += n;
+        let case = format!("μ {mu}, f_min {min_normal} N, |τ| ≤ {max_torque} N·m");
+        assert_eq!(failures, 0, "{case}: failed steps");
+        assert_eq!(n, 0, "{case}: the steps allocated {n} times");
     }
-    assert_eq!(total, 0, "the steps allocated {total} times");
     // The cases did happen.
-    let count =
-        |f: &dyn Fn(&(QpOutcome, usize, usize)) -> bool| outcomes.iter().filter(|o| f(o)).count();
-    let optimal_active = count(&|o| o.0 == QpOutcome::Optimal && o.1 > 0);
-    let infeasible = count(&|o| o.0 == QpOutcome::Infeasible);
-    let clipped = count(&|o| o.2 > 0);
+    let count = |f: &dyn Fn(&Outcome) -> bool| outcomes.iter().filter(|o| f(o)).count();
+    let active = |o: &Outcome| o.qp.outcome == QpOutcome::Optimal && o.qp.active > 0;
+    let optimal_active = count(&active);
+    let warm = count(&|o| active(o) && o.warm);
+    let infeasible = count(&|o| o.qp.outcome == QpOutcome::Infeasible);
+    let clipped = count(&|o| o.clipped > 0);
     eprintln!(
-        "{} QP steps: {optimal_active} optimal with active limits, {infeasible} infeasible, \
-         {clipped} clipped",
+        "{} QP steps: {optimal_active} optimal with active limits ({warm} of them warm-started \
+         with no search), {infeasible} infeasible, {clipped} clipped",
         outcomes.len()
     );
     assert!(optimal_active > 10, "{outcomes:?}");
+    assert!(warm > 5, "{outcomes:?}");
     assert!(infeasible > 5, "{outcomes:?}");
     assert!(clipped > 0, "{outcomes:?}");
 }

@@ -147,7 +147,6 @@ fn check_kkt(p: &QpProblem, qp: &ActiveSetQp, what: &str) -> [f64; 4] {
 /// The optimum by enumeration of every subset of at most n constraints: the equality-
 /// constrained KKT system of each subset, kept if primal and dual feasible. None if infeasible.
 fn brute_force(p: &QpProblem) -> Option<Vec<f64>> {
-    let (n, m) = (p.n, p.m());
     let mut best: Option<(f64, Vec<f64>)> = None;
     let mut subset = Vec::new();
     fn rec(
@@ -172,7 +171,6 @@ fn brute_force(p: &QpProblem) -> Option<Vec<f64>> {
             subset.pop();
         }
     }
-    let _ = (n, m);
     rec(p, 0, &mut subset, &mut best);
     best.map(|(_, x)| x)
 }
@@ -255,7 +253,7 @@ fn matches_quadprog_and_the_kkt_conditions() {
         worst.kkt(check_kkt(&p, &qp, &case.name));
         if let Some(r) = &case.quadprog {
             assert!(
-                close(qp.x(), &r.x, 1e-7, &mut worst.x),
+                close(qp.x(), &r.x, 1e-9, &mut worst.x),
                 "{}: x {:?} vs quadprog {:?}",
                 case.name,
                 qp.x(),
@@ -291,7 +289,7 @@ fn matches_brute_force_enumeration_on_the_fixtures() {
             Some(x) => {
                 assert_eq!(report.status, QpStatus::Optimal, "{}", case.name);
                 assert!(
-                    close(qp.x(), &x, 1e-7, &mut worst),
+                    close(qp.x(), &x, 1e-9, &mut worst),
                     "{}: {:?} vs {:?}",
                     case.name,
                     qp.x(),
@@ -348,7 +346,7 @@ fn matches_brute_force_on_random_small_problems() {
         worst.kkt(check_kkt(&p, &qp, &format!("trial {trial}")));
         let x = brute_force(&p).expect("feasible by construction");
         assert!(
-            close(qp.x(), &x, 1e-8, &mut worst.x),
+            close(qp.x(), &x, 1e-11, &mut worst.x),
             "trial {trial}: {:?} vs {x:?}",
             qp.x()
         );
@@ -356,7 +354,10 @@ fn matches_brute_force_on_random_small_problems() {
     }
     // The test is not vacuous: constraints are active at many optima.
     assert!(active_total > 300, "{active_total}");
-    eprintln!("400 random problems against the enumeration and KKT: worst {worst:?}");
+    eprintln!(
+        "400 random problems: worst |x − x_bf| {:e}, KKT {:?}",
+        worst.x, worst.kkt
+    );
 }
 
 #[test]
@@ -365,7 +366,9 @@ fn warm_starts_give_the_same_optimum() {
     let mut qp = ActiveSetQp::new(10, 40);
     let mut cold_iterations = 0;
     let mut warm_iterations = 0;
-    let (mut from_optimal, mut from_random) = (0.0, 0.0);
+    let (mut from_optimal, mut from_random, mut from_stale) = (0.0, 0.0, 0.0);
+    // The optimal set of the previous fixture: a stale warm start.
+    let mut previous: Vec<usize> = Vec::new();
     let mut kkt = Worst::default();
     for case in fixtures().iter().filter(|c| c.feasible) {
         let p = case.problem();
@@ -378,7 +381,7 @@ fn warm_starts_give_the_same_optimum() {
         let warm = qp.solve(&p, &optimal_set).unwrap();
         assert_eq!(warm.status, QpStatus::Optimal);
         assert!(
-            close(qp.x(), &x, 1e-8, &mut from_optimal),
+            close(qp.x(), &x, 1e-9, &mut from_optimal),
             "{} (warm from optimal)",
             case.name
         );
@@ -392,11 +395,21 @@ fn warm_starts_give_the_same_optimum() {
         let r = qp.solve(&p, &random).unwrap();
         assert_eq!(r.status, QpStatus::Optimal, "{}", case.name);
         assert!(
-            close(qp.x(), &x, 1e-7, &mut from_random),
+            close(qp.x(), &x, 1e-9, &mut from_random),
             "{} (warm from {random:?})",
             case.name
         );
         kkt.kkt(check_kkt(&p, &qp, &case.name));
+        // From the previous problem's optimal set.
+        let r = qp.solve(&p, &previous).unwrap();
+        assert_eq!(r.status, QpStatus::Optimal, "{}", case.name);
+        assert!(
+            close(qp.x(), &x, 1e-9, &mut from_stale),
+            "{} (warm from {previous:?})",
+            case.name
+        );
+        kkt.kkt(check_kkt(&p, &qp, &case.name));
+        previous = optimal_set;
     }
     assert_eq!(
         warm_iterations, 0,
@@ -405,7 +418,7 @@ fn warm_starts_give_the_same_optimum() {
     assert!(cold_iterations > 200);
     eprintln!(
         "warm starts: worst |x − x_cold| from the optimal set {from_optimal:e}, from random sets \
-         {from_random:e}; KKT {:?}",
+         {from_random:e}, from the previous problem's set {from_stale:e}; KKT {:?}",
         kkt.kkt
     );
 }

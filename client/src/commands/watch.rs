@@ -2,7 +2,7 @@
 
 use std::time::{Duration, Instant};
 
-use pfc_proto::messages::{encode, Diagnostics};
+use pfc_proto::messages::{encode, Certificate, Diagnostics, QpOutcomeView};
 
 use crate::net::args::{block_on, NetArgs};
 use crate::net::PfcClient;
@@ -88,6 +88,35 @@ pub fn line(d: &Diagnostics) -> String {
     }
     if d.clipped > 0 {
         s += &format!("  clipped {}", d.clipped);
+    }
+    if let Some(c) = &d.certificate {
+        s += &certificate(c);
+    }
+    s
+}
+
+/// The certificate's part of a line: the QP's outcome, the predicted force error and the base
+/// rank when they are off, and each supporting contact's margins (friction in N, CoP in mm
+/// from the sole's edge).
+fn certificate(c: &Certificate) -> String {
+    let mut s = match c.qp {
+        QpOutcomeView::Off => "  qp off".to_string(),
+        QpOutcomeView::Free => "  qp free".to_string(),
+        QpOutcomeView::Optimal => format!("  qp ok ({} active)", c.qp_active),
+        QpOutcomeView::Infeasible => format!("  qp INFEASIBLE (violation {:.3} N)", c.violation),
+        QpOutcomeView::Failed => "  qp FAILED".to_string(),
+    };
+    if c.base_rank < 6 {
+        s += &format!("  base rank {}", c.base_rank);
+    }
+    if let Some(e) = c.force_error.filter(|e| *e > 1e-6) {
+        s += &format!("  |f_f-f_f*| {e:.3} N");
+    }
+    for m in &c.contacts {
+        s += &format!("  {} friction margin {:.1} N", m.contact, m.friction_margin);
+        if let Some(cop) = m.cop_margin {
+            s += &format!(" CoP {:.1} mm", cop * 1e3);
+        }
     }
     s
 }

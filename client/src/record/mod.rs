@@ -82,6 +82,7 @@
 
 pub mod blueprint;
 mod bridge;
+mod certificate;
 pub mod contacts;
 mod recorder;
 mod recording;
@@ -119,6 +120,10 @@ pub mod paths {
     pub const TASK_ERROR: &str = "plots/task_error";
     /// Compute time and latency.
     pub const TIMING: &str = "plots/timing";
+    /// The supporting contacts' margins: `plots/margins/<contact>/{friction_n, cop_m, normal_n}`.
+    pub const MARGINS: &str = "plots/margins";
+    /// The QP's choice of the internal forces: `plots/qp/{violation_n, active}`.
+    pub const QP: &str = "plots/qp";
     /// Every text log.
     pub const EVENTS: &str = "events";
     /// Scene and scenario events.

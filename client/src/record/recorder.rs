@@ -374,6 +374,9 @@ impl Recorder {
             EntityPath::from(vec![part_s(paths::PLOTS), part_s("clipped")]),
             f64::from(d.clipped),
         );
+        if let Some(c) = &d.certificate {
+            self.certificate(c);
+        }
         for w in self.contacts.rows(&d.rows) {
             self.text(paths::EVENTS_CONTACTS, w, rerun::TextLogLevel::INFO);
         }
@@ -471,7 +474,7 @@ impl Recorder {
         self.logged(r);
     }
 
-    fn scalar(&mut self, path: EntityPath, x: f64) {
+    pub(super) fn scalar(&mut self, path: EntityPath, x: f64) {
         let r = self.rec.log(path, &rerun::Scalars::single(x));
         self.logged(r);
     }

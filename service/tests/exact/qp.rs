@@ -332,7 +332,7 @@ fn the_qp_keeps_the_limits_and_eq_2_stays_exact() {
                     let predicted = cert.force_error.expect("evaluated when clipped");
                     let e = (predicted - err).abs() / (1.0 + err);
                     assert!(
-                        e <= 1e-6,
+                        e <= 1e-9,
                         "{what}: predicted ‖f_f − f_f*‖ {predicted} vs {err}"
                     );
                     got.predicted = got.predicted.max(e);
