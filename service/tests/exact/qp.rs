@@ -7,10 +7,11 @@
 //! - the certificate's residuals are round-off and its margins are the ones recomputed here
 //!   from the rigid-contact forces and the contact configurations (normal force, exact friction
 //!   cone, distance of the CoP from the sole's edges);
-//! - when the QP is optimal every limit holds on those forces (and `|τ| ≤ max_torque`); with no
-//!   active limit τ is the literal eq. (2) and the least-norm τ (`constrained = false`), with
-//!   active limits its norm is not below the least-norm one; the same state again is solved
-//!   from the warm start with no search;
+//! - when the QP is optimal every limit the supporting rows can change holds on those forces
+//!   (a limit on force-controlled rows alone is left out of the QP: `support.rs`), and
+//!   `|τ| ≤ max_torque`; with no active limit τ is the literal eq. (2) and the least-norm τ
+//!   (`constrained = false`), with active limits its norm is not below the least-norm one; the
+//!   same state again is solved from the warm start with no search, to the same τ bit for bit;
 //! - an infeasible QP is flagged with its largest violation, f_f and q̈ stay exact; a τ clipped
 //!   to `max_torque` (the QP could not keep the bounds) has its `‖f_f − f_f*‖` predicted by the
 //!   certificate.
