@@ -347,7 +347,8 @@ impl ActiveSetQp {
             for k in 0..jc {
                 diag -= l[jc + k * nm] * l[jc + k * nm];
             }
-            if !(diag > 1e-14 * trace) {
+            // Not `diag <= …`: a NaN pivot must fail too.
+            if diag.is_nan() || diag <= 1e-14 * trace {
                 return Err(QpError::NotPositiveDefinite {
                     pivot: jc,
                     value: diag,

@@ -1,6 +1,7 @@
 //! The paper's tests with MuJoCo as the plant (plants/mujoco/): `pfc-service` and the Python
 //! MuJoCo node as separate processes over Zenoh (loopback tcp, lock-step), on coman23 and on
-//! IIT's CoMan; and the model-error scenarios on MuJoCo bodies with mass and inertia errors.
+//! IIT's CoMan; the model-error scenarios on MuJoCo bodies with mass and inertia errors; and
+//! the paper's one-row wall with and without the QP over the internal forces.
 //!
 //! Needs the venv of plants/mujoco/requirements.txt, at `$PFC_MUJOCO_VENV` (default
 //! `/var/tmp/venv-mujoco`); each test is skipped, saying so, when it is absent (and the CoMan
@@ -166,19 +167,60 @@ fn wall_coman_iit_in_mujoco() {
     }
 }
 
-/// `name` (a scenario under sim/scenarios) with every force gain zero (eq. (2) alone), written
-/// to a temporary file whose absolute path `run_mujoco` takes.
-fn feed_forward_copy(name: &str) -> PathBuf {
+/// `name` (a scenario under sim/scenarios) changed by `change`, written to a temporary file
+/// whose absolute path `run_mujoco` takes.
+fn changed_copy(name: &str, tag: &str, change: impl FnOnce(&mut serde_json::Value)) -> PathBuf {
     let path = Path::new(REPO)
         .join("sim/scenarios")
         .join(format!("{name}.json"));
     let mut s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    s["stack"]["settings"]["force_ki"] = 0.0.into();
-    s["stack"]["settings"]["force_kp"] = 0.0.into();
-    let copy = std::env::temp_dir().join(format!("pfc-{name}-ff-{}.json", std::process::id()));
+    change(&mut s);
+    let copy = std::env::temp_dir().join(format!("pfc-{name}-{tag}-{}.json", std::process::id()));
     std::fs::write(&copy, s.to_string()).unwrap();
     copy
+}
+
+/// `name` with every force gain zero (eq. (2) alone).
+fn feed_forward_copy(name: &str) -> PathBuf {
+    changed_copy(name, "ff", |s| {
+        s["stack"]["settings"]["force_ki"] = 0.0.into();
+        s["stack"]["settings"]["force_kp"] = 0.0.into();
+    })
+}
+
+/// The paper's Test 1 layout (one force-controlled row at the hand, its tangential rows
+/// supporting) on MuJoCo's contacts: with the QP over the internal forces every sole corner
+/// stays loaded, the hand's force is within the paper's 0.01 N (0.006 N on 2026-12-21; the
+/// scenario's 0.002 N is met by pfc's simulator, not by MuJoCo's softer contacts) and the COM
+/// within 0.01 mm; with the least-norm internal forces a corner unloads.
+#[test]
+fn wall_1row_in_mujoco() {
+    let Some(qp) = run_mujoco("wall_1row.json", "coman23", &[]) else {
+        return;
+    };
+    let figure = |s: &serde_json::Value, k: &str| s[k].as_f64().unwrap();
+    assert!(figure(&qp, "force_rmse_n") <= 0.01, "{}", qp["failures"]);
+    assert!(figure(&qp, "com_rmse_mm") <= 0.01, "{}", qp["failures"]);
+    assert!(
+        figure(&qp, "min_corner_force_n") >= 1.0,
+        "{}",
+        qp["failures"]
+    );
+    let copy = changed_copy("wall_1row", "least-norm", |s| {
+        s["stack"]["settings"]["internal_forces"] = serde_json::json!({"constrained": false});
+    });
+    let ln = run_mujoco(copy.to_str().unwrap(), "coman23", &[]).unwrap();
+    let _ = std::fs::remove_file(&copy);
+    let corner = |s: &serde_json::Value| s["min_corner_force_n"].as_f64().unwrap();
+    eprintln!(
+        "wall_1row in MuJoCo: QP {:.5} N, {:.5} mm, corner {:.2} N; least-norm corner {:.2} N",
+        qp["force_rmse_n"].as_f64().unwrap(),
+        qp["com_rmse_mm"].as_f64().unwrap(),
+        corner(&qp),
+        corner(&ln)
+    );
+    assert!(corner(&ln) < 1.0, "least-norm: {}", ln["failures"]);
 }
 
 /// MuJoCo's bodies with ±10 % mass and inertia errors (`plant.link_errors`, drawn by the

@@ -9,7 +9,8 @@ pub enum QpOutcomeView {
     Off,
     /// Nothing to choose (no limit row, or exactly 6 supporting rows).
     Free,
-    /// The QP's optimum: every limit holds.
+    /// The QP's optimum: every limit that the choice can change holds (a limit on a contact
+    /// whose rows are all force-controlled is reported in its margins, not kept).
     Optimal,
     /// No choice meets every limit: the least-violating one (see `violation`).
     Infeasible,

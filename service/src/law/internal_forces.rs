@@ -32,7 +32,8 @@ pub enum QpOutcome {
     Off,
     /// Nothing to choose (no inequality, or exactly 6 supporting rows): least-norm τ.
     Free,
-    /// The QP's optimum: every limit holds.
+    /// The QP's optimum: every limit that the choice can change holds (a limit on a contact
+    /// whose rows are all force-controlled is reported in its margins, not kept).
     Optimal,
     /// No choice meets every limit: the least-violating one.
     Infeasible,

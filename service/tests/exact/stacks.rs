@@ -5,9 +5,15 @@ use pfc_proto::config::*;
 use pfc_tests::fixtures::{com_and_posture, surface, wall_hand};
 
 /// Settings of the exact checks: no clipping (a clipped τ is not eq. (2)'s).
+/// The literal eq. (2) is the least-norm τ: the QP over the internal forces is off here (the
+/// `qp` module checks its choice).
 pub fn settings() -> ControllerSettings {
     ControllerSettings {
         clip_to_effort_limits: false,
+        internal_forces: InternalForces {
+            constrained: false,
+            torque_limits: false,
+        },
         ..ControllerSettings::default()
     }
 }
