@@ -17,10 +17,10 @@
 use nalgebra::{DMatrix, DMatrixView, DVector};
 use pfc_dynamics::linalg::Cod;
 use pfc_dynamics::{crba, tree_cholesky, Data, Model};
-use pfc_proto::messages::{Certificate as CertificateView, ContactMargin, QpOutcomeView};
+use pfc_proto::messages::{Certificate as CertificateView, ContactMargin};
 
 use crate::contact::Contact;
-use crate::law::{QpInfo, QpOutcome};
+use crate::law::QpInfo;
 use crate::limits::Margins;
 
 /// One supporting contact's margins.
@@ -140,19 +140,12 @@ impl ForcePredictor {
 
 /// The wire form of a certificate, naming the contacts of `contacts`.
 pub fn view(cert: &Certificate, contacts: &[Contact]) -> CertificateView {
-    let qp = match cert.qp.outcome {
-        QpOutcome::Off => QpOutcomeView::Off,
-        QpOutcome::Free => QpOutcomeView::Free,
-        QpOutcome::Optimal => QpOutcomeView::Optimal,
-        QpOutcome::Infeasible => QpOutcomeView::Infeasible,
-        QpOutcome::Failed => QpOutcomeView::Failed,
-    };
     CertificateView {
         force_error: cert.force_error,
         dynamics_residual: cert.dynamics_residual,
         constraint_residual: cert.constraint_residual,
         base_rank: cert.base_rank as u32,
-        qp,
+        qp: cert.qp.outcome,
         qp_iterations: cert.qp.iterations as u32,
         qp_active: cert.qp.active as u32,
         violation: cert.qp.violation,

@@ -24,22 +24,9 @@ pub struct SupportRow {
     pub e: f64,
 }
 
-/// How the internal forces of the last solve were chosen.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum QpOutcome {
-    /// Least-norm τ (the QP is off).
-    #[default]
-    Off,
-    /// Nothing to choose (no inequality, or exactly 6 supporting rows): least-norm τ.
-    Free,
-    /// The QP's optimum: every limit that the choice can change holds (a limit on a contact
-    /// whose rows are all force-controlled is reported in its margins, not kept).
-    Optimal,
-    /// No choice meets every limit: the least-violating one.
-    Infeasible,
-    /// The QP failed (iteration limit): least-norm τ.
-    Failed,
-}
+/// How the internal forces of the last solve were chosen (the wire's enum: `off`, `free`,
+/// `optimal`, `infeasible`, `failed`).
+pub use pfc_proto::messages::QpOutcomeView as QpOutcome;
 
 /// What the QP did in the last solve.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
