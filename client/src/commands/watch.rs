@@ -120,3 +120,34 @@ fn certificate(c: &Certificate) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_line_shows_the_certificate() {
+        let d: Diagnostics = pfc_proto::messages::decode(
+            br#"{"version":1,"seq":7,"t":0.007,"q":[],"tau":[1.5],"rows":[],"com":[0.0,0.0,0.5],
+                "tasks":[],"compute_us":20.0,"clipped":0,
+                "certificate":{"force_error":0.0,"dynamics_residual":1e-13,"constraint_residual":1e-14,
+                  "base_rank":6,"qp":"optimal","qp_iterations":0,"qp_active":2,"violation":0.0,
+                  "contacts":[{"contact":"l_foot","normal_force":152.0,"friction_margin":121.6,"cop_margin":0.031}]}}"#,
+        )
+        .unwrap();
+        let s = line(&d);
+        assert!(
+            s.ends_with("  qp ok (2 active)  l_foot friction margin 121.6 N CoP 31.0 mm"),
+            "{s}"
+        );
+        let mut bad = d.clone();
+        let c = bad.certificate.as_mut().unwrap();
+        (c.qp, c.violation, c.base_rank, c.force_error) =
+            (QpOutcomeView::Infeasible, 12.5, 5, Some(0.25));
+        let s = line(&bad);
+        assert!(
+            s.contains("qp INFEASIBLE (violation 12.500 N)  base rank 5  |f_f-f_f*| 0.250 N"),
+            "{s}"
+        );
+    }
+}
