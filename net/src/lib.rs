@@ -5,6 +5,7 @@
 //! - [`DEFAULT_ENDPOINT`]: where the service and a router listen, and the sim and the clients
 //!   connect, when a command line names no endpoint and no file;
 //! - [`wall_clock_us`]: the wall clock the messages' `stamp_us` fields carry;
+//! - [`priority::realtime`]: `SCHED_FIFO` for a control loop's threads, where allowed;
 //! - [`query`]: one query with its first reply, and a [`ConfigRequest`] answered by its
 //!   [`ConfigReply`], blocking ([`query::config_request`]) and async
 //!   ([`query::config_request_async`]).
@@ -14,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod clock;
+pub mod priority;
 pub mod query;
 pub mod zenoh_config;
 

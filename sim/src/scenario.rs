@@ -211,6 +211,11 @@ pub struct MetricsConfig {
     /// `allow_clipping` is not read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regression: Option<Thresholds>,
+    /// Regression guards of a real-time run over Zenoh (a summary whose link's mode is
+    /// `real_time`), used there instead of `regression`: near what real time achieves on a
+    /// 2-core machine (about twice the worst of 20 runs), for the torques that come late.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub real_time_regression: Option<Thresholds>,
     /// Measure how far the COM leans before a sole corner unloads (the summary's `lean`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lean: Option<LeanConfig>,
@@ -241,6 +246,7 @@ impl Default for MetricsConfig {
             jump_sensors: Vec::new(),
             thresholds: Thresholds::default(),
             regression: None,
+            real_time_regression: None,
             lean: None,
         }
     }

@@ -100,6 +100,7 @@ pub fn variant(base: &Scenario, error: f64, law: Law, sensing: bool) -> Scenario
         };
     }
     s.metrics.regression = None;
+    s.metrics.real_time_regression = None;
     let settings = &mut s.stack.settings;
     if law != Law::Feedback {
         settings.force_kp = 0.0;

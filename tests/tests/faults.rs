@@ -235,12 +235,15 @@ fn delays_beyond_the_deadline_are_counted_stale_then_fallback_and_a_stall_too() 
         });
         std::thread::sleep(Duration::from_millis(300));
         // 0.7 ms each way: a round trip of about 1.5 to 2 periods, past the 0.8-period
-        // deadline but within the 3 periods an older torque may stand in.
+        // deadline; then 4 ms each way: both within the 20 periods an older torque may
+        // stand in.
         relay.set_delay(Duration::from_micros(700));
         std::thread::sleep(Duration::from_millis(300));
-        // 4 ms each way: no torque is recent enough, the fallback.
         relay.set_delay(Duration::from_millis(4));
         std::thread::sleep(Duration::from_millis(100));
+        // 15 ms each way: no torque is recent enough, the fallback.
+        relay.set_delay(Duration::from_millis(15));
+        std::thread::sleep(Duration::from_millis(150));
         relay.set_delay(Duration::ZERO);
         std::thread::sleep(Duration::from_millis(300));
         // A stall of 80 ms towards the sim: nothing arrives, then it all arrives late.
@@ -260,7 +263,7 @@ fn delays_beyond_the_deadline_are_counted_stale_then_fallback_and_a_stall_too() 
     assert!(l.stale_torque_steps >= 150, "older torques stood in: {l:?}");
     assert!(
         l.fallback_steps >= 120,
-        "the 4 ms delay and the stall: {l:?}"
+        "the 15 ms delay and the stall: {l:?}"
     );
     assert_eq!(l.resumes, 0, "the session never dropped");
     assert_eq!(relay.stats().accepted, 1);

@@ -25,9 +25,14 @@ pub struct DemoArgs {
     /// Write the summary as JSON to this file (the fields of `pfc-scenario --json`).
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Run on the wall clock instead of lock-step (late torques fall back to joint damping).
+    /// Run on the wall clock instead of lock-step (a late torque is replaced by the latest
+    /// one; a gap over 20 ms blends into joint damping).
     #[arg(long)]
     pub real_time: bool,
+    /// Real time: run the loop's threads (the sim's, the service's and zenoh's) at this
+    /// `SCHED_FIFO` priority, where the system allows it (0: the normal priority).
+    #[arg(long, default_value_t = 10)]
+    pub priority: i32,
     /// No progress display.
     #[arg(long)]
     pub quiet: bool,
@@ -143,6 +148,12 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
     } else {
         Pacing::LockStep
     };
+    if args.real_time && args.priority > 0 {
+        // Before any session or runtime thread exists, so that they all inherit it.
+        if let Err(e) = pfc_net::priority::realtime(args.priority) {
+            eprintln!("pfc demo: {e}");
+        }
+    }
     let show = !args.quiet && std::io::stderr().is_terminal();
     let started = Instant::now();
     eprintln!(
@@ -230,10 +241,18 @@ fn draw_progress(p: &Progress, scenario: &Scenario, started: Instant) {
 
 /// The summary as a table: each measured figure beside the scenario's threshold (what any
 /// plant must meet: the paper's figures, physical limits) and its regression guard (near what
-/// pfc's simulator achieves); then each force-controlled row's figures, whole and held.
+/// pfc's simulator achieves: the real-time one for a real-time run); then each
+/// force-controlled row's figures, whole and held.
 pub fn table(scenario: &Scenario, s: &Summary) -> String {
     let th = &scenario.metrics.thresholds;
-    let guard = scenario.metrics.regression.clone().unwrap_or_default();
+    let m = &scenario.metrics;
+    let real_time = s.link.as_ref().is_some_and(|l| l.mode == "real_time");
+    let guard = if real_time {
+        m.real_time_regression.clone()
+    } else {
+        m.regression.clone()
+    }
+    .unwrap_or_default();
     let le = |x: Option<f64>| x.map_or(String::new(), |x| format!("<= {x}"));
     let ge = |x: Option<f64>| x.map_or(String::new(), |x| format!(">= {x}"));
     let jump = |t: &pfc_sim::scenario::Thresholds| match (t.max_force_jump_n, t.min_force_jump_n) {
@@ -346,16 +365,34 @@ pub fn table(scenario: &Scenario, s: &Summary) -> String {
                 String::new(),
             ],
             [
+                "  sim encode / put, service / step, sim decode / wake p50 (us)".into(),
+                format!(
+                    "{:.0} / {:.0}, {:.0} / {:.0}, {:.0} / {:.0}",
+                    l.encode_us.p50,
+                    l.publish_us.p50,
+                    l.service_us.p50,
+                    l.step_us.p50,
+                    l.decode_us.p50,
+                    l.handoff_us.p50
+                ),
+                String::new(),
+                String::new(),
+            ],
+            [
                 "loop rate (Hz)".into(),
                 format!("{:.0}", l.loop_hz),
                 String::new(),
                 String::new(),
             ],
             [
-                "holds / stale torques / fallback steps".into(),
+                "holds / stale torques (oldest) / fallback steps (blending out)".into(),
                 format!(
-                    "{} / {} / {}",
-                    l.holds, l.stale_torque_steps, l.fallback_steps
+                    "{} / {} ({}) / {} ({})",
+                    l.holds,
+                    l.stale_torque_steps,
+                    l.max_stale_periods,
+                    l.fallback_steps,
+                    l.blended_out_steps
                 ),
                 String::new(),
                 String::new(),

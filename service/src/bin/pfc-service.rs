@@ -37,6 +37,10 @@ struct Args {
     /// Configuration requests accepted in a burst.
     #[arg(long, default_value_t = 200.0)]
     config_burst: f64,
+    /// Run the control loop's threads (zenoh's, which step the controller) at this
+    /// `SCHED_FIFO` priority, where the system allows it (0: the normal priority).
+    #[arg(long, default_value_t = 0)]
+    priority: i32,
     /// How to reach the network (default: listen on tcp/127.0.0.1:7447).
     #[command(flatten)]
     zenoh: ZenohCli,
@@ -87,7 +91,15 @@ fn config(args: Args) -> anyhow::Result<NodeConfig> {
 }
 
 fn main() -> ExitCode {
-    let result = config(Args::parse()).and_then(|config| {
+    let args = Args::parse();
+    // Before any runtime thread exists, so that they all inherit it.
+    if args.priority > 0 {
+        match pfc_net::priority::realtime(args.priority) {
+            Ok(()) => eprintln!("pfc-service: SCHED_FIFO priority {}", args.priority),
+            Err(e) => eprintln!("pfc-service: {e}"),
+        }
+    }
+    let result = config(args).and_then(|config| {
         // Two workers: the control loop itself runs in zenoh's receive threads.
         let rt = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(2)

@@ -37,6 +37,10 @@ struct Args {
     /// Real-time: after a fallback, blend the service's torque in over this many steps.
     #[arg(long, default_value_t = RealTime::default().blend_steps)]
     blend_steps: usize,
+    /// Real-time: run the loop's threads (the sim's and zenoh's) at this `SCHED_FIFO`
+    /// priority, where the system allows it (0: the normal priority).
+    #[arg(long, default_value_t = 10)]
+    priority: i32,
     /// Key prefix of the service (default `pfc/<robot name>`).
     #[arg(long)]
     prefix: Option<String>,
@@ -87,6 +91,13 @@ fn real_main() -> anyhow::Result<bool> {
             "--deadline must be in (0, 1]"
         );
         anyhow::ensure!(args.damping >= 0.0, "--damping must not be negative");
+        if args.priority > 0 {
+            // Before the session opens, so that zenoh's threads inherit it.
+            match pfc_net::priority::realtime(args.priority) {
+                Ok(()) => eprintln!("pfc-sim: SCHED_FIFO priority {}", args.priority),
+                Err(e) => eprintln!("pfc-sim: {e}"),
+            }
+        }
         cfg.pacing = Pacing::RealTime(RealTime {
             deadline: args.deadline,
             max_age: args.max_age,

@@ -39,6 +39,13 @@ pub(super) struct Books {
     pub up: Vec<f64>,
     /// Torque published → received (wall clocks), µs.
     pub down: Vec<f64>,
+    /// The round trip's stages (see [`LinkSummary`]), µs.
+    pub encode: Vec<f64>,
+    pub publish: Vec<f64>,
+    pub service: Vec<f64>,
+    pub step: Vec<f64>,
+    pub decode: Vec<f64>,
+    pub handoff: Vec<f64>,
     pub first_step: Option<Instant>,
     pub last_step: Option<Instant>,
 }
@@ -61,6 +68,12 @@ impl Books {
         s.round_trip_us = percentiles(&mut self.round_trip.clone());
         s.up_us = percentiles(&mut self.up.clone());
         s.down_us = percentiles(&mut self.down.clone());
+        s.encode_us = percentiles(&mut self.encode.clone());
+        s.publish_us = percentiles(&mut self.publish.clone());
+        s.service_us = percentiles(&mut self.service.clone());
+        s.step_us = percentiles(&mut self.step.clone());
+        s.decode_us = percentiles(&mut self.decode.clone());
+        s.handoff_us = percentiles(&mut self.handoff.clone());
         if let (Some(a), Some(z)) = (self.first_step, self.last_step) {
             let secs = z.saturating_duration_since(a).as_secs_f64();
             if secs > 0.0 && s.states > 1 {

@@ -36,7 +36,7 @@ pub struct ZenohLink {
     /// The task whose error is the COM error of the metrics.
     pub(super) com_task: Option<String>,
     pub(super) report: StepReport,
-    /// The latest valid torque (real time: it may stand in for a late one).
+    /// The latest valid torque (real time: it stands in for a late one).
     pub(super) latest: Option<Torque>,
     pub(super) last_round_trip: Option<f64>,
     pub(super) last_fallback: bool,
@@ -82,12 +82,12 @@ impl ZenohLink {
     ) -> Self {
         let model = sim.model();
         let period = 1.0 / scenario.control_hz;
-        let (mode, damping) = match cfg.pacing {
-            Pacing::LockStep => ("lock_step", Vec::new()),
+        let (mode, fallback) = match cfg.pacing {
+            Pacing::LockStep => ("lock_step", Fallback::new(Vec::new(), 1)),
             Pacing::RealTime(rt) => {
                 let mut data = pfc_dynamics::Data::new(model);
                 let d = fallback_damping(model, &mut data, q0, rt.damping, period);
-                ("real_time", d)
+                ("real_time", Fallback::new(d, rt.blend_steps))
             }
         };
         Self {
@@ -122,7 +122,7 @@ impl ZenohLink {
             stack: scenario.stack.clone(),
             applied: Vec::new(),
             run_epoch: 0,
-            fallback: Fallback::new(damping),
+            fallback,
         }
     }
 

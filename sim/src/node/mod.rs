@@ -22,11 +22,14 @@
 //!   in-process run, bit for bit, whatever the load (JSON carries every f64 exactly).
 //! - **real-time**: steps start on the wall clock, one control period apart. A torque that
 //!   does not answer the state by the step's deadline is replaced by the latest valid one if
-//!   it answers a state at most [`RealTime::max_age`] periods old; otherwise the sim applies
-//!   its **safe fallback, joint damping** `τ = −D_j·q̇_j` ([`RealTime::damping`], capped per
-//!   joint by [`fallback_damping`](crate::fallback::fallback_damping)), and counts it.
-//!   A hold from the service gets the fallback too. When torques come again, they are
-//!   blended in from the fallback over [`RealTime::blend_steps`]; and when the service's
+//!   it answers a state at most [`RealTime::max_age`] periods old (20: a gap of 20 ms at
+//!   1 kHz, long enough to mean the service is gone). Beyond that, or on a hold, the sim
+//!   blends the latest torque out into its **safe fallback, joint damping**
+//!   `τ = −D_j·q̇_j` ([`RealTime::damping`], capped per joint by
+//!   [`fallback_damping`](crate::fallback::fallback_damping)) over
+//!   [`RealTime::blend_steps`], and when torques come again blends them back in over as
+//!   many, so that no late torque makes the torque jump; every case is counted
+//!   ([`LinkSummary`](crate::runner::LinkSummary)). When the service's
 //!   liveliness token reappears (the service restarted), the sim starts a new run from its
 //!   current state and replays the scenario changes applied so far.
 //!
@@ -67,14 +70,15 @@ pub struct RealTime {
     /// A torque must answer its state within this fraction of the control period.
     pub deadline: f64,
     /// The latest valid torque may stand in for a late one if it answers a state at most
-    /// this many periods older.
+    /// this many periods older; a longer gap means the service is gone (the fallback).
     pub max_age: u64,
     /// The fallback's joint damping `D`, N·m·s/rad, capped per joint by
     /// [`fallback_damping`](crate::fallback::fallback_damping) so that the held damping
     /// torque is stable on light joints.
     pub damping: f64,
-    /// After a fallback, the service's torque is blended in over this many steps, so
-    /// that the torque changes by at most `|τ_service − τ_fallback| / blend_steps` a step.
+    /// The latest torque is blended out into the fallback over this many steps, and the
+    /// service's torque back in after it over as many, so that the torque changes by at
+    /// most `|τ_service − τ_fallback| / blend_steps` a step on top of its own change.
     pub blend_steps: usize,
 }
 
@@ -82,7 +86,7 @@ impl Default for RealTime {
     fn default() -> Self {
         Self {
             deadline: 0.8,
-            max_age: 3,
+            max_age: 20,
             damping: 5.0,
             blend_steps: 100,
         }

@@ -12,6 +12,7 @@ use pfc_proto::messages::{encode_into, Diagnostics, Torque, TorqueStatus};
 use pfc_proto::ContactWrench;
 use zenoh::Wait;
 
+use super::fallback::Applied;
 use super::link::ZenohLink;
 use super::RealTime;
 use crate::runner::{LinkError, RowReport};
@@ -68,27 +69,28 @@ impl ZenohLink {
         let sent = self.publish_state(t, q, v, wrenches)?;
         self.seq += 1;
         let deadline = start + Duration::from_secs_f64(rt.deadline * self.period);
-        match self.wait_torque(seq, sent, deadline) {
+        // Whether the service serves this step: its own torque came in time, or a valid one
+        // at most `max_age` periods older stands in for it.
+        let serving = match self.wait_torque(seq, sent, deadline) {
             Some(torque) if torque.status == TorqueStatus::Ok => {
                 self.books.summary.torques += 1;
-                self.report.tau.copy_from_slice(&torque.tau);
-                self.report.clipped = torque.clipped;
-                self.blend(v, rt);
+                true
             }
             Some(_) => {
                 self.books.summary.holds += 1;
-                self.fall_back(v);
+                false
             }
             None => match &self.latest {
                 Some(l) if l.seq + rt.max_age >= seq => {
-                    self.books.summary.stale_torque_steps += 1;
-                    self.report.tau.copy_from_slice(&l.tau);
-                    self.report.clipped = l.clipped;
-                    self.blend(v, rt);
+                    let s = &mut self.books.summary;
+                    s.stale_torque_steps += 1;
+                    s.max_stale_periods = s.max_stale_periods.max(seq - l.seq);
+                    true
                 }
-                _ => self.fall_back(v),
+                _ => false,
             },
-        }
+        };
+        self.apply_torque(v, serving);
         // Metrics from the latest diagnostics that came, without waiting.
         let mut latest = None;
         while let Ok(d) = self.net.diagnostics.try_recv() {
@@ -103,16 +105,31 @@ impl ZenohLink {
         Ok(())
     }
 
-    fn fall_back(&mut self, v: &DVector<f64>) {
-        self.fallback.apply(&mut self.report.tau, v);
-        self.report.clipped = 0;
-        self.last_fallback = true;
-        self.books.summary.fallback_steps += 1;
-    }
-
-    fn blend(&mut self, v: &DVector<f64>, rt: RealTime) {
-        if self.fallback.blend(&mut self.report.tau, v, rt.blend_steps) {
-            self.books.summary.blended_steps += 1;
+    /// Writes the step's torque into the report: the latest valid torque of the service (the
+    /// one answering this state when it came in time), mixed with the fallback as
+    /// [`Fallback::mix`](super::fallback::Fallback::mix) says, and counts what was applied.
+    fn apply_torque(&mut self, v: &DVector<f64>, serving: bool) {
+        let applied = match &self.latest {
+            Some(l) => {
+                self.report.tau.copy_from_slice(&l.tau);
+                self.report.clipped = if serving { l.clipped } else { 0 };
+                self.fallback.mix(&mut self.report.tau, v, serving)
+            }
+            None => {
+                self.report.clipped = 0;
+                self.fallback.damp(&mut self.report.tau, v)
+            }
+        };
+        let s = &mut self.books.summary;
+        match applied {
+            Applied::Service => {}
+            Applied::BlendingBack => s.blended_steps += 1,
+            Applied::BlendingOut => s.blended_out_steps += 1,
+            Applied::Damping => s.damping_steps += 1,
+        }
+        if !serving {
+            s.fallback_steps += 1;
+            self.last_fallback = true;
         }
     }
 
@@ -143,6 +160,7 @@ impl ZenohLink {
             dst.moment = src.moment;
         }
         s.stamp_us = Some(wall_clock_us());
+        let encoding = Instant::now();
         encode_into(&*s, &mut self.buf);
         let sent = Instant::now();
         self.net
@@ -152,7 +170,10 @@ impl ZenohLink {
             .map_err(|e| {
                 LinkError::Disconnected(format!("publishing state seq {}: {e}", self.seq))
             })?;
-        self.books.summary.states += 1;
+        let b = &mut self.books;
+        b.encode.push(us(sent - encoding));
+        b.publish.push(us(sent.elapsed()));
+        b.summary.states += 1;
         Ok(sent)
     }
 
@@ -172,15 +193,22 @@ impl ZenohLink {
                 }
                 continue;
             }
-            let rtt = a.at.saturating_duration_since(sent).as_secs_f64() * 1e6;
-            self.books.round_trip.push(rtt);
+            let got = Instant::now();
+            let rtt = us(a.at.saturating_duration_since(sent));
+            let b = &mut self.books;
+            b.round_trip.push(rtt);
+            b.decode.push(us(a.decoded.saturating_duration_since(a.at)));
+            b.handoff.push(us(got.saturating_duration_since(a.decoded)));
             self.last_round_trip = Some(rtt);
             let t = &a.torque;
             if let (Some(sent_us), Some(recv_us)) = (self.state.stamp_us, t.received_us) {
-                self.books.up.push(recv_us as f64 - sent_us as f64);
+                b.up.push(recv_us as f64 - sent_us as f64);
+            }
+            if let (Some(recv_us), Some(stamp)) = (t.received_us, t.stamp_us) {
+                b.service.push(stamp as f64 - recv_us as f64);
             }
             if let Some(stamp) = t.stamp_us {
-                self.books.down.push(a.wall_us as f64 - stamp as f64);
+                b.down.push(a.wall_us as f64 - stamp as f64);
             }
             if a.torque.status == TorqueStatus::Ok {
                 self.latest = Some(a.torque.clone());
@@ -214,6 +242,7 @@ impl ZenohLink {
     }
 
     fn fill_report(&mut self, d: &Diagnostics) {
+        self.books.step.push(d.compute_us);
         let r = &mut self.report;
         r.rows.resize_with(d.rows.len(), RowReport::default);
         for (dst, src) in r.rows.iter_mut().zip(&d.rows) {
@@ -234,4 +263,9 @@ impl ZenohLink {
             .and_then(|n| d.tasks.iter().find(|t| &t.name == n))
             .map(|t| t.error);
     }
+}
+
+/// A duration in µs.
+fn us(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e6
 }

@@ -30,11 +30,13 @@ use super::{ConnectError, LinkConfig, Pacing};
 /// Messages queued between a subscriber's callback and the sim's thread.
 const QUEUE: usize = 1024;
 
-/// A torque as it arrived: the message, when, and the wall clock then (µs).
+/// A torque as it arrived: the message, when (and the wall clock then, µs), and when it
+/// was decoded.
 pub(super) struct Arrived {
     pub torque: Torque,
     pub at: Instant,
     pub wall_us: u64,
+    pub decoded: Instant,
 }
 
 pub(super) fn zerr(what: &'static str) -> impl Fn(zenoh::Error) -> ConnectError {
@@ -76,6 +78,7 @@ impl Session {
                         torque,
                         at,
                         wall_us,
+                        decoded: Instant::now(),
                     });
                 }
             })

@@ -108,12 +108,20 @@ pub struct LinkSummary {
     pub torques: u64,
     /// Holds received (the service could not control that state).
     pub holds: u64,
-    /// Real-time: steps that applied the latest, older torque (its own came too late).
+    /// Real-time: steps that applied the latest, older torque (its own came too late, and
+    /// the older one answers a state at most `max_age` periods back).
     pub stale_torque_steps: u64,
-    /// Real-time: steps that applied the safe fallback (joint damping) because no valid
-    /// torque was recent enough.
+    /// Real-time: the oldest torque that stood in, in periods behind its step.
+    pub max_stale_periods: u64,
+    /// Real-time: steps the service did not serve (no valid torque within `max_age`
+    /// periods, or a hold): the latest torque blended out into the safe fallback (joint
+    /// damping), then the fallback alone: `blended_out_steps + damping_steps`.
     pub fallback_steps: u64,
-    /// Real-time: steps that blended the service's torque in after a fallback.
+    /// Real-time: of the fallback steps, those that blended the latest torque out.
+    pub blended_out_steps: u64,
+    /// Real-time: steps that applied the fallback alone.
+    pub damping_steps: u64,
+    /// Real-time: steps that blended the service's torque back in after a fallback.
     pub blended_steps: u64,
     /// Real-time: runs restarted on a service that came back.
     pub resumes: u64,
@@ -121,10 +129,28 @@ pub struct LinkSummary {
     pub missing_reports: u64,
     /// State published → its torque received, µs.
     pub round_trip_us: StepTimes,
-    /// State published → received by the service (wall clocks; synchronised clocks only), µs.
+    /// The round trip stage by stage, µs (the wall-clock stages need synchronised clocks):
+    /// the sim encodes the state (`encode_us`) and puts it (`publish_us`, the call's
+    /// duration); `up_us` is the sim's stamp, taken before the encode, to the service's
+    /// callback; `service_us` the callback to the torque's stamp (decode, checks, the
+    /// step `step_us`, the certificate); `down_us` the stamp to the sim's callback (the
+    /// service encodes and puts the torque, zenoh carries it); the sim's callback decodes it
+    /// (`decode_us`) and hands it to the sim's thread (`handoff_us`, until it has it).
     pub up_us: StepTimes,
-    /// Torque published by the service → received (same caveat), µs.
+    /// See [`LinkSummary::up_us`].
     pub down_us: StepTimes,
+    /// See [`LinkSummary::up_us`].
+    pub encode_us: StepTimes,
+    /// See [`LinkSummary::up_us`].
+    pub publish_us: StepTimes,
+    /// See [`LinkSummary::up_us`].
+    pub service_us: StepTimes,
+    /// See [`LinkSummary::up_us`] (from the diagnostics).
+    pub step_us: StepTimes,
+    /// See [`LinkSummary::up_us`].
+    pub decode_us: StepTimes,
+    /// See [`LinkSummary::up_us`].
+    pub handoff_us: StepTimes,
     /// Control steps per second of wall-clock time over the whole loop.
     pub loop_hz: f64,
 }
@@ -146,8 +172,14 @@ pub fn percentiles(x: &mut [f64]) -> StepTimes {
 pub(super) fn judge(scenario: &Scenario, s: &mut Summary) {
     let m = &scenario.metrics;
     let mut failures = figures_against(&m.thresholds, s, "");
-    if let Some(guard) = &m.regression {
-        failures.extend(figures_against(guard, s, "regression guard: "));
+    let real_time = s.link.as_ref().is_some_and(|l| l.mode == "real_time");
+    let (guard, what) = if real_time {
+        (&m.real_time_regression, "real-time regression guard: ")
+    } else {
+        (&m.regression, "regression guard: ")
+    };
+    if let Some(guard) = guard {
+        failures.extend(figures_against(guard, s, what));
     }
     s.failures = failures;
     let allow_clipping = m.thresholds.allow_clipping;
