@@ -379,6 +379,12 @@ pub fn table(scenario: &Scenario, s: &Summary) -> String {
                 String::new(),
             ],
             [
+                "  sim's step starts late p50 / p99 (us)".into(),
+                format!("{:.0} / {:.0}", l.wake_late_us.p50, l.wake_late_us.p99),
+                String::new(),
+                String::new(),
+            ],
+            [
                 "loop rate (Hz)".into(),
                 format!("{:.0}", l.loop_hz),
                 String::new(),

@@ -46,6 +46,8 @@ pub(super) struct Books {
     pub step: Vec<f64>,
     pub decode: Vec<f64>,
     pub handoff: Vec<f64>,
+    /// Real time: how late the sim's thread started its step, µs.
+    pub wake: Vec<f64>,
     pub first_step: Option<Instant>,
     pub last_step: Option<Instant>,
 }
@@ -74,6 +76,7 @@ impl Books {
         s.step_us = percentiles(&mut self.step.clone());
         s.decode_us = percentiles(&mut self.decode.clone());
         s.handoff_us = percentiles(&mut self.handoff.clone());
+        s.wake_late_us = percentiles(&mut self.wake.clone());
         if let (Some(a), Some(z)) = (self.first_step, self.last_step) {
             let secs = z.saturating_duration_since(a).as_secs_f64();
             if secs > 0.0 && s.states > 1 {

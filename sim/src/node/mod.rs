@@ -67,7 +67,8 @@ pub enum Pacing {
 /// Real-time settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RealTime {
-    /// A torque must answer its state within this fraction of the control period.
+    /// A torque must answer its state within this fraction of the control period of the
+    /// state's publication.
     pub deadline: f64,
     /// The latest valid torque may stand in for a late one if it answers a state at most
     /// this many periods older; a longer gap means the service is gone (the fallback).

@@ -49,8 +49,8 @@ impl ZenohLink {
         Ok(())
     }
 
-    /// Real time: the step `seq` starts `seq` periods after the `first` one; its torque must
-    /// come by the deadline.
+    /// Real time: the step `seq` starts `seq` periods after the `first` one (at once when it
+    /// is behind); its torque must come within the deadline of the state's publication.
     pub(super) fn real_time(
         &mut self,
         rt: RealTime,
@@ -65,10 +65,14 @@ impl ZenohLink {
         if let Some(wait) = start.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
+        self.books.wake.push(us(start.elapsed()));
         self.resume(t, q, v);
         let sent = self.publish_state(t, q, v, wrenches)?;
         self.seq += 1;
-        let deadline = start + Duration::from_secs_f64(rt.deadline * self.period);
+        // The service's budget runs from the state's publication: a sim that woke late (its
+        // thread stalled, and it catches up on the wall clock) still gives each state the
+        // time to be answered, rather than a deadline already past.
+        let deadline = sent + Duration::from_secs_f64(rt.deadline * self.period);
         // Whether the service serves this step: its own torque came in time, or a valid one
         // at most `max_age` periods older stands in for it.
         let serving = match self.wait_torque(seq, sent, deadline) {

@@ -151,6 +151,9 @@ pub struct LinkSummary {
     pub decode_us: StepTimes,
     /// See [`LinkSummary::up_us`].
     pub handoff_us: StepTimes,
+    /// Real time: how late the sim's thread woke for its step (after the period's start it
+    /// slept until), µs; the round trip's budget is the deadline less this.
+    pub wake_late_us: StepTimes,
     /// Control steps per second of wall-clock time over the whole loop.
     pub loop_hz: f64,
 }
