@@ -36,7 +36,9 @@ pub struct Trace {
     pub q: Vec<f64>,
     /// The torque applied over the next control period (n), N·m.
     pub tau: Vec<f64>,
-    /// Whether `tau` is the sim's safe fallback (joint damping) rather than the service's.
+    /// Whether the service did not serve this step (a gap over the sim's `max_age`, or a
+    /// hold): `tau` is then the latest torque blending out into the sim's safe fallback (joint
+    /// damping), or the fallback alone.
     pub fallback: bool,
     /// Every contact sensor.
     pub contacts: Vec<ContactTrace>,

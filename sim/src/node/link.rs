@@ -131,7 +131,8 @@ impl ZenohLink {
         self.progress.clone()
     }
 
-    /// Whether the last step applied the safe fallback.
+    /// Whether the service did not serve the last step: it applied the safe fallback, or the
+    /// latest torque blending out into it.
     pub fn last_step_fell_back(&self) -> bool {
         self.last_fallback
     }
