@@ -6,6 +6,8 @@
 //!   connect, when a command line names no endpoint and no file;
 //! - [`wall_clock_us`]: the wall clock the messages' `stamp_us` fields carry;
 //! - [`priority::realtime`]: `SCHED_FIFO` for a control loop's threads, where allowed;
+//! - [`keep_awake::KeepAwake`]: the CPUs kept out of their idle state while a real-time loop
+//!   runs (idle-class pollers, and a PM QoS request);
 //! - [`query`]: one query with its first reply, and a [`ConfigRequest`] answered by its
 //!   [`ConfigReply`], blocking ([`query::config_request`]) and async
 //!   ([`query::config_request_async`]).
@@ -15,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod clock;
+pub mod keep_awake;
 pub mod priority;
 pub mod query;
 pub mod zenoh_config;

@@ -31,10 +31,16 @@ def rng(xs, fmt):
     return (fmt + " ({}–{})").format(statistics.median(xs), fmt.format(xs[0]), fmt.format(xs[-1]))
 
 
+def off_impact(runs):
+    """The largest force jump away from impacts, for the runs that report it."""
+    xs = [r["max_force_jump_off_impact_n"] for r in runs if "max_force_jump_off_impact_n" in r]
+    return rng(xs, "{:.2f}") if xs else "–"
+
+
 def main():
     groups = load(sys.argv[1:])
-    print("| runs | passed | normal-row force RMSE (N) | COM RMSE (mm) | largest force jump (N) | stale steps | oldest stale (periods) | fallback steps |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| runs | passed | normal-row force RMSE (N) | COM RMSE (mm) | largest force jump (N) | off impacts (N) | stale steps | oldest stale (periods) | fallback steps |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name, runs in groups.items():
         links = [r["link"] for r in runs]
         print(
@@ -42,6 +48,7 @@ def main():
             f"| {rng([r['normal_force_rmse_n'] for r in runs], '{:.5f}')} "
             f"| {rng([r['com_rmse_mm'] for r in runs], '{:.4f}')} "
             f"| {rng([r['max_force_jump_n'] for r in runs], '{:.2f}')} "
+            f"| {off_impact(runs)} "
             f"| {rng([l['stale_torque_steps'] for l in links], '{:.0f}')} "
             f"| {max((l['max_stale_periods'] for l in links if 'max_stale_periods' in l), default='–')} "
             f"| {rng([l['fallback_steps'] for l in links], '{:.0f}')} |"
@@ -75,6 +82,11 @@ def main():
             p99 = statistics.median(l["p99"] for l in ls)
             cells.append(f"{p50:.0f} / {p99:.0f}")
         print(f"| {what} | " + " | ".join(cells) + " |")
+    cells = []
+    for n in names:
+        p99 = [r["link"]["round_trip_us"]["p99"] for r in groups[n]]
+        cells.append(f"{sum(x <= 500 for x in p99)} of {len(p99)}")
+    print("| runs whose round-trip p99 is 500 µs or less | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -267,6 +267,9 @@ pub struct Thresholds {
     pub com_rmse_mm: Option<f64>,
     /// Largest normal-force change between two control steps, N.
     pub max_force_jump_n: Option<f64>,
+    /// Largest normal-force change between two control steps away from impacts (the 20
+    /// periods from a touch left out: `Summary::max_force_jump_off_impact_n`), N.
+    pub max_force_jump_off_impact_n: Option<f64>,
     /// Smallest force a supporting sole corner may carry, N.
     pub min_corner_force_n: Option<f64>,
     /// Smallest force jump that must be seen (for the hard-switch baseline), N.

@@ -63,6 +63,15 @@ fn wall_meets_the_papers_figures() {
         .map(|(_, x)| *x)
         .fold(0.0, f64::max);
     assert_eq!(s.max_force_jump_n, largest);
+    // That largest jump is the hand's touch: a compliant contact's force jumps by its damping
+    // times the approach speed (the hand bounces once). Away from impacts (a touch and the 20
+    // periods after it) the forces change by hundredths of a newton a step (0.043 N measured).
+    assert!(s.max_force_jump_n > 5.0, "{}", s.max_force_jump_n);
+    assert!(
+        s.max_force_jump_off_impact_n < 0.06,
+        "{}",
+        s.max_force_jump_off_impact_n
+    );
 }
 
 /// A torque clipped to the safety limits is not eq. (2)'s: a scenario whose controller clips
@@ -182,6 +191,8 @@ fn switch_makes_and_breaks_contact_without_a_force_jump() {
         "the hard switch jumped only {} N",
         hard.max_force_jump_n
     );
+    // A switch's jump is no impact: leaving out touches does not hide it.
+    assert_eq!(hard.max_force_jump_off_impact_n, hard.max_force_jump_n);
 }
 
 /// The largest differences between two runs' per-control-step series: COM (m), contact normal
@@ -406,6 +417,10 @@ fn a_regression_guard_fails_a_run_that_misses_it() {
         (guard.force_rmse_n, measured.force_rmse_n),
         (guard.com_rmse_mm, measured.com_rmse_mm),
         (guard.max_force_jump_n, measured.max_force_jump_n),
+        (
+            guard.max_force_jump_off_impact_n,
+            measured.max_force_jump_off_impact_n,
+        ),
         (guard.max_foot_slip_mm, measured.max_foot_slip_mm),
     ];
     for (g, x) in pairs {

@@ -59,7 +59,7 @@ fn num(s: &Value, at: &str) -> f64 {
 /// The figures of a run, one line.
 fn figures(s: &Value) -> String {
     format!(
-        "{}: {} normal-row force RMSE {:.5} N, force RMSE {:.5} N, COM RMSE {:.4} mm, largest force jump {:.3} N; \
+        "{}: {} normal-row force RMSE {:.5} N, force RMSE {:.5} N, COM RMSE {:.4} mm, largest force jump {:.3} N ({:.3} N off impacts); \
          torques {} stale {} (oldest {}) fallback {} (blending out {}); round trip p50 {:.0} p99 {:.0} max {:.0} us",
         s["scenario"],
         if s["passed"] == true { "passed" } else { "FAILED" },
@@ -67,6 +67,7 @@ fn figures(s: &Value) -> String {
         num(s, "/force_rmse_n"),
         num(s, "/com_rmse_mm"),
         num(s, "/max_force_jump_n"),
+        num(s, "/max_force_jump_off_impact_n"),
         num(s, "/link/torques"),
         num(s, "/link/stale_torque_steps"),
         num(s, "/link/max_stale_periods"),
@@ -82,6 +83,13 @@ fn figures(s: &Value) -> String {
 fn check(s: &Value, steps: f64) {
     assert_eq!(s["link"]["mode"], "real_time");
     assert!(s["passed"] == true, "{}: {}", figures(s), s["failures"]);
+    // Issue 17's goal: no force jump over 2 N a step, a touch's impact aside (the same in
+    // lock-step: the contact's damping times the approach speed). Measured at most 0.3 N.
+    assert!(
+        num(s, "/max_force_jump_off_impact_n") <= 2.0,
+        "{}",
+        figures(s)
+    );
     let n = |k: &str| num(s, &format!("/link/{k}"));
     assert_eq!(n("states"), steps);
     assert_eq!(

@@ -33,6 +33,10 @@ pub struct DemoArgs {
     /// `SCHED_FIFO` priority, where the system allows it (0: the normal priority).
     #[arg(long, default_value_t = 10)]
     pub priority: i32,
+    /// Real time: let the CPUs idle (by default pollers at `SCHED_IDLE` keep them awake while
+    /// the run lasts, so that no message waits for a CPU to wake: see the README).
+    #[arg(long)]
+    pub no_keep_awake: bool,
     /// No progress display.
     #[arg(long)]
     pub quiet: bool,
@@ -144,7 +148,10 @@ pub fn run_scenario_recorded(
 pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
     let scenario = Scenario::load(&args.scenario)?;
     let pacing = if args.real_time {
-        Pacing::RealTime(RealTime::default())
+        Pacing::RealTime(RealTime {
+            keep_awake: !args.no_keep_awake,
+            ..RealTime::default()
+        })
     } else {
         Pacing::LockStep
     };
@@ -297,6 +304,12 @@ pub fn table(scenario: &Scenario, s: &Summary) -> String {
             format!("{:.3}", s.max_force_jump_n),
             jump(th),
             jump(&guard),
+        ],
+        [
+            "  off impacts (20 ms from a touch left out)".into(),
+            format!("{:.3}", s.max_force_jump_off_impact_n),
+            le(th.max_force_jump_off_impact_n),
+            le(guard.max_force_jump_off_impact_n),
         ],
         [
             "smallest sole-corner force (N)".into(),

@@ -41,6 +41,11 @@ struct Args {
     /// `SCHED_FIFO` priority, where the system allows it (0: the normal priority).
     #[arg(long, default_value_t = 0)]
     priority: i32,
+    /// Keep the CPUs awake while the service runs: a poller per CPU at `SCHED_IDLE` and a 0 µs
+    /// PM QoS request, so that no state waits for a halted CPU to wake (it burns their idle
+    /// time; `pfc-sim --real-time` does it by default).
+    #[arg(long)]
+    keep_awake: bool,
     /// How to reach the network (default: listen on tcp/127.0.0.1:7447).
     #[command(flatten)]
     zenoh: ZenohCli,
@@ -98,6 +103,10 @@ fn main() -> ExitCode {
             Ok(()) => eprintln!("pfc-service: SCHED_FIFO priority {}", args.priority),
             Err(e) => eprintln!("pfc-service: {e}"),
         }
+    }
+    let awake = args.keep_awake.then(pfc_net::keep_awake::KeepAwake::start);
+    if let Some(a) = &awake {
+        eprintln!("pfc-service: keeping the CPUs awake: {}", a.describe());
     }
     let result = config(args).and_then(|config| {
         // Two workers: the control loop itself runs in zenoh's receive threads.

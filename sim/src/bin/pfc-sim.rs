@@ -41,6 +41,10 @@ struct Args {
     /// priority, where the system allows it (0: the normal priority).
     #[arg(long, default_value_t = 10)]
     priority: i32,
+    /// Real-time: let the CPUs idle (by default pollers at `SCHED_IDLE` keep them awake while
+    /// the run lasts, so that no message waits for a CPU to wake: see the README).
+    #[arg(long)]
+    no_keep_awake: bool,
     /// Key prefix of the service (default `pfc/<robot name>`).
     #[arg(long)]
     prefix: Option<String>,
@@ -103,6 +107,7 @@ fn real_main() -> anyhow::Result<bool> {
             max_age: args.max_age,
             damping: args.damping,
             blend_steps: args.blend_steps,
+            keep_awake: !args.no_keep_awake,
         });
     }
     eprintln!(
@@ -116,6 +121,9 @@ fn real_main() -> anyhow::Result<bool> {
         }
     );
     let mut link = ZenohLink::connect(cfg, &scenario, &sim, &q0, &v0)?;
+    if let Some(a) = link.keep_awake() {
+        eprintln!("pfc-sim: keeping the CPUs awake: {a}");
+    }
     let summary = run_with(&scenario, sim, &mut link, Series(None))?;
     link.close();
     let text = serde_json::to_string_pretty(&summary)?;

@@ -50,6 +50,8 @@ pub struct ZenohLink {
     /// The service epoch our current run was started in.
     pub(super) run_epoch: u64,
     pub(super) fallback: Fallback,
+    /// Real time: the CPUs kept awake while the link lives.
+    pub(super) awake: Option<pfc_net::keep_awake::KeepAwake>,
 }
 
 impl ZenohLink {
@@ -82,14 +84,17 @@ impl ZenohLink {
     ) -> Self {
         let model = sim.model();
         let period = 1.0 / scenario.control_hz;
-        let (mode, fallback) = match cfg.pacing {
-            Pacing::LockStep => ("lock_step", Fallback::new(Vec::new(), 1)),
+        let (mode, fallback, awake) = match cfg.pacing {
+            Pacing::LockStep => ("lock_step", Fallback::new(Vec::new(), 1), None),
             Pacing::RealTime(rt) => {
                 let mut data = pfc_dynamics::Data::new(model);
                 let d = fallback_damping(model, &mut data, q0, rt.damping, period);
-                ("real_time", Fallback::new(d, rt.blend_steps))
+                let awake = rt.keep_awake.then(pfc_net::keep_awake::KeepAwake::start);
+                ("real_time", Fallback::new(d, rt.blend_steps), awake)
             }
         };
+        let mut books = Books::new(mode);
+        books.summary.keep_awake = awake.as_ref().map(|a| a.describe());
         Self {
             state: State {
                 version: PROTOCOL_VERSION,
@@ -106,7 +111,7 @@ impl ZenohLink {
                 tau: vec![0.0; model.nv - 6],
                 ..StepReport::default()
             },
-            books: Books::new(mode),
+            books,
             period,
             cfg,
             net,
@@ -123,6 +128,7 @@ impl ZenohLink {
             applied: Vec::new(),
             run_epoch: 0,
             fallback,
+            awake,
         }
     }
 
@@ -135,6 +141,12 @@ impl ZenohLink {
     /// latest torque blending out into it.
     pub fn last_step_fell_back(&self) -> bool {
         self.last_fallback
+    }
+
+    /// Real time: what keeps the CPUs awake
+    /// ([`KeepAwake::describe`](pfc_net::keep_awake::KeepAwake::describe)), if anything.
+    pub fn keep_awake(&self) -> Option<String> {
+        self.awake.as_ref().map(|a| a.describe())
     }
 
     /// Closes the session.

@@ -45,6 +45,12 @@ impl Sensors {
     }
 }
 
+/// The periods after a touch whose force jumps `max_force_jump_off_impact_n` leaves out, the
+/// touch's own included: 20 ms at 1 kHz. The hand's touch on the wall bounces once and
+/// settles within 20 periods (its jumps fall from 5.86 N to 0.03 N); a compliant contact's force
+/// jumps at a touch by its damping times the approach speed, whatever the controller does.
+const IMPACT_PERIODS: usize = 20;
+
 /// The run's metrics as they accumulate.
 pub(super) struct Metrics<'a> {
     cfg: &'a MetricsConfig,
@@ -62,6 +68,8 @@ pub(super) struct Metrics<'a> {
     com_se: f64,
     com_n: usize,
     prev_normal: Vec<Option<f64>>,
+    /// Periods left in the latest impact's window (see `IMPACT_PERIODS`).
+    impact_left: usize,
     prev_tau: Option<Vec<f64>>,
     step_us: Vec<f64>,
     sim_us: Vec<f64>,
@@ -90,6 +98,7 @@ impl<'a> Metrics<'a> {
             com_se: 0.0,
             com_n: 0,
             prev_normal: vec![None; groups.len()],
+            impact_left: 0,
             prev_tau: None,
             step_us: Vec::with_capacity(n_steps),
             sim_us: Vec::with_capacity(n_steps),
@@ -206,6 +215,14 @@ impl<'a> Metrics<'a> {
         self.sim_us.push(sim_us);
         let s = &mut self.s;
         s.measured_periods += usize::from(self.measuring);
+        // A touch (a sensor's normal force rising from zero) opens an impact window.
+        let touched = (0..sim.groups().len()).any(|g| {
+            self.prev_normal[g].is_some_and(|p| p <= 0.0) && self.sensors.normal_force(sim, g) > 0.0
+        });
+        if touched {
+            self.impact_left = IMPACT_PERIODS + 1;
+        }
+        self.impact_left = self.impact_left.saturating_sub(1);
         for g in 0..sim.groups().len() {
             let normal = self.sensors.normal_force(sim, g);
             s.peak_normal_force_n[g].1 = s.peak_normal_force_n[g].1.max(normal);
@@ -215,6 +232,9 @@ impl<'a> Metrics<'a> {
                 *by_sensor = by_sensor.max(jump);
                 if self.jump_group[g] {
                     s.max_force_jump_n = s.max_force_jump_n.max(jump);
+                    if self.impact_left == 0 {
+                        s.max_force_jump_off_impact_n = s.max_force_jump_off_impact_n.max(jump);
+                    }
                 }
             }
             self.prev_normal[g] = Some(normal);

@@ -53,6 +53,10 @@ pub struct Summary {
     pub max_force_jump_n: f64,
     /// The same for every sensor on its own, N.
     pub max_force_jump_by_sensor_n: Vec<(String, f64)>,
+    /// `max_force_jump_n` leaving out impacts: the period a sensor's normal force rises from
+    /// zero (a touch) and the 20 after it, on every sensor. What the controller and the link
+    /// make jump, rather than the collision itself, N.
+    pub max_force_jump_off_impact_n: f64,
     /// Simulator periods the sensor figures (jumps, corner forces, slips) were measured over
     /// (those after settling): a threshold on them fails with none.
     pub measured_periods: usize,
@@ -156,6 +160,9 @@ pub struct LinkSummary {
     pub wake_late_us: StepTimes,
     /// Control steps per second of wall-clock time over the whole loop.
     pub loop_hz: f64,
+    /// Real time: what kept the CPUs awake, if anything (`pfc_net::keep_awake`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub keep_awake: Option<String>,
 }
 
 /// The median, 99th percentile and largest of `x` (sorted in place).
@@ -268,6 +275,15 @@ fn figures_against(th: &Thresholds, s: &Summary, label: &str) -> Vec<String> {
             format!(
                 "force jump {:.3} N > {x} N (or not measured)",
                 s.max_force_jump_n
+            ),
+        );
+    }
+    if let Some(x) = th.max_force_jump_off_impact_n {
+        fail(
+            sensed && s.max_force_jump_off_impact_n <= x,
+            format!(
+                "force jump off impacts {:.3} N > {x} N (or not measured)",
+                s.max_force_jump_off_impact_n
             ),
         );
     }
