@@ -11,7 +11,7 @@
 //! - [`fixtures`]: messages and configurations several tests build;
 //! - [`credentials`]: the files of `deploy/zenoh/` and random passwords for its users;
 //! - [`tls`]: certificates for the TLS deployment, made by `scripts/tls/gen_certs.sh`;
-//! - [`wait_until`].
+//! - [`wait_until`]; [`one_at_a_time`], for the tests of a binary that must not overlap.
 //!
 //! Behind features (see `Cargo.toml`): `props`, the seeded proptest runner ([`props`]);
 //! `robot`, fixtures on a model; `zenoh`, loopback session configurations and raw queries
@@ -36,6 +36,14 @@ pub mod loopback;
 pub mod props;
 pub mod relay;
 pub mod tls;
+
+/// Holds the calling test's binary to one such test at a time while the guard lives: a
+/// real-time test's timing does not survive the other tests of its binary running beside it
+/// (cargo runs them in parallel threads). A test that panicked does not poison it.
+pub fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 /// Polls `f` every 5 ms until it is true, at most `timeout`.
 ///

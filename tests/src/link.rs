@@ -24,6 +24,15 @@ pub fn real_time(mut cfg: LinkConfig) -> LinkConfig {
     cfg
 }
 
+/// Runs the calling thread, and the threads it starts afterwards (zenoh's runtime, when it
+/// opens the process's first session), at `SCHED_FIFO` priority 10 where the system allows
+/// it, as `pfc demo --real-time` does; says why not otherwise.
+pub fn real_time_priority() {
+    if let Err(e) = pfc_net::priority::realtime(10) {
+        eprintln!("{e}");
+    }
+}
+
 /// What the runner asked the controller at one step.
 #[derive(Clone, Copy)]
 pub struct StepCall<'a> {

@@ -94,6 +94,7 @@ fn late_in_last(fell_back: &[bool], n: usize) -> usize {
 
 #[test]
 fn a_restarted_sim_gets_a_new_run_and_its_sequence_numbers_are_answered() {
+    let _serial = pfc_tests::one_at_a_time();
     let scenario = wall(3.5);
     let service = DemoService::start(&scenario).unwrap();
     let ep = service.endpoint().to_string();
@@ -156,8 +157,8 @@ fn a_restarted_sim_gets_a_new_run_and_its_sequence_numbers_are_answered() {
 // (b) The router restarts mid-run.
 
 #[test]
-#[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn a_router_restart_is_bridged_by_the_fallback_and_the_run_resumes() {
+    let _serial = pfc_tests::one_at_a_time();
     let port = free_port();
     let router_ep = endpoint(port);
     let mut router = Proc::spawn("pfc", &["router", "--listen", &router_ep]);
@@ -223,8 +224,8 @@ fn a_router_restart_is_bridged_by_the_fallback_and_the_run_resumes() {
 // (c) Delayed, stalled and cut connections, through a relay.
 
 #[test]
-#[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn delays_beyond_the_deadline_are_counted_stale_then_fallback_and_a_stall_too() {
+    let _serial = pfc_tests::one_at_a_time();
     let scenario = wall(2.5);
     let service = DemoService::start(&scenario).unwrap();
     let relay = Relay::to_port(service.port());
@@ -276,8 +277,8 @@ fn delays_beyond_the_deadline_are_counted_stale_then_fallback_and_a_stall_too() 
 }
 
 #[test]
-#[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn a_cut_connection_is_reconnected_and_the_run_resumes() {
+    let _serial = pfc_tests::one_at_a_time();
     let scenario = standing(2.5);
     let service = DemoService::start(&scenario).unwrap();
     let relay = Relay::to_port(service.port());
@@ -321,6 +322,7 @@ fn a_cut_connection_is_reconnected_and_the_run_resumes() {
 
 #[test]
 fn in_lock_step_a_delay_only_slows_the_loop() {
+    let _serial = pfc_tests::one_at_a_time();
     let scenario = wall(0.6);
     let service = DemoService::start(&scenario).unwrap();
     let direct = record_over_link(&scenario, service.link_config(), || {});
@@ -395,6 +397,7 @@ fn configure(s: &zenoh::Session, keys: &Keys, payload: Vec<u8>) -> Vec<ConfigRep
 
 #[test]
 fn a_client_vanishing_mid_request_leaves_the_service_serving() {
+    let _serial = pfc_tests::one_at_a_time();
     // No scenario events: the sim's own requests would count too.
     let scenario = standing(2.0);
     let service = DemoService::start(&scenario).unwrap();

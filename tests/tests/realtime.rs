@@ -8,7 +8,7 @@ use pfc_client::net::DemoService;
 use pfc_sim::node::{LinkConfig, ZenohLink};
 use pfc_sim::runner::{LinkError, StepReport, Summary};
 use pfc_sim::scenario::Scenario;
-use pfc_tests::link::{real_time, run_over_link, wall, StepCall, Watch};
+use pfc_tests::link::{real_time, real_time_priority, run_over_link, wall, StepCall, Watch};
 
 /// The torque applied at each step, and whether it was the fallback.
 #[derive(Default)]
@@ -35,8 +35,10 @@ fn run_real_time(
 }
 
 #[test]
-#[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn real_time_keeps_the_wall_clock() {
+    let _serial = pfc_tests::one_at_a_time();
+    // Before the first session opens, so that zenoh's threads inherit it.
+    real_time_priority();
     let scenario = wall(2.0);
     let service = DemoService::start(&scenario).unwrap();
     let (s, _) = run_real_time(&scenario, service.link_config(), || {});
@@ -72,8 +74,10 @@ fn largest_jump(taus: &[(Vec<f64>, bool)], from: usize) -> f64 {
 }
 
 #[test]
-#[ignore = "real-time timing on 2 cores (issue 17): passes run alone (2026-12-16 20:41, one test at a time, load 4.7), fails beside a build or beside the other tests of its binary (realtime: 7 of 10 runs beside a build; the round trip p50 is 390-470 us of the 800 us deadline); run with --ignored --test-threads=1"]
 fn a_service_restart_is_bridged_by_the_fallback_and_blended_back() {
+    let _serial = pfc_tests::one_at_a_time();
+    // Before the first session opens, so that zenoh's threads inherit it.
+    real_time_priority();
     let scenario = wall(4.0);
     let service = DemoService::start(&scenario).unwrap();
     let port = service.port();

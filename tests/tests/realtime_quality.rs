@@ -17,18 +17,15 @@
 //! `pfc-sim` do (`pfc_net::priority`); one test at a time, as the round trips are the test's.
 
 use std::path::PathBuf;
-use std::sync::Mutex;
 use std::time::Duration;
 
 use pfc_client::net::DemoService;
 use pfc_sim::node::ZenohLink;
 use pfc_sim::runner::{LinkError, StepReport};
 use pfc_sim::scenario::Scenario;
-use pfc_tests::link::{real_time, run_over_link, StepCall, Watch};
+use pfc_tests::link::{real_time, real_time_priority, run_over_link, StepCall, Watch};
 use pfc_tests::procs::{endpoint, free_port, wait_listening, Proc};
 use serde_json::Value;
-
-static SERIAL: Mutex<()> = Mutex::new(());
 
 /// How many runs each test makes (`PFC_RT_RUNS`, default 1).
 fn runs() -> usize {
@@ -108,12 +105,6 @@ fn check(s: &Value, steps: f64) {
     assert!((n("loop_hz") - 1000.0).abs() < 50.0, "{}", n("loop_hz"));
 }
 
-fn priority() {
-    if let Err(e) = pfc_net::priority::realtime(10) {
-        eprintln!("{e}");
-    }
-}
-
 struct NoWatch;
 impl Watch<ZenohLink> for NoWatch {
     fn stepped(&mut self, _: &ZenohLink, _: StepCall<'_>, _: Result<&StepReport, &LinkError>) {}
@@ -121,8 +112,8 @@ impl Watch<ZenohLink> for NoWatch {
 
 /// `name` in real time in this process: the service node and the sim's link, two sessions.
 fn one_process(name: &str) {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    priority();
+    let _serial = pfc_tests::one_at_a_time();
+    real_time_priority();
     let scenario = Scenario::load(name).unwrap();
     let steps = (scenario.duration * scenario.control_hz).round();
     for k in 0..runs() {
@@ -138,7 +129,7 @@ fn one_process(name: &str) {
 
 /// `name` in real time over two processes: `pfc-service` and `pfc-sim --real-time`.
 fn two_processes(name: &str) {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let _serial = pfc_tests::one_at_a_time();
     let scenario = Scenario::load(name).unwrap();
     let steps = (scenario.duration * scenario.control_hz).round();
     for k in 0..runs() {
