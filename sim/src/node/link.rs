@@ -50,8 +50,8 @@ pub struct ZenohLink {
     /// The service epoch our current run was started in.
     pub(super) run_epoch: u64,
     pub(super) fallback: Fallback,
-    /// Real time: the CPUs kept awake while the link lives.
-    pub(super) awake: Option<pfc_net::keep_awake::KeepAwake>,
+    /// Real time: the CPUs kept awake while the link lives (held for its drop).
+    pub(super) _awake: Option<pfc_net::keep_awake::KeepAwake>,
 }
 
 impl ZenohLink {
@@ -128,7 +128,7 @@ impl ZenohLink {
             applied: Vec::new(),
             run_epoch: 0,
             fallback,
-            awake,
+            _awake: awake,
         }
     }
 
@@ -145,8 +145,8 @@ impl ZenohLink {
 
     /// Real time: what keeps the CPUs awake
     /// ([`KeepAwake::describe`](pfc_net::keep_awake::KeepAwake::describe)), if anything.
-    pub fn keep_awake(&self) -> Option<String> {
-        self.awake.as_ref().map(|a| a.describe())
+    pub fn keep_awake(&self) -> Option<&str> {
+        self.books.summary.keep_awake.as_deref()
     }
 
     /// Closes the session.

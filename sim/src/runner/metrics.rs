@@ -68,6 +68,8 @@ pub(super) struct Metrics<'a> {
     com_se: f64,
     com_n: usize,
     prev_normal: Vec<Option<f64>>,
+    /// This period's normal force of each group (reused, not reallocated).
+    normal: Vec<f64>,
     /// Periods left in the latest impact's window (see `IMPACT_PERIODS`).
     impact_left: usize,
     prev_tau: Option<Vec<f64>>,
@@ -98,6 +100,7 @@ impl<'a> Metrics<'a> {
             com_se: 0.0,
             com_n: 0,
             prev_normal: vec![None; groups.len()],
+            normal: vec![0.0; groups.len()],
             impact_left: 0,
             prev_tau: None,
             step_us: Vec::with_capacity(n_steps),
@@ -216,15 +219,17 @@ impl<'a> Metrics<'a> {
         let s = &mut self.s;
         s.measured_periods += usize::from(self.measuring);
         // A touch (a sensor's normal force rising from zero) opens an impact window.
-        let touched = (0..sim.groups().len()).any(|g| {
-            self.prev_normal[g].is_some_and(|p| p <= 0.0) && self.sensors.normal_force(sim, g) > 0.0
-        });
+        let mut touched = false;
+        for g in 0..sim.groups().len() {
+            self.normal[g] = self.sensors.normal_force(sim, g);
+            touched |= self.prev_normal[g].is_some_and(|p| p <= 0.0) && self.normal[g] > 0.0;
+        }
         if touched {
             self.impact_left = IMPACT_PERIODS + 1;
         }
         self.impact_left = self.impact_left.saturating_sub(1);
         for g in 0..sim.groups().len() {
-            let normal = self.sensors.normal_force(sim, g);
+            let normal = self.normal[g];
             s.peak_normal_force_n[g].1 = s.peak_normal_force_n[g].1.max(normal);
             if let (true, Some(p)) = (self.measuring, self.prev_normal[g]) {
                 let jump = (normal - p).abs();
