@@ -39,6 +39,18 @@ pub fn realtime(priority: i32) -> Result<(), PriorityError> {
     }
 }
 
+/// The calling thread's `SCHED_FIFO` priority, if it runs under `SCHED_FIFO`.
+pub fn fifo() -> Option<i32> {
+    // SAFETY: pid 0 is the calling thread; `param` outlives the call.
+    unsafe {
+        if libc::sched_getscheduler(0) != libc::SCHED_FIFO {
+            return None;
+        }
+        let mut param = libc::sched_param { sched_priority: 0 };
+        (libc::sched_getparam(0, &mut param) == 0).then_some(param.sched_priority)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -55,5 +67,21 @@ mod tests {
             e.to_string().contains("running at the normal priority"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn fifo_reads_back_the_priority_set() {
+        let (before, after) = std::thread::spawn(|| {
+            let before = fifo();
+            (before, realtime(7).map(|()| fifo()))
+        })
+        .join()
+        .unwrap();
+        assert_eq!(before, None, "a new thread starts at the normal priority");
+        match after {
+            Ok(p) => assert_eq!(p, Some(7)),
+            // Not allowed here: the priority is refused with its reason, as above.
+            Err(e) => assert!(e.to_string().contains("refused"), "{e}"),
+        }
     }
 }

@@ -9,6 +9,10 @@
 //! 4. `--cfg KEY:VALUE` overrides, in order: `KEY` a config path (`scouting/gossip/enabled`),
 //!    `VALUE` JSON5 (`false`, `["tcp/127.0.0.1:7447"]`); split at the first `:`.
 //!
+//! [`ZenohArgs::low_latency`] (the service's and the sim's sessions, unless `--no-low-latency`)
+//! asks for zenoh's low-latency transport between 2 and 3, where the file does not say
+//! otherwise: see its doc.
+//!
 //! Where a program goes without any endpoint or file is its [`DefaultEndpoint`], usually
 //! [`DEFAULT_ENDPOINT`](crate::DEFAULT_ENDPOINT).
 
@@ -63,7 +67,22 @@ pub struct ZenohArgs {
     pub listen: Vec<String>,
     /// `KEY:VALUE` overrides, applied last, in order.
     pub cfg: Vec<String>,
+    /// Zenoh's low-latency unicast transport (`transport/unicast/lowlatency`), with QoS off
+    /// as zenoh requires (`transport/unicast/qos/enabled`), unless the file sets either.
+    ///
+    /// Each put is written to the socket by the thread that puts it, rather than queued for
+    /// zenoh's transmit thread, which at 1 kHz sleeps between messages and has to be woken:
+    /// one thread wake fewer each way (the README's "Real time over Zenoh"). It applies to a
+    /// link whose two ends both ask for it; with any other peer zenoh negotiates its
+    /// ordinary transport, without QoS. Two limits: a message must fit in one batch
+    /// (`transport/link/tx/batch_size`, 64 kB: the loop's messages are 0.3 to 3 kB), and
+    /// there are no priorities.
+    pub low_latency: bool,
 }
+
+/// The config paths of [`ZenohArgs::low_latency`].
+const LOW_LATENCY: &str = "transport/unicast/lowlatency";
+const QOS: &str = "transport/unicast/qos/enabled";
 
 /// The Zenoh options of every pfc program's command line (`#[command(flatten)]` it).
 #[derive(clap::Args, Clone, Debug, Default, PartialEq)]
@@ -106,6 +125,7 @@ impl ZenohCli {
             connect: self.connect,
             listen: self.listen,
             cfg: self.cfg,
+            low_latency: false,
         };
         if unset {
             match default {
@@ -136,6 +156,7 @@ impl ZenohArgs {
     pub fn build(&self) -> Result<zenoh::Config, ZenohConfigError> {
         let err = |what: String| move |e: zenoh::Error| ZenohConfigError(format!("{what}: {e}"));
         let mut config = zenoh::Config::default();
+        let mut file_sets_transport = false;
         config
             .insert_json5("mode", "\"peer\"")
             .map_err(err("mode".into()))?;
@@ -157,6 +178,9 @@ impl ZenohArgs {
                     .insert_json5("scouting/multicast/enabled", "false")
                     .map_err(err("scouting/multicast/enabled".into()))?;
             }
+            file_sets_transport = [LOW_LATENCY, QOS]
+                .iter()
+                .any(|k| file.pointer(&format!("/{k}")).is_some_and(|v| !v.is_null()));
             if file.get("mode").is_none() {
                 from_file
                     .insert_json5("mode", "\"peer\"")
@@ -179,6 +203,12 @@ impl ZenohArgs {
                 .insert_json5("listen/endpoints", &json_list(&self.listen))
                 .map_err(err(format!("--listen {}", self.listen.join(","))))?;
         }
+        if self.low_latency && !file_sets_transport {
+            config.insert_json5(QOS, "false").map_err(err(QOS.into()))?;
+            config
+                .insert_json5(LOW_LATENCY, "true")
+                .map_err(err(LOW_LATENCY.into()))?;
+        }
         for kv in &self.cfg {
             let (key, value) = kv.split_once(':').ok_or_else(|| {
                 ZenohConfigError(format!(
@@ -188,6 +218,13 @@ impl ZenohArgs {
             config
                 .insert_json5(key, value)
                 .map_err(err(format!("--cfg '{kv}'")))?;
+        }
+        let on = |key: &str| config.get_json(key).is_ok_and(|v| v == "true");
+        if on(LOW_LATENCY) && on(QOS) {
+            return Err(ZenohConfigError(format!(
+                "{LOW_LATENCY} needs {QOS} false (zenoh's low-latency transport has no QoS): \
+                 turn one of them off (--no-low-latency keeps zenoh's ordinary transport)"
+            )));
         }
         Ok(config)
     }
@@ -255,6 +292,42 @@ mod tests {
         .build()
         .unwrap_err();
         assert!(e.to_string().contains("parsing"), "{e}");
+    }
+
+    #[test]
+    fn low_latency_layer() {
+        let get = |args: &ZenohArgs, key: &str| args.build().unwrap().get_json(key).unwrap();
+        let ordinary = ZenohArgs::default();
+        assert_eq!(get(&ordinary, LOW_LATENCY), "false");
+        assert_eq!(get(&ordinary, QOS), "true");
+        let low = ZenohArgs {
+            low_latency: true,
+            ..ZenohArgs::default()
+        };
+        assert_eq!(get(&low, LOW_LATENCY), "true");
+        assert_eq!(get(&low, QOS), "false");
+        // A file that says anything of the transport is followed as it stands.
+        let dir = std::env::temp_dir().join(format!("pfc-zcfg-ll-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("qos.json5");
+        std::fs::write(
+            &path,
+            "{ transport: { unicast: { qos: { enabled: true } } } }",
+        )
+        .unwrap();
+        let with_file = ZenohArgs {
+            config_file: Some(path),
+            ..low.clone()
+        };
+        assert_eq!(get(&with_file, LOW_LATENCY), "false");
+        assert_eq!(get(&with_file, QOS), "true");
+        // QoS turned back on over the low-latency transport is refused, and says how.
+        let clash = ZenohArgs {
+            cfg: vec![format!("{QOS}:true")],
+            ..low
+        };
+        let e = clash.build().unwrap_err().to_string();
+        assert!(e.contains("--no-low-latency"), "{e}");
     }
 
     #[test]

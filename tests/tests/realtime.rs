@@ -88,7 +88,7 @@ fn a_service_restart_is_bridged_by_the_fallback_and_blended_back() {
         let down = Instant::now();
         service.take().unwrap().stop();
         std::thread::sleep(Duration::from_millis(200));
-        service = Some(DemoService::start_on(&scenario, port).unwrap());
+        service = Some(DemoService::start_on(&scenario, port, true).unwrap());
         println!("service down for {:?}", down.elapsed());
     });
     let l = s.link.clone().unwrap();

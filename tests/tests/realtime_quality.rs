@@ -13,6 +13,10 @@
 //! PFC_RT_RUNS=20 PFC_RT_JSON=/tmp/rt cargo test --release --workspace --test realtime_quality -- --nocapture
 //! ```
 //!
+//! The service and the sim talk over zenoh's low-latency transport, their default;
+//! `PFC_RT_ALTERNATE=1` makes every other run on its ordinary one (`--no-low-latency`), for a
+//! comparison in the same conditions, kept as `<name>-ordinary-<k>.json`.
+//!
 //! The loop runs at `SCHED_FIFO` priority 10 where the system allows it, as `pfc demo` and
 //! `pfc-sim` do (`pfc_net::priority`); one test at a time, as the round trips are the test's.
 
@@ -34,6 +38,17 @@ fn runs() -> usize {
         .and_then(|s| s.parse().ok())
         .unwrap_or(1)
         .max(1)
+}
+
+/// Whether run `k` is on zenoh's low-latency transport (see the module's doc), and the name
+/// its summary is kept under.
+fn transport(name: &str, k: usize) -> (bool, String) {
+    let alternate = std::env::var("PFC_RT_ALTERNATE").is_ok_and(|v| v == "1");
+    if alternate && k % 2 == 1 {
+        (false, format!("{name}-ordinary"))
+    } else {
+        (true, name.to_string())
+    }
 }
 
 /// Writes `s` as `<PFC_RT_JSON>/<name>-<k>.json` when asked to.
@@ -117,12 +132,13 @@ fn one_process(name: &str) {
     let scenario = Scenario::load(name).unwrap();
     let steps = (scenario.duration * scenario.control_hz).round();
     for k in 0..runs() {
-        let service = DemoService::start(&scenario).unwrap();
+        let (low_latency, kept) = transport(&format!("{name}-one-process"), k);
+        let service = DemoService::start_with(&scenario, low_latency).unwrap();
         let (s, _) = run_over_link(&scenario, real_time(service.link_config()), NoWatch, || {});
         service.stop();
         let s = serde_json::to_value(&s).unwrap();
-        println!("one process, run {k}: {}", figures(&s));
-        keep(&s, &format!("{name}-one-process"), k);
+        println!("one process ({kept}), run {k}: {}", figures(&s));
+        keep(&s, &kept, k);
         check(&s, steps);
     }
 }
@@ -133,16 +149,21 @@ fn two_processes(name: &str) {
     let scenario = Scenario::load(name).unwrap();
     let steps = (scenario.duration * scenario.control_hz).round();
     for k in 0..runs() {
+        let (low_latency, kept) = transport(&format!("{name}-two-processes"), k);
         let port = free_port();
         let ep = endpoint(port);
-        let service = Proc::spawn("pfc-service", &["--listen", &ep, "--priority", "10"]);
+        let mut service_args = vec!["--listen", &ep, "--priority", "10"];
+        let mut sim_args = vec![name, "--real-time", "--connect", &ep];
+        if !low_latency {
+            service_args.push("--no-low-latency");
+            sim_args.push("--no-low-latency");
+        }
+        let service = Proc::spawn("pfc-service", &service_args);
         wait_listening(port);
         let json = std::env::temp_dir().join(format!("pfc-rt-{}-{port}.json", std::process::id()));
         let json_arg = json.to_string_lossy().to_string();
-        let mut sim = Proc::spawn(
-            "pfc-sim",
-            &[name, "--real-time", "--connect", &ep, "--json", &json_arg],
-        );
+        sim_args.extend(["--json", &json_arg]);
+        let mut sim = Proc::spawn("pfc-sim", &sim_args);
         let status = sim.wait(Duration::from_secs(60));
         let text = std::fs::read_to_string(&json).unwrap_or_else(|e| {
             panic!(
@@ -153,8 +174,8 @@ fn two_processes(name: &str) {
         });
         let _ = std::fs::remove_file(&json);
         let s: Value = serde_json::from_str(&text).unwrap();
-        println!("two processes, run {k}: {}", figures(&s));
-        keep(&s, &format!("{name}-two-processes"), k);
+        println!("two processes ({kept}), run {k}: {}", figures(&s));
+        keep(&s, &kept, k);
         assert_eq!(
             status.success(),
             s["passed"] == true,

@@ -37,6 +37,11 @@ pub struct DemoArgs {
     /// the run lasts, so that no message waits for a CPU to wake: see the README).
     #[arg(long)]
     pub no_keep_awake: bool,
+    /// Zenoh's ordinary transport between the service and the sim (by default its
+    /// low-latency one, which writes each message from the thread that puts it: see the
+    /// README).
+    #[arg(long)]
+    pub no_low_latency: bool,
     /// No progress display.
     #[arg(long)]
     pub quiet: bool,
@@ -60,7 +65,7 @@ pub fn run_scenario(
     pacing: Pacing,
     on_progress: impl FnMut(&Progress),
 ) -> anyhow::Result<Summary> {
-    run_scenario_recorded(scenario, pacing, None, on_progress).map(|(s, _)| s)
+    run_scenario_recorded(scenario, pacing, true, None, on_progress).map(|(s, _)| s)
 }
 
 // --- Rerun (issue 6, `crate::record`): a recording on a session of its own, connected to the
@@ -79,16 +84,19 @@ pub type DemoRecordSummary = crate::record::RecordSummary;
 pub type DemoRecordSummary = std::convert::Infallible;
 // --- end Rerun.
 
-/// [`run_scenario`], recorded into Rerun when `record` is given; returns the recording's
+/// [`run_scenario`], recorded into Rerun when `record` is given, on zenoh's low-latency
+/// transport between the service and the sim when `low_latency`
+/// ([`ZenohArgs::low_latency`](crate::net::ZenohArgs::low_latency)); returns the recording's
 /// summary too.
 pub fn run_scenario_recorded(
     scenario: &Scenario,
     pacing: Pacing,
+    low_latency: bool,
     record: Option<DemoRecord>,
     mut on_progress: impl FnMut(&Progress),
 ) -> anyhow::Result<(Summary, Option<DemoRecordSummary>)> {
     let (sim, q0, v0) = scenario.build()?;
-    let service = DemoService::start(scenario)?;
+    let service = DemoService::start_with(scenario, low_latency)?;
     let mut cfg = service.link_config();
     cfg.pacing = pacing;
     // --- Rerun (issue 6).
@@ -192,11 +200,12 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
     #[cfg(not(feature = "rerun"))]
     let record = None;
     // --- end Rerun.
-    let (summary, recorded) = run_scenario_recorded(&scenario, pacing, record, |p| {
-        if show {
-            draw_progress(p, &scenario, started);
-        }
-    })?;
+    let (summary, recorded) =
+        run_scenario_recorded(&scenario, pacing, !args.no_low_latency, record, |p| {
+            if show {
+                draw_progress(p, &scenario, started);
+            }
+        })?;
     if show {
         eprintln!();
     }

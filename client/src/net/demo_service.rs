@@ -17,22 +17,30 @@ pub struct DemoService {
     node: Option<node::Node>,
     endpoint: String,
     keys: Keys,
+    low_latency: bool,
 }
 
 impl DemoService {
     /// Starts the service for `scenario`'s robot (its controller model, not the plant's)
-    /// with its stack on a free port.
+    /// with its stack on a free port, its link to the sim on zenoh's low-latency transport
+    /// ([`ZenohArgs::low_latency`], as `pfc-service` and `pfc-sim` default to).
     pub fn start(scenario: &Scenario) -> anyhow::Result<Self> {
+        Self::start_with(scenario, true)
+    }
+
+    /// [`DemoService::start`], on zenoh's ordinary transport unless `low_latency`.
+    pub fn start_with(scenario: &Scenario, low_latency: bool) -> anyhow::Result<Self> {
         // A port the OS says is free now; a race with another program is reported by zenoh.
         let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
-        Self::start_on(scenario, port)
+        Self::start_on(scenario, port, low_latency)
     }
 
     /// The same on 127.0.0.1:`port`.
-    pub fn start_on(scenario: &Scenario, port: u16) -> anyhow::Result<Self> {
+    pub fn start_on(scenario: &Scenario, port: u16, low_latency: bool) -> anyhow::Result<Self> {
         let address = format!("127.0.0.1:{port}");
         let mut config = NodeConfig::new(scenario.controller_model()?, scenario.stack.clone());
         config.zenoh = ZenohArgs::tcp(&[&address], &[]);
+        config.zenoh.low_latency = low_latency;
         Self::start_node(config, format!("tcp/{address}"))
     }
 
@@ -46,6 +54,7 @@ impl DemoService {
             .build()
             .context("starting the tokio runtime")?;
         let keys = config.keys.clone();
+        let low_latency = config.zenoh.low_latency;
         let node = rt
             .block_on(node::start(config))
             .with_context(|| format!("starting the service on {endpoint}"))?;
@@ -54,6 +63,7 @@ impl DemoService {
             node: Some(node),
             endpoint,
             keys,
+            low_latency,
         })
     }
 
@@ -71,10 +81,12 @@ impl DemoService {
         &self.endpoint
     }
 
-    /// A lock-step link configuration reaching this service (a session of its own).
+    /// A lock-step link configuration reaching this service (a session of its own, on the
+    /// service's transport).
     pub fn link_config(&self) -> LinkConfig {
         let zenoh = ZenohArgs {
             connect: vec![self.endpoint.clone()],
+            low_latency: self.low_latency,
             ..ZenohArgs::default()
         };
         let mut cfg = LinkConfig::new(self.keys.clone(), zenoh);

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
-use pfc_net::{DefaultEndpoint, ZenohCli, DEFAULT_ENDPOINT};
+use pfc_net::{DefaultEndpoint, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
 use pfc_proto::config::StackConfig;
 use pfc_proto::keys::Keys;
 use pfc_service::node::{self, CoreSettings, NodeConfig};
@@ -46,6 +46,11 @@ struct Args {
     /// time; `pfc-sim --real-time` does it by default).
     #[arg(long)]
     keep_awake: bool,
+    /// Zenoh's ordinary transport (by default its low-latency one, on links to peers that
+    /// ask for it too, as `pfc-sim` does: each message is written by the thread that puts
+    /// it; QoS off; see the README's "Real time over Zenoh").
+    #[arg(long)]
+    no_low_latency: bool,
     /// How to reach the network (default: listen on tcp/127.0.0.1:7447).
     #[command(flatten)]
     zenoh: ZenohCli,
@@ -85,7 +90,10 @@ fn config(args: Args) -> anyhow::Result<NodeConfig> {
         model,
         stack,
         keys,
-        zenoh: args.zenoh.layers(DefaultEndpoint::Listen(DEFAULT_ENDPOINT)),
+        zenoh: ZenohArgs {
+            low_latency: !args.no_low_latency,
+            ..args.zenoh.layers(DefaultEndpoint::Listen(DEFAULT_ENDPOINT))
+        },
         settings: CoreSettings {
             stale_after: Duration::from_millis(args.stale_ms),
             diagnostics_every: args.diagnostics_every,

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
-use pfc_net::{DefaultEndpoint, ZenohCli, DEFAULT_ENDPOINT};
+use pfc_net::{DefaultEndpoint, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
 use pfc_proto::keys::Keys;
 use pfc_sim::node::{LinkConfig, Pacing, RealTime, ZenohLink};
 use pfc_sim::runner::{run_with, Series};
@@ -45,6 +45,11 @@ struct Args {
     /// the run lasts, so that no message waits for a CPU to wake: see the README).
     #[arg(long)]
     no_keep_awake: bool,
+    /// Zenoh's ordinary transport (by default its low-latency one, on links to peers that
+    /// ask for it too, as `pfc-service` does: each message is written by the thread that
+    /// puts it; QoS off; see the README's "Real time over Zenoh").
+    #[arg(long)]
+    no_low_latency: bool,
     /// Key prefix of the service (default `pfc/<robot name>`).
     #[arg(long)]
     prefix: Option<String>,
@@ -83,9 +88,12 @@ fn real_main() -> anyhow::Result<bool> {
             )
         })?,
     };
-    let zenoh = args
-        .zenoh
-        .layers(DefaultEndpoint::Connect(DEFAULT_ENDPOINT));
+    let zenoh = ZenohArgs {
+        low_latency: !args.no_low_latency,
+        ..args
+            .zenoh
+            .layers(DefaultEndpoint::Connect(DEFAULT_ENDPOINT))
+    };
     let mut cfg = LinkConfig::new(keys, zenoh);
     anyhow::ensure!(args.wait > 0.0, "--wait must be positive");
     cfg.connect_timeout = Duration::from_secs_f64(args.wait);

@@ -54,6 +54,18 @@ pub struct ZenohLink {
     pub(super) _awake: Option<pfc_net::keep_awake::KeepAwake>,
 }
 
+/// Real time: the calling thread, which steps the sim, one `SCHED_FIFO` priority above the
+/// zenoh threads it started at its own. A torque that zenoh's receive thread hands over on
+/// the same CPU then wakes it at once, rather than after that thread has read the next
+/// message (the step's diagnostics). A thread not under `SCHED_FIFO` is left as it is.
+fn raise_above_zenoh() {
+    if let Some(p) = pfc_net::priority::fifo() {
+        if let Err(e) = pfc_net::priority::realtime(p + 1) {
+            eprintln!("pfc-sim: {e}");
+        }
+    }
+}
+
 impl ZenohLink {
     /// Opens the session, waits for the service and starts a run of `scenario` from the
     /// sim's initial state `(q0, v0)` at t = 0.
@@ -67,6 +79,9 @@ impl ZenohLink {
         let lock_step = cfg.pacing == Pacing::LockStep;
         let scene = encode(&crate::trace::scene(scenario, sim, lock_step));
         let net = Session::open(&cfg, scene.clone())?;
+        if !lock_step {
+            raise_above_zenoh();
+        }
         let mut link = Self::new(cfg, net, scenario, sim, q0);
         link.wait_for_service()?;
         link.start_run(q0, v0)?;
