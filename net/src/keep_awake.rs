@@ -176,6 +176,12 @@ mod tests {
         }
         assert!(awake.describe().starts_with("SCHED_IDLE pollers on CPUs"));
         drop(awake);
-        assert!(pollers().is_empty(), "{:?}", pollers());
+        // Joined; the kernel drops a finished thread's /proc entry a moment after the join
+        // returns (seen once in a full test run).
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(1);
+        while !pollers().is_empty() {
+            assert!(std::time::Instant::now() < deadline, "{:?}", pollers());
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
     }
 }

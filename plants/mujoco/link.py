@@ -17,12 +17,18 @@ def encode(msg):
     return json.dumps(msg, allow_nan=False, separators=(",", ":")).encode()
 
 
-def zenoh_config(connect, listen, mode):
+def zenoh_config(connect, listen, mode, low_latency=True):
+    """The session's configuration. `low_latency` asks for zenoh's low-latency transport (QoS
+    off, as zenoh requires), as pfc-service does by default (pfc_net::ZenohArgs::low_latency):
+    a link is on it only when both ends ask for it."""
     conf = zenoh.Config()
     conf.insert_json5("mode", json.dumps(mode))
     conf.insert_json5("connect/endpoints", json.dumps(connect))
     conf.insert_json5("listen/endpoints", json.dumps(listen))
     conf.insert_json5("scouting/multicast/enabled", "false")
+    if low_latency:
+        conf.insert_json5("transport/unicast/lowlatency", "true")
+        conf.insert_json5("transport/unicast/qos/enabled", "false")
     return conf
 
 
@@ -33,12 +39,12 @@ class LinkError(Exception):
 class Link:
     """A session to one pfc-service under `prefix`."""
 
-    def __init__(self, prefix, connect, listen=(), mode="peer", name=None, request_timeout=5.0):
+    def __init__(self, prefix, connect, listen=(), mode="peer", name=None, request_timeout=5.0, low_latency=True):
         self.prefix = prefix
         self.name = name or f"pfc-mujoco-{os.getpid()}"
         self.request_timeout = request_timeout
         self.run_token = None
-        self.session = zenoh.open(zenoh_config(list(connect), list(listen), mode))
+        self.session = zenoh.open(zenoh_config(list(connect), list(listen), mode, low_latency))
         self.torques = queue.Queue()
         self.diagnostics = queue.Queue()
         self._subs = [

@@ -443,6 +443,11 @@ def main():
     ap.add_argument("--dt", type=float, default=0.0005, help="MuJoCo timestep, s (default 0.5 ms)")
     ap.add_argument("--radius", type=float, default=mplant.SPHERE_RADIUS, help="contact sphere radius, m")
     ap.add_argument("--connect-timeout", type=float, default=20.0)
+    ap.add_argument(
+        "--no-low-latency",
+        action="store_true",
+        help="zenoh's ordinary transport (by default its low-latency one, as pfc-service's)",
+    )
     args = ap.parse_args()
 
     try:
@@ -460,7 +465,7 @@ def main():
         p = mplant.build(scenario, settings, args.integrator)
         prefix = args.prefix or f"pfc/{p.robot}"
         connect = args.connect or ([] if args.listen else ["tcp/127.0.0.1:7447"])
-        ln = zlink.Link(prefix, connect, args.listen, args.mode)
+        ln = zlink.Link(prefix, connect, args.listen, args.mode, low_latency=not args.no_low_latency)
         try:
             ln.wait_for_service(args.connect_timeout)
             ln.start_run(p.robot, p.q(), p.v(), scenario["stack"], args.connect_timeout)

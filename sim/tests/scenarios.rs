@@ -41,8 +41,10 @@ fn wall_meets_the_papers_figures() {
     assert_eq!(s.normal_force_samples, normal.held_samples);
     assert_eq!(s.normal_force_rmse_n, normal.held_rmse_n);
     assert!(s.normal_force_rmse_n <= 0.01, "{}", s.normal_force_rmse_n);
-    // Its ramp, 1 s at 1 kHz from the touch, is in the whole figure and not in the held one.
-    assert_eq!(normal.samples - normal.held_samples, 1000, "{normal:?}");
+    // Its ramp, 1 s at 1 kHz from the touch (its last step in it or not, as the touch's
+    // instant rounds), is in the whole figure and not in the held one.
+    let ramp = normal.samples - normal.held_samples;
+    assert!((1000..=1001).contains(&ramp), "{normal:?}");
     assert!(normal.rmse_n > normal.held_rmse_n);
     assert!(s.com_rmse_mm <= 0.6, "COM RMSE {}", s.com_rmse_mm);
     assert_eq!(s.com_samples, 10_500, "every step after the 0.5 s settling");
@@ -63,10 +65,12 @@ fn wall_meets_the_papers_figures() {
         .map(|(_, x)| *x)
         .fold(0.0, f64::max);
     assert_eq!(s.max_force_jump_n, largest);
-    // That largest jump is the hand's touch: a compliant contact's force jumps by its damping
-    // times the approach speed (the hand bounces once). Away from impacts (a touch and the 20
+    // The hand's touch is gentle: a compliant contact's force jumps by its damping times the
+    // approach speed, and the hand closes in on the wall at about 0.3 mm/s (the scenario's
+    // approach), so no force jumps by 2 N a step (issue 17's goal), the touch included:
+    // 0.35 N measured (the hand; the feet 0.27 N). Away from impacts (a touch and the 20
     // periods after it) the forces change by hundredths of a newton a step (0.043 N measured).
-    assert!(s.max_force_jump_n > 5.0, "{}", s.max_force_jump_n);
+    assert!(s.max_force_jump_n < 0.4, "{}", s.max_force_jump_n);
     assert!(
         s.max_force_jump_off_impact_n < 0.06,
         "{}",
@@ -293,12 +297,11 @@ fn whole_run_halves_within(name: &str, (com_tol, force_tol, tau_tol): (f64, f64,
 
 #[test]
 fn halving_the_step_changes_the_whole_wall_run_by_less_than_the_tolerance() {
-    // The whole wall scenario (the hand's impact on the wall, the 20 N push, the COM shift
-    // and back): the COM within 0.01 mm, the torques within 1 N·m and the normal forces
-    // within 6 N, the hand's impact on the wall included (its force peaks at about 6 N within
-    // one control period, and a shift of its instant within the period shows as a difference
-    // of that size).
-    whole_run_halves_within("wall", (1e-5, 6.0, 1.0));
+    // The whole wall scenario (the hand's touch on the wall, the 20 N push, the COM shift and
+    // back): the COM within 0.01 mm, the normal forces within 1 N, the torques within
+    // 0.1 N·m (measured 2026-12-21: 0.0052 mm, 0.60 N, 0.045 N·m; with the touch's impact at
+    // about 6 mm/s of an earlier approach, the forces differed by up to 6 N).
+    whole_run_halves_within("wall", (1e-5, 1.0, 0.1));
 }
 
 #[test]
