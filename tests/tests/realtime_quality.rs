@@ -95,10 +95,11 @@ fn figures(s: &Value) -> String {
 fn check(s: &Value, steps: f64) {
     assert_eq!(s["link"]["mode"], "real_time");
     assert!(s["passed"] == true, "{}: {}", figures(s), s["failures"]);
-    // Issue 17's goal: no force jump over 2 N a step, a touch's impact aside (the same in
-    // lock-step: the contact's damping times the approach speed). Measured at most 0.3 N.
+    // Issue 17's goal: no force jump over 2 N a step, the wall's touch included (its hand
+    // closes in slowly: 0.35 N in lock-step); off impacts, a few tenths at most.
+    assert!(num(s, "/max_force_jump_n") <= 2.0, "{}", figures(s));
     assert!(
-        num(s, "/max_force_jump_off_impact_n") <= 2.0,
+        num(s, "/max_force_jump_off_impact_n") <= 1.0,
         "{}",
         figures(s)
     );
