@@ -46,9 +46,10 @@ impl Sensors {
 }
 
 /// The periods after a touch whose force jumps `max_force_jump_off_impact_n` leaves out, the
-/// touch's own included: 20 ms at 1 kHz. The hand's touch on the wall bounces once and
-/// settles within 20 periods (its jumps fall from 5.86 N to 0.03 N); a compliant contact's force
-/// jumps at a touch by its damping times the approach speed, whatever the controller does.
+/// touch's own included: 20 ms at 1 kHz. A compliant contact's force jumps at a touch by its
+/// damping times the approach speed, whatever the controller does, and may bounce: a hand
+/// touching a wall at 6 mm/s jumped by 5.86 N, bounced once and settled within 20 periods (its
+/// jumps down to 0.03 N). `wall`'s hand now closes in at 0.3 mm/s (0.35 N).
 const IMPACT_PERIODS: usize = 20;
 
 /// The run's metrics as they accumulate.
