@@ -10,7 +10,7 @@
 //!    `VALUE` JSON5 (`false`, `["tcp/127.0.0.1:7447"]`); split at the first `:`.
 //!
 //! [`ZenohArgs::low_latency`] (the service's and the sim's sessions, unless `--no-low-latency`)
-//! asks for zenoh's low-latency transport between 2 and 3, where the file does not say
+//! asks for zenoh's low-latency transport between 3 and 4, where the file does not say
 //! otherwise: see its doc.
 //!
 //! Where a program goes without any endpoint or file is its [`DefaultEndpoint`], usually
