@@ -1,5 +1,5 @@
 //! `pfc sweep` as a user runs it: the table on stdout, every cell in `--json`, and the figures
-//! of the goals (±10 % link errors: the normal row within 0.01 N and the foot's force
+//! of the robustness goals (±10 % link errors: the normal row within 0.01 N and the foot's force
 //! within 2 N a step with the feedback; eq. (2) alone 0.4 N off); a bad `--errors` refused.
 
 use std::process::Command;

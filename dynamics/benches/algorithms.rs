@@ -9,7 +9,7 @@
 //! 1 s), like bench.cpp's batches: on a machine shared with other jobs, a long sample always
 //! includes time spent descheduled, a short one mostly not, so the median stays the cost of a
 //! call rather than a share of the CPU. Compare with `scripts/bench_pinocchio/result.json`;
-//! the README's "Dynamics speed" table does.
+//! docs/speed.md's "Dynamics speed" table does.
 
 use std::hint::black_box;
 use std::time::Duration;

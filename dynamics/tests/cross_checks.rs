@@ -9,7 +9,7 @@ use pfc_dynamics::*;
 
 fn models() -> Vec<Model> {
     let mut m = vec![models::coman23(), all_joints()];
-    m.extend(common::coman_iit());
+    m.push(common::coman_iit());
     m
 }
 

@@ -242,9 +242,6 @@ fn all_joint_types_match_pinocchio() {
 }
 
 #[test]
-fn iit_coman_matches_pinocchio_when_present() {
-    match common::coman_iit() {
-        Some(model) => compare_model(&model, &fixture("coman_iit.json")),
-        None => eprintln!("../shared/robots/coman/coman_no_forearms.urdf is absent: skipped"),
-    }
+fn iit_coman_matches_pinocchio() {
+    compare_model(&common::coman_iit(), &fixture("coman_iit.json"));
 }

@@ -742,22 +742,16 @@ fn a_massless_link_without_inertial_loads() {
 }
 
 #[test]
-fn iit_coman_loads_when_present() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/robots/coman/coman_no_forearms.urdf"
-    );
-    if !std::path::Path::new(path).exists() {
-        eprintln!("{path} is absent: skipped");
-        return;
-    }
+fn iit_coman_loads() {
+    let path = pfc_tests::outside::coman_urdf();
     let model = load_urdf_file(path).expect("IIT's CoMan loads");
     assert_eq!((model.nq, model.nv), (30, 29));
     assert!(model.total_mass() > 20.0 && model.total_mass() < 40.0);
 }
 
-/// The humanoids of example-robot-data (pip `example-robot-data`, 6.0.0), when the environment
-/// variable `EXAMPLE_ROBOT_DATA` names its `robots` folder (e.g.
+/// The humanoids of example-robot-data (pip `example-robot-data`, 6.0.0), whose `robots`
+/// folder the environment variable `EXAMPLE_ROBOT_DATA` names (`scripts/test` makes the venv
+/// and sets it; e.g.
 /// `$VENV/lib/python3.11/site-packages/cmeel.prefix/share/example-robot-data/robots`): every one
 /// loads, warnings aside, as in Pinocchio. `romeo_laas_small.urdf`'s base body has a principal
 /// moment of −0.021 kg·m² (5.1 kg, moments up to 0.099 kg·m²: not a round-off): it loads with a
@@ -765,7 +759,7 @@ fn iit_coman_loads_when_present() {
 /// The list is `scripts/example_robot_data_humanoids.txt`, which `scripts/check_humanoids.py`
 /// compares with Pinocchio.
 #[test]
-fn example_robot_data_humanoids_load_when_present() {
+fn example_robot_data_humanoids_load() {
     let list = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../scripts/example_robot_data_humanoids.txt"
@@ -777,10 +771,7 @@ fn example_robot_data_humanoids_load_when_present() {
         .filter(|l| !l.is_empty() && !l.starts_with('#'))
         .collect();
     assert_eq!(robots.len(), 19, "the list of humanoids");
-    let Ok(root) = std::env::var("EXAMPLE_ROBOT_DATA") else {
-        eprintln!("EXAMPLE_ROBOT_DATA not set: skipped");
-        return;
-    };
+    let root = pfc_tests::outside::example_robot_data();
     for r in robots {
         let path = std::path::Path::new(&root).join(r);
         let model = load_urdf_file(&path).unwrap_or_else(|e| panic!("{r}: {e}"));

@@ -4,7 +4,7 @@
 //! wakes a thread on an idle CPU: a halted one, which on a virtual machine means the host
 //! has to schedule the vCPU again. On this project's 2-vCPU development machine that wake
 //! costs tens of microseconds and, at the 99th percentile, over a millisecond (see the
-//! README's "Real time over Zenoh"): more than the whole round trip's budget.
+//! docs/realtime.md): more than the whole round trip's budget.
 //!
 //! The real-time practice is to forbid deep idle states while the loop runs. [`KeepAwake`]
 //! does both halves of it, for as long as it lives:

@@ -72,7 +72,7 @@ pub struct ZenohArgs {
     ///
     /// Each put is written to the socket by the thread that puts it, rather than queued for
     /// zenoh's transmit thread, which at 1 kHz sleeps between messages and has to be woken:
-    /// one thread wake fewer each way (the README's "Real time over Zenoh"). It applies to a
+    /// one thread wake fewer each way (docs/realtime.md). It applies to a
     /// link whose two ends both ask for it; with any other peer zenoh negotiates its
     /// ordinary transport, without QoS. Two limits: a message must fit in one batch
     /// (`transport/link/tx/batch_size`, 64 kB: the loop's messages are 0.3 to 3 kB), and

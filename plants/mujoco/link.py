@@ -1,5 +1,5 @@
-"""The plant's side of pfc's Zenoh protocol (README.md "Zenoh interface"; the messages are in
-proto/src/messages.rs, the keys in proto/src/keys.rs): a run request, states out, torques and
+"""The plant's side of pfc's Zenoh protocol, version 1 (docs/protocol.md; the messages are in
+proto/src/messages/, the keys in proto/src/keys.rs): a run request, states out, torques and
 diagnostics in, configuration requests for the scenario's events, a liveliness token."""
 
 import json

@@ -51,118 +51,224 @@ fn samples() -> Vec<(&'static str, Vec<String>)> {
         (
             "State",
             vec![
-                format!(r#"{{"version":{v},"seq":42,"t":0.042,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0,0.1],"v":[0.0,0.0,0.0,0.0,0.0,0.0,-0.25],"wrenches":[{{"name":"l_foot","force":[0.0,0.0,152.125],"moment":[0.5,-0.0,1e-9]}}]}}"#),
-                format!(r#"{{"version":{v},"seq":43,"t":0.043,"q":[0.0],"v":[],"wrenches":[],"stamp_us":1781340000123456,"token":9062391752713400411}}"#),
+                format!(
+                    r#"{{"version":{v},"seq":42,"t":0.042,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0,0.1],"v":[0.0,0.0,0.0,0.0,0.0,0.0,-0.25],"wrenches":[{{"name":"l_foot","force":[0.0,0.0,152.125],"moment":[0.5,-0.0,1e-9]}}]}}"#
+                ),
+                format!(
+                    r#"{{"version":{v},"seq":43,"t":0.043,"q":[0.0],"v":[],"wrenches":[],"stamp_us":1781340000123456,"token":9062391752713400411}}"#
+                ),
             ],
         ),
         (
             "Torque",
             vec![
-                format!(r#"{{"version":{v},"seq":42,"t":0.042,"tau":[0.12,-3.4,1e-7],"status":"ok","clipped":0,"received_us":1781340000123502,"stamp_us":1781340000123531,"certificate":{cert}}}"#),
-                format!(r#"{{"version":{v},"seq":41,"t":0.041,"tau":[0.12,-3.4,1e-7],"status":"ok","clipped":0}}"#),
-                format!(r#"{{"version":{v},"seq":43,"t":0.043,"tau":[0.0],"status":"hold","reason":"invalid state: q: expected 30 values, got 29","clipped":0}}"#),
+                format!(
+                    r#"{{"version":{v},"seq":42,"t":0.042,"tau":[0.12,-3.4,1e-7],"status":"ok","clipped":0,"received_us":1781340000123502,"stamp_us":1781340000123531,"certificate":{cert},"token":9062391752713400411}}"#
+                ),
+                format!(
+                    r#"{{"version":{v},"seq":41,"t":0.041,"tau":[0.12,-3.4,1e-7],"status":"ok","clipped":0}}"#
+                ),
+                format!(
+                    r#"{{"version":{v},"seq":43,"t":0.043,"tau":[0.0],"status":"hold","reason":"invalid state: q: expected 30 values, got 29","clipped":0}}"#
+                ),
             ],
         ),
         ("ConfigRequest", config_requests),
         (
             "ConfigReply",
             vec![
-                format!(r#"{{"version":{v},"client":"pfc-cli-4711","id":1,"accepted":true,"t":1.234,"generation":3}}"#),
-                format!(r#"{{"version":{v},"client":"c","id":2,"accepted":false,"kind":"refused","failed_change":0,"error":"change 0 (set_force) refused: unknown contact 'r_hnd'; the previous configuration is kept","t":1.5,"generation":3}}"#),
-                format!(r#"{{"version":{v},"accepted":false,"kind":"malformed","error":"x","generation":0}}"#),
+                format!(
+                    r#"{{"version":{v},"client":"pfc-cli-4711","id":1,"accepted":true,"t":1.234,"generation":3}}"#
+                ),
+                format!(
+                    r#"{{"version":{v},"client":"c","id":2,"accepted":false,"kind":"refused","failed_change":0,"error":"change 0 (set_force) refused: unknown contact 'r_hnd'; the previous configuration is kept","t":1.5,"generation":3}}"#
+                ),
+                format!(
+                    r#"{{"version":{v},"accepted":false,"kind":"malformed","error":"x","generation":0}}"#
+                ),
             ],
         ),
         ("StatusReply", vec![status]),
+        ("StatusRequest", vec![format!(r#"{{"version":{v}}}"#)]),
         (
             "Diagnostics",
-            vec![format!(r#"{{"version":{v},"seq":1000,"t":1.0,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0],"tau":[1.5],"rows":[{{"contact":"r_hand","row":0,"supporting":false,"direction":[0.0,1.0,0.0],"target":20.0,"correction":0.02,"measured":19.98,"held":true}},{{"contact":"l_foot","row":2,"supporting":true,"direction":[0.0,0.0,1.0],"predicted":151.0}}],"com":[0.01,0.0,0.52],"com_target":[0.01,0.0,0.52],"tasks":[{{"name":"com","error":0.0001,"rank":2}}],"compute_us":21.4,"clipped":1,"clipped_joints":[3],"feedback_missing":1,"certificate":{cert}}}"#)],
+            vec![format!(
+                r#"{{"version":{v},"seq":1000,"t":1.0,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0],"tau":[1.5],"rows":[{{"contact":"r_hand","row":0,"supporting":false,"direction":[0.0,1.0,0.0],"target":20.0,"correction":0.02,"measured":19.98,"held":true}},{{"contact":"l_foot","row":2,"supporting":true,"direction":[0.0,0.0,1.0],"predicted":151.0}}],"com":[0.01,0.0,0.52],"com_target":[0.01,0.0,0.52],"tasks":[{{"name":"com","error":0.0001,"rank":2}}],"compute_us":21.4,"clipped":1,"clipped_joints":[3],"feedback_missing":1,"certificate":{cert}}}"#
+            )],
         ),
         (
             "RunRequest",
             vec![
-                format!(r#"{{"version":{v},"sim":"pfc-sim-4711","robot":"coman23","nq":8,"nv":7,"stack":{stack},"diagnostics_every":1,"t":0.5,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0,0.1],"v":[0.0,0.0,0.0,0.0,0.0,0.0,0.0]}}"#),
+                format!(
+                    r#"{{"version":{v},"sim":"pfc-sim-4711","robot":"coman23","nq":8,"nv":7,"stack":{stack},"diagnostics_every":1,"t":0.5,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0,0.1],"v":[0.0,0.0,0.0,0.0,0.0,0.0,0.0]}}"#
+                ),
                 format!(r#"{{"version":{v},"sim":"s","robot":"coman23","nq":30,"nv":29}}"#),
             ],
         ),
         (
             "RunReply",
             vec![
-                format!(r#"{{"version":{v},"accepted":true,"run":1,"subscribed":true,"token":9062391752713400411}}"#),
+                format!(
+                    r#"{{"version":{v},"accepted":true,"run":1,"subscribed":true,"token":9062391752713400411}}"#
+                ),
                 format!(r#"{{"version":{v},"accepted":true,"run":3,"subscribed":true}}"#),
-                format!(r#"{{"version":{v},"accepted":false,"error":"robot 'talos' (nq 39, nv 38) is not this service's 'coman23' (nq 30, nv 29); the current run goes on","run":1,"subscribed":false}}"#),
+                format!(
+                    r#"{{"version":{v},"accepted":false,"error":"robot 'talos' (nq 39, nv 38) is not this service's 'coman23' (nq 30, nv 29); the current run goes on","run":1,"subscribed":false}}"#
+                ),
             ],
         ),
         (
             "Trace",
-            vec![format!(r#"{{"version":{v},"seq":1000,"t":1.0,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0],"tau":[1.5],"fallback":false,"contacts":[{{"name":"r_hand","point":[0.3,-0.2,0.8],"force":[0.0,-20.0,0.0],"moment":[0.0,0.0,0.0],"touching":true}}],"latency_us":112.5}}"#)],
+            vec![format!(
+                r#"{{"version":{v},"seq":1000,"t":1.0,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0],"tau":[1.5],"fallback":false,"contacts":[{{"name":"r_hand","point":[0.3,-0.2,0.8],"force":[0.0,-20.0,0.0],"moment":[0.0,0.0,0.0],"touching":true}}],"latency_us":112.5}}"#
+            )],
         ),
         (
             "Scene",
-            vec![format!(r#"{{"version":{v},"scenario":"wall","robot":"coman23","nq":30,"nv":29,"control_hz":1000.0,"duration":11.0,"lock_step":true,"planes":[{{"name":"ground","point":[0.0,0.0,0.0],"normal":[0.0,0.0,1.0]}}]}}"#)],
+            vec![format!(
+                r#"{{"version":{v},"scenario":"wall","robot":"coman23","nq":30,"nv":29,"control_hz":1000.0,"duration":11.0,"lock_step":true,"planes":[{{"name":"ground","point":[0.0,0.0,0.0],"normal":[0.0,0.0,1.0]}}]}}"#
+            )],
         ),
         (
             "Event",
-            vec![format!(r#"{{"version":{v},"t":1.0,"source":"pfc-sim-4711","text":"set_force: accepted"}}"#)],
+            vec![format!(
+                r#"{{"version":{v},"t":1.0,"source":"pfc-sim-4711","text":"set_force: accepted"}}"#
+            )],
         ),
     ]
 }
 
-/// Decodes `json` as the message `kind` and re-encodes it.
+/// Decodes `json` as the message `kind` and re-encodes it (its version and bytes).
 fn reencode(kind: &str, json: &str) -> Result<(u32, Vec<u8>), DecodeError> {
-    fn go<M: Message>(json: &str) -> Result<(u32, Vec<u8>), DecodeError> {
-        let m: M = decode(json.as_bytes())?;
+    convert(kind, json, None)
+}
+
+/// `json` decoded as `kind` and written in `version`.
+fn write_as(kind: &str, json: &str, version: u32) -> String {
+    let (_, bytes) = convert(kind, json, Some(version)).unwrap();
+    String::from_utf8(bytes).unwrap()
+}
+
+/// Decodes `json` as the message `kind`, sets its version when given, and encodes it.
+fn convert(kind: &str, json: &str, version: Option<u32>) -> Result<(u32, Vec<u8>), DecodeError> {
+    fn go<M: Message>(json: &str, version: Option<u32>) -> Result<(u32, Vec<u8>), DecodeError> {
+        let mut m: M = decode(json.as_bytes())?;
+        if let Some(v) = version {
+            m.set_version(v);
+        }
         Ok((m.version(), encode(&m)))
     }
     match kind {
-        "State" => go::<State>(json),
-        "Torque" => go::<Torque>(json),
-        "ConfigRequest" => go::<ConfigRequest>(json),
-        "ConfigReply" => go::<ConfigReply>(json),
-        "StatusReply" => go::<StatusReply>(json),
-        "Diagnostics" => go::<Diagnostics>(json),
-        "RunRequest" => go::<RunRequest>(json),
-        "RunReply" => go::<RunReply>(json),
-        "Trace" => go::<Trace>(json),
-        "Scene" => go::<Scene>(json),
-        "Event" => go::<Event>(json),
+        "State" => go::<State>(json, version),
+        "Torque" => go::<Torque>(json, version),
+        "ConfigRequest" => go::<ConfigRequest>(json, version),
+        "ConfigReply" => go::<ConfigReply>(json, version),
+        "StatusReply" => go::<StatusReply>(json, version),
+        "StatusRequest" => go::<StatusRequest>(json, version),
+        "Diagnostics" => go::<Diagnostics>(json, version),
+        "RunRequest" => go::<RunRequest>(json, version),
+        "RunReply" => go::<RunReply>(json, version),
+        "Trace" => go::<Trace>(json, version),
+        "Scene" => go::<Scene>(json, version),
+        "Event" => go::<Event>(json, version),
         other => panic!("no message kind '{other}'"),
     }
+}
+
+/// The fixture files of a published version, by message kind.
+fn fixtures_of(version: u32) -> Vec<(String, Vec<String>)> {
+    let dir = fixtures_dir().join(format!("v{version}"));
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|path| {
+            let kind = path.file_stem().unwrap().to_str().unwrap().to_string();
+            let text = std::fs::read_to_string(&path).unwrap();
+            (kind, text.lines().map(str::to_string).collect())
+        })
+        .collect()
 }
 
 /// Every fixture of every published version decodes today, keeps its version, and
 /// re-encodes to its own bytes.
 #[test]
 fn every_published_version_decodes() {
-    let mut versions = 0;
     let mut messages = 0;
-    for entry in std::fs::read_dir(fixtures_dir()).unwrap() {
-        let dir = entry.unwrap().path();
-        let name = dir.file_name().unwrap().to_str().unwrap().to_string();
-        let version: u32 = name.strip_prefix('v').unwrap().parse().unwrap();
-        versions += 1;
-        let mut kinds = 0;
-        for (kind, _) in samples() {
-            let path = dir.join(format!("{kind}.jsonl"));
-            let text = std::fs::read_to_string(&path)
-                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            kinds += 1;
-            for (k, line) in text.lines().enumerate() {
-                let (got, bytes) = reencode(kind, line)
-                    .unwrap_or_else(|e| panic!("{}:{}: {e}", path.display(), k + 1));
-                assert_eq!(got, version, "{}:{}", path.display(), k + 1);
+    for version in OLDEST_VERSION..=PROTOCOL_VERSION {
+        let fixtures = fixtures_of(version);
+        assert!(fixtures.len() >= 11, "v{version}: {} kinds", fixtures.len());
+        for (kind, lines) in fixtures {
+            for (k, line) in lines.iter().enumerate() {
+                let at = format!("v{version}/{kind}.jsonl:{}", k + 1);
+                let (got, bytes) = reencode(&kind, line).unwrap_or_else(|e| panic!("{at}: {e}"));
+                assert_eq!(got, version, "{at}");
                 assert_eq!(
                     std::str::from_utf8(&bytes).unwrap(),
                     line,
-                    "{}:{}: re-encoded differently",
-                    path.display(),
-                    k + 1
+                    "{at}: re-encoded differently"
                 );
                 messages += 1;
             }
         }
-        assert_eq!(kinds, 11, "{name}: a message kind without fixtures");
     }
-    assert!(versions >= 1 && messages >= 30, "{versions} versions, {messages} messages");
+    assert!(messages >= 61, "{messages} messages");
+}
+
+/// Every key path of a JSON value (`changes[].contact.limits.sole.x`).
+fn key_paths(v: &serde_json::Value, at: &str, out: &mut std::collections::BTreeSet<String>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, v) in m {
+                let p = format!("{at}.{k}");
+                out.insert(p.clone());
+                key_paths(v, &p, out);
+            }
+        }
+        serde_json::Value::Array(a) => a.iter().for_each(|v| key_paths(v, &format!("{at}[]"), out)),
+        _ => {}
+    }
+}
+
+/// A message of today written in an older version (`set_version`) has only fields that
+/// version's peers know (those its frozen fixtures have), and is refused with a newer field.
+#[test]
+fn older_versions_get_only_their_fields() {
+    for version in OLDEST_VERSION..PROTOCOL_VERSION {
+        let fixtures: std::collections::HashMap<_, _> = fixtures_of(version).into_iter().collect();
+        for (kind, jsons) in samples() {
+            let Some(old) = fixtures.get(kind) else {
+                continue; // a message the older version has not: never sent to its peers
+            };
+            let mut known = std::collections::BTreeSet::new();
+            for line in old {
+                key_paths(&serde_json::from_str(line).unwrap(), "", &mut known);
+            }
+            for json in &jsons {
+                let written = write_as(kind, json, version);
+                let mut paths = std::collections::BTreeSet::new();
+                key_paths(&serde_json::from_str(&written).unwrap(), "", &mut paths);
+                let unknown: Vec<_> = paths.difference(&known).collect();
+                assert!(
+                    unknown.is_empty(),
+                    "{kind} in v{version}: {unknown:?} in {written}"
+                );
+                assert_eq!(reencode(kind, &written).unwrap().0, version);
+            }
+        }
+    }
+    // A version 1 torque with version 2's token is refused, naming the field.
+    let e = decode::<Torque>(
+        br#"{"version":1,"seq":1,"t":0.0,"tau":[],"status":"ok","clipped":0,"token":5}"#,
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "malformed Torque: field `token` is not in protocol version 1: send version 2, or leave it out"
+    );
 }
 
 /// The current version's fixtures are today's samples: a change to a message's fields

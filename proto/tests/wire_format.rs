@@ -152,20 +152,24 @@ fn built_messages_round_trip() {
 
 #[test]
 fn unknown_version_is_rejected() {
-    let v2 = STATE.replace(r#""version":1"#, r#""version":2"#);
-    let e = decode::<State>(v2.as_bytes()).unwrap_err();
+    let v9 = STATE.replace(r#""version":1"#, r#""version":9"#);
+    let e = decode::<State>(v9.as_bytes()).unwrap_err();
     assert_eq!(
         e,
         DecodeError::Version {
             kind: "State",
-            got: 2,
-            expected: 1
+            got: 9,
         }
     );
     assert_eq!(
         e.to_string(),
-        "unsupported protocol version 2 in State: this side speaks version 1"
+        "unsupported protocol version 9 in State: this side speaks versions 1 to 2"
     );
+    let v0 = STATE.replace(r#""version":1"#, r#""version":0"#);
+    assert!(matches!(
+        decode::<State>(v0.as_bytes()),
+        Err(DecodeError::Version { got: 0, .. })
+    ));
     // A future version with other fields still says "version", not "unknown field".
     let e = decode::<ConfigRequest>(br#"{"version":3,"who":"x","ops":[]}"#).unwrap_err();
     assert!(matches!(e, DecodeError::Version { got: 3, .. }), "{e}");
@@ -224,6 +228,7 @@ fn encode_into_reuses_the_buffer() {
         received_us: None,
         stamp_us: None,
         certificate: None,
+        token: None,
     };
     let mut buf = b"old content that is longer than nothing".to_vec();
     encode_into(&t, &mut buf);

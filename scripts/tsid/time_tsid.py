@@ -14,7 +14,7 @@ Formulation, the same for every robot (as in TSID's biped demo exercizes/tsid_bi
 tasks of weight 0 and the swing-foot tasks):
 - tsid.RobotWrapper(urdf, package_dirs, pin.JointModelFreeFlyer(), False);
 - tsid.InverseDynamicsFormulationAccForce (variables: v_dot (nv) and 2 x 12 corner forces);
-- two tsid.Contact6d (C++ tsid::contacts::Contact6d, the "ContactSixd" of the issue; 4 corner
+- two tsid.Contact6d (C++ tsid::contacts::Contact6d, TSID's "ContactSixd"; 4 corner
   points each, normal +z), added with addRigidContact(contact, w_forceRef = 1e-5), i.e. as hard
   constraints at priority 0 (12 equality rows), friction pyramids and normal-force bounds as
   inequalities; contact gains Kp 10, Kd 2 sqrt(10);

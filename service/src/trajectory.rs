@@ -198,7 +198,7 @@ impl RotationRamp {
     /// Continuous in orientation only: the progress is a fresh minimum-jerk ramp about the new
     /// axis, so `ω_ref` and `ω̇_ref` restart from zero (unlike [`MinJerk::retarget`]). Carrying
     /// an angular velocity that is not along the new axis needs a vector ramp in the tangent
-    /// space, with the exponential map's Jacobian: not done (issue 12).
+    /// space, with the exponential map's Jacobian: not done.
     pub fn retarget(&self, t: f64, goal: Matrix3<f64>, duration: f64) -> Self {
         let s = self.progress.sample(t).x;
         let now = self.from * Rotation3::from_scaled_axis(self.delta * s).matrix();

@@ -263,6 +263,7 @@ async fn run(port: u16, acl: bool) -> Findings {
         received_us: None,
         stamp_us: None,
         certificate: None,
+        token: None,
     };
     observer
         .put(format!("{PREFIX}/torque"), encode(&forged))

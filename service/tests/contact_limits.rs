@@ -1,4 +1,4 @@
-//! Contact limits through the node (issue #14): hostile limits are refused with a reason
+//! Contact limits through the node: hostile limits are refused with a reason
 //! naming the contact, and the configuration is kept; every torque carries its certificate
 //! (the residuals of eq. (2), the base rank, the QP's outcome, each supporting contact's
 //! margins), a hold carries none; a limit no choice of the internal forces can meet is flagged

@@ -1,4 +1,4 @@
-//! Edge cases of contact transitions and retargets (issue 12 item 5): a change during a break
+//! Edge cases of contact transitions and retargets: a change during a break
 //! is refused with a reason (it would end in a hard switch when the contact is removed), a
 //! change during a make is kept when the make ends, and a retarget continues the reference's
 //! value, velocity and acceleration.

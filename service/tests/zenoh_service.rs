@@ -125,7 +125,8 @@ async fn bad_states_are_ignored_or_held_and_the_loop_goes_on() {
     let good = rig.good_step().await;
     let quiet = Duration::from_millis(250);
 
-    // Ignored, no torque: malformed JSON, NaN/Inf tokens, another version, unknown fields.
+    // Ignored, no torque: malformed JSON, NaN/Inf tokens, unknown fields. A version the
+    // service does not speak gets a hold saying which versions it speaks.
     let s = rig.next_state();
     let json = String::from_utf8(encode(&s)).unwrap();
     rig.sim.send_raw("{not json").await;
@@ -139,9 +140,15 @@ async fn bad_states_are_ignored_or_held_and_the_loop_goes_on() {
         .await;
     rig.sim.expect_silence(quiet).await;
     rig.sim
-        .send_raw(json.replace(r#""version":1"#, r#""version":2"#))
+        .send_raw(json.replace(r#""version":2"#, r#""version":9"#))
         .await;
-    rig.sim.expect_silence(quiet).await;
+    let refusal = rig.sim.next_torque(quiet).await.expect("a refusal");
+    assert_eq!((refusal.seq, refusal.status), (s.seq, TorqueStatus::Hold));
+    assert!(refusal
+        .reason
+        .unwrap()
+        .contains("unsupported protocol version 9 in State: this side speaks versions 1 to 2"),);
+    assert!(refusal.tau.iter().all(|&x| x == 0.0));
     rig.sim
         .send_raw(json.replace(r#""seq":"#, r#""extra":1,"seq":"#))
         .await;
@@ -549,8 +556,8 @@ async fn run_requests_restart_the_controller_or_say_why_not() {
     let refused = [
         ("{not json".to_string(), "malformed RunRequest"),
         (
-            r#"{"version":2,"sim":"s","robot":"coman23","nq":30,"nv":29}"#.into(),
-            "unsupported protocol version 2",
+            r#"{"version":9,"sim":"s","robot":"coman23","nq":30,"nv":29}"#.into(),
+            "unsupported protocol version 9",
         ),
         (
             r#"{"version":1,"sim":"s","robot":"talos","nq":39,"nv":38}"#.into(),
@@ -618,10 +625,16 @@ async fn run_requests_restart_the_controller_or_say_why_not() {
     assert!(reply.accepted, "{reply:?}");
     rig.seq = 0;
     assert!(r.token.is_some(), "the run has a token");
-    // A state without the run's token is another session's: ignored and counted.
+    // A state without the run's token is another session's: not stepped, counted, and
+    // answered with a hold that names the token.
     let stranger = state(100, &rig.q, &rig.v, &rig.w);
     rig.sim.send(&stranger).await;
-    rig.sim.expect_silence(Duration::from_millis(200)).await;
+    let refusal = rig.sim.next_torque(Duration::from_secs(1)).await.unwrap();
+    assert_eq!(
+        (refusal.seq, refusal.status, refusal.token),
+        (100, TorqueStatus::Hold, None)
+    );
+    assert!(refusal.reason.unwrap().contains("the current run's token"));
     for k in 0..5 {
         let mut s = state(k, &rig.q, &rig.v, &rig.w);
         s.token = r.token;

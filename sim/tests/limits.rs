@@ -1,4 +1,4 @@
-//! Supporting contacts that hold (issue #14): with the QP over eq. (2)'s internal forces,
+//! Supporting contacts that hold: with the QP over eq. (2)'s internal forces,
 //! the paper's own Test 1 layout (one force-controlled row at the hand, its tangential rows
 //! supporting) keeps every sole corner loaded and meets the paper's figures, where the
 //! least-norm law unloads a corner; and the COM leans further towards the wall before a

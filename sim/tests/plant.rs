@@ -91,18 +91,10 @@ fn link_errors_are_deterministic_bounded_and_change_the_mass() {
     );
 }
 
-/// IIT's CoMan URDF, when `../shared/robots/coman/` is beside the repository.
-const COMAN: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../shared/robots/coman/coman_no_forearms.urdf"
-);
-
 #[test]
 fn plant_robot_loads_another_urdf_from_the_scenario_folder() {
-    let Ok(urdf) = std::fs::read_to_string(COMAN) else {
-        eprintln!("{COMAN} is absent: skipped");
-        return;
-    };
+    let coman = pfc_tests::outside::coman_urdf();
+    let urdf = std::fs::read_to_string(&coman).unwrap();
     // The plant: CoMan with 1 kg more on its first massive link; the scenario beside it
     // names it by a relative path.
     let start = urdf.find("<mass value=\"").unwrap() + "<mass value=\"".len();
@@ -115,7 +107,7 @@ fn plant_robot_loads_another_urdf_from_the_scenario_folder() {
     let base = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/coman/wall.json");
     let mut doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(base).unwrap()).unwrap();
-    doc["robot"] = COMAN.into();
+    doc["robot"] = coman.to_str().unwrap().into();
     doc["plant"] = serde_json::json!({ "robot": "heavy.urdf" });
     let path = dir.join("wall.json");
     std::fs::write(&path, doc.to_string()).unwrap();

@@ -1,4 +1,4 @@
-//! Partial force control on plants the model does not match (issue #13): the robustness
+//! Partial force control on plants the model does not match: the robustness
 //! scenarios (±10 % link errors, 0.5 N force noise, one period of delay) pass with the force
 //! feedback and fail without it; with link errors alone the feedback meets the paper's
 //! 0.01 N on several draws, where eq. (2) alone does not; the sweep's variants are what they
@@ -61,7 +61,7 @@ fn the_model_error_scenarios_meet_the_papers_force_figure() {
     }
 }
 
-/// The issue's goals, with ±10 % link errors on four draws of the errors: the normal row's
+/// The goals of robust force control, with ±10 % link errors on four draws of the errors: the normal row's
 /// force RMSE at most the paper's 0.01 N, the switch's foot force changing by at most 2 N a
 /// step, no sole corner unloaded; eq. (2) alone misses the force figure on the switch.
 #[test]

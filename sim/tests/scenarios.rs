@@ -67,7 +67,7 @@ fn wall_meets_the_papers_figures() {
     assert_eq!(s.max_force_jump_n, largest);
     // The hand's touch is gentle: a compliant contact's force jumps by its damping times the
     // approach speed, and the hand closes in on the wall at about 0.3 mm/s (the scenario's
-    // approach), so no force jumps by 2 N a step (issue 17's goal), the touch included:
+    // approach), so no force jumps by 2 N a step (the real-time goal), the touch included:
     // 0.35 N measured (the hand; the feet 0.27 N). Away from impacts (a touch and the 20
     // periods after it) the forces change by hundredths of a newton a step (0.043 N measured).
     assert!(s.max_force_jump_n < 0.4, "{}", s.max_force_jump_n);
@@ -312,21 +312,9 @@ fn halving_the_step_changes_the_whole_switch_run_by_less_than_the_tolerance() {
     whole_run_halves_within("switch", (1e-5, 1.0, 0.1));
 }
 
-/// IIT's CoMan URDF, when `../shared/robots/coman/` is beside the repository.
-fn coman_present() -> bool {
-    std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/robots/coman/coman_no_forearms.urdf"
-    ))
-    .exists()
-}
-
 #[test]
-fn both_scenarios_meet_the_figures_on_iit_coman_when_present() {
-    if !coman_present() {
-        eprintln!("../shared/robots/coman/coman_no_forearms.urdf is absent: skipped");
-        return;
-    }
+fn both_scenarios_meet_the_figures_on_iit_coman() {
+    pfc_tests::outside::coman_urdf(); // fails, saying so, when it is absent
     for name in ["wall", "switch"] {
         let path = format!("{}/scenarios/coman/{name}.json", env!("CARGO_MANIFEST_DIR"));
         let s = run(&Scenario::load(&path).unwrap(), Series(None)).unwrap();

@@ -148,6 +148,7 @@ pub fn status_reply() -> StatusReply {
         },
         last_error: Some("state seq 5: invalid state: q: expected 30 values, got 29".into()),
         uptime_s: 12.5,
+        protocol: Some(ProtocolVersions::THIS),
     }
 }
 

@@ -32,6 +32,7 @@ pub mod identity;
 pub mod link;
 #[cfg(feature = "zenoh")]
 pub mod loopback;
+pub mod outside;
 #[cfg(feature = "props")]
 pub mod props;
 pub mod relay;

@@ -1,4 +1,4 @@
-//! Issue 16, items 1 and 3: other sessions on the service's keys do not change a lock-step
+//! Other sessions on the service's keys do not change a lock-step
 //! run, which stays the undisturbed in-process one bit for bit.
 //!
 //! - A flooding client (thousands of configuration requests under its own name, far over its

@@ -1,5 +1,5 @@
 //! The service publishes each diagnostics once, whatever the number of watchers: watchers
-//! behind a router cost the router, not the service (issue 16 item 7). A Zenoh peer writes each
+//! behind a router cost the router, not the service. A Zenoh peer writes each
 //! message to every transport with a matching subscriber, so W watchers connected to the
 //! service directly cost it W copies of every diagnostics; behind `pfc router` it writes one
 //! copy to the router, which writes the W.

@@ -163,7 +163,7 @@ fn status(session: &zenoh::Session, keys: &Keys) -> Option<StatusReply> {
 }
 
 #[test]
-#[ignore = "deadlines under load on 2 shared cores (issue 16 item 7), needs root (chrt): on 2026-12-21 behind the router under SCHED_FIFO the loop missed 0.1-0.9 % when the hypervisor stole under 0.5 % of the cores (18 and 17 of 20 runs in a row passed at 04:00 and 04:08, 4 of 5 beside a build; the others: steal of 1-7 % or the writers under 800 requests/s), about twice the steal otherwise (0 of 20 at 03:43, up to 65 % missed, 5 sims diverged); see docs/faults-and-load.md; run with --ignored"]
+#[ignore = "deadlines under load on 2 shared cores, needs root (chrt): on 2026-12-21 behind the router under SCHED_FIFO the loop missed 0.1-0.9 % when the hypervisor stole under 0.5 % of the cores (18 and 17 of 20 runs in a row passed at 04:00 and 04:08, 4 of 5 beside a build; the others: steal of 1-7 % or the writers under 800 requests/s), about twice the steal otherwise (0 of 20 at 03:43, up to 65 % missed, 5 sims diverged); see docs/faults-and-load.md; run with --ignored"]
 fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     let secs: f64 = env("PFC_LOAD_SECS", 3.0);
     let watchers: usize = env("PFC_LOAD_WATCHERS", 50);

@@ -4,13 +4,9 @@
 //! the paper's one-row wall with and without the QP over the internal forces.
 //!
 //! Needs the venv of plants/mujoco/requirements.txt, at `$PFC_MUJOCO_VENV` (default
-//! `/var/tmp/venv-mujoco`); each test is skipped, saying so, when it is absent (and the CoMan
-//! ones when `../shared/robots/coman` is absent). Create it with
-//!
-//! ```sh
-//! python3 -m venv /var/tmp/venv-mujoco
-//! /var/tmp/venv-mujoco/bin/pip install -r plants/mujoco/requirements.txt
-//! ```
+//! `/var/tmp/venv-mujoco`), which `scripts/test` makes; each test fails, saying so, when it is
+//! absent (and the CoMan ones when `../shared/robots/coman` is absent). The plant speaks
+//! protocol version 1, so these tests also run a version 1 peer against today's service.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -20,37 +16,17 @@ use pfc_tests::procs::{endpoint, free_port, wait_listening, Proc};
 
 const REPO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
 
-fn python() -> Option<PathBuf> {
-    let venv = std::env::var_os("PFC_MUJOCO_VENV")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/var/tmp/venv-mujoco"));
-    let py = venv.join("bin/python");
-    if py.exists() {
-        Some(py)
-    } else {
-        eprintln!(
-            "SKIPPED: no MuJoCo venv at {} (set PFC_MUJOCO_VENV, or create it: python3 -m venv \
-             /var/tmp/venv-mujoco && /var/tmp/venv-mujoco/bin/pip install -r \
-             plants/mujoco/requirements.txt)",
-            venv.display()
-        );
-        None
-    }
-}
-
 /// Runs `scenario` (a file under sim/scenarios) with the service on `robot` and MuJoCo as the
-/// plant, with the node's extra `args`; returns the summary, or None when skipped.
-fn run_mujoco(scenario: &str, robot: &str, args: &[&str]) -> Option<serde_json::Value> {
-    let py = python()?;
+/// plant, with the node's extra `args`; returns the summary. Fails when the MuJoCo venv or
+/// the robot's URDF is absent.
+fn run_mujoco(scenario: &str, robot: &str, args: &[&str]) -> serde_json::Value {
+    let py = pfc_tests::outside::mujoco_python();
     let repo = Path::new(REPO);
     let robot_arg = if robot == "coman23" {
         robot.to_string()
     } else {
         let urdf = repo.join(robot);
-        if !urdf.exists() {
-            eprintln!("SKIPPED: {} is absent", urdf.display());
-            return None;
-        }
+        assert!(urdf.exists(), "{} is absent", urdf.display());
         urdf.to_string_lossy().into_owned()
     };
     let port = free_port();
@@ -122,7 +98,7 @@ fn run_mujoco(scenario: &str, robot: &str, args: &[&str]) -> Option<serde_json::
         }))
         .unwrap()
     );
-    Some(summary)
+    summary
 }
 
 fn assert_passed(scenario: &str, s: &serde_json::Value) {
@@ -133,38 +109,34 @@ fn assert_passed(scenario: &str, s: &serde_json::Value) {
 
 #[test]
 fn switch_coman23_in_mujoco() {
-    if let Some(s) = run_mujoco("switch.json", "coman23", &[]) {
-        assert_passed("switch", &s);
-    }
+    let s = run_mujoco("switch.json", "coman23", &[]);
+    assert_passed("switch", &s);
 }
 
 #[test]
 fn wall_coman23_in_mujoco() {
-    if let Some(s) = run_mujoco("wall.json", "coman23", &[]) {
-        assert_passed("wall", &s);
-    }
+    let s = run_mujoco("wall.json", "coman23", &[]);
+    assert_passed("wall", &s);
 }
 
 #[test]
 fn switch_coman_iit_in_mujoco() {
-    if let Some(s) = run_mujoco(
+    let s = run_mujoco(
         "coman/switch.json",
         "../shared/robots/coman/coman_no_forearms.urdf",
         &[],
-    ) {
-        assert_passed("coman/switch", &s);
-    }
+    );
+    assert_passed("coman/switch", &s);
 }
 
 #[test]
 fn wall_coman_iit_in_mujoco() {
-    if let Some(s) = run_mujoco(
+    let s = run_mujoco(
         "coman/wall.json",
         "../shared/robots/coman/coman_no_forearms.urdf",
         &[],
-    ) {
-        assert_passed("coman/wall", &s);
-    }
+    );
+    assert_passed("coman/wall", &s);
 }
 
 /// `name` (a scenario under sim/scenarios) changed by `change`, written to a temporary file
@@ -196,9 +168,7 @@ fn feed_forward_copy(name: &str) -> PathBuf {
 /// within 0.01 mm; with the least-norm internal forces a corner unloads.
 #[test]
 fn wall_1row_in_mujoco() {
-    let Some(qp) = run_mujoco("wall_1row.json", "coman23", &[]) else {
-        return;
-    };
+    let qp = run_mujoco("wall_1row.json", "coman23", &[]);
     let figure = |s: &serde_json::Value, k: &str| s[k].as_f64().unwrap();
     assert!(figure(&qp, "force_rmse_n") <= 0.01, "{}", qp["failures"]);
     assert!(figure(&qp, "com_rmse_mm") <= 0.01, "{}", qp["failures"]);
@@ -210,7 +180,7 @@ fn wall_1row_in_mujoco() {
     let copy = changed_copy("wall_1row", "least-norm", |s| {
         s["stack"]["settings"]["internal_forces"] = serde_json::json!({"constrained": false});
     });
-    let ln = run_mujoco(copy.to_str().unwrap(), "coman23", &[]).unwrap();
+    let ln = run_mujoco(copy.to_str().unwrap(), "coman23", &[]);
     let _ = std::fs::remove_file(&copy);
     let corner = |s: &serde_json::Value| s["min_corner_force_n"].as_f64().unwrap();
     eprintln!(
@@ -228,12 +198,10 @@ fn wall_1row_in_mujoco() {
 /// paper's 0.01 N, where eq. (2) alone misses it.
 #[test]
 fn wall_model_error_in_mujoco() {
-    let Some(fb) = run_mujoco("wall_model_error.json", "coman23", &[]) else {
-        return;
-    };
+    let fb = run_mujoco("wall_model_error.json", "coman23", &[]);
     assert_passed("wall_model_error", &fb);
     let copy = feed_forward_copy("wall_model_error");
-    let ff = run_mujoco(copy.to_str().unwrap(), "coman23", &[]).unwrap();
+    let ff = run_mujoco(copy.to_str().unwrap(), "coman23", &[]);
     let _ = std::fs::remove_file(&copy);
     assert_eq!(
         ff["passed"], false,
@@ -255,9 +223,7 @@ fn wall_model_error_in_mujoco() {
 /// not met here. Asserted: under 3 N, and far under eq. (2) alone (about 70 N).
 #[test]
 fn switch_model_error_in_mujoco() {
-    let Some(fb) = run_mujoco("switch_model_error.json", "coman23", &[]) else {
-        return;
-    };
+    let fb = run_mujoco("switch_model_error.json", "coman23", &[]);
     let figure = |s: &serde_json::Value, k: &str| s[k].as_f64().unwrap();
     assert!(
         figure(&fb, "normal_force_rmse_n") <= 0.01,
@@ -267,7 +233,7 @@ fn switch_model_error_in_mujoco() {
     assert!(figure(&fb, "max_force_jump_n") < 3.0, "{}", fb["failures"]);
     assert!(figure(&fb, "min_corner_force_n") > 1.0);
     let copy = feed_forward_copy("switch_model_error");
-    let ff = run_mujoco(copy.to_str().unwrap(), "coman23", &[]).unwrap();
+    let ff = run_mujoco(copy.to_str().unwrap(), "coman23", &[]);
     let _ = std::fs::remove_file(&copy);
     assert!(figure(&ff, "normal_force_rmse_n") > 100.0 * figure(&fb, "normal_force_rmse_n"));
     assert!(figure(&ff, "max_force_jump_n") > 10.0 * figure(&fb, "max_force_jump_n"));

@@ -1,4 +1,4 @@
-//! Issue 17: the control quality of real-time runs, not only their pacing. `wall` and `switch`
+//! The control quality of real-time runs, not only their pacing. `wall` and `switch`
 //! on the wall clock over Zenoh pass their thresholds and their real-time regression guards
 //! (`metrics.real_time_regression` in the scenario: near what real time achieves on a 2-core
 //! machine), with hardly a step left to the fallback:
@@ -6,8 +6,8 @@
 //!   demo --real-time` runs them;
 //! - in two processes, `pfc-service` and `pfc-sim --real-time`, as a robot's deployment does.
 //!
-//! Each run prints its figures. `PFC_RT_RUNS=N` repeats each test N times (the stress of the
-//! issue: 20 in a row, and beside a build); `PFC_RT_JSON=DIR` writes each run's summary there:
+//! Each run prints its figures. `PFC_RT_RUNS=N` repeats each test N times (the stress a timing test
+//! gets: 20 in a row, and beside a build); `PFC_RT_JSON=DIR` writes each run's summary there:
 //!
 //! ```sh
 //! PFC_RT_RUNS=20 PFC_RT_JSON=/tmp/rt cargo test --release --workspace --test realtime_quality -- --nocapture
@@ -95,7 +95,7 @@ fn figures(s: &Value) -> String {
 fn check(s: &Value, steps: f64) {
     assert_eq!(s["link"]["mode"], "real_time");
     assert!(s["passed"] == true, "{}: {}", figures(s), s["failures"]);
-    // Issue 17's goal: no force jump over 2 N a step, the wall's touch included (its hand
+    // The real-time goal: no force jump over 2 N a step, the wall's touch included (its hand
     // closes in slowly: 0.35 N in lock-step); off impacts, a few tenths at most.
     assert!(num(s, "/max_force_jump_n") <= 2.0, "{}", figures(s));
     assert!(

@@ -1,4 +1,4 @@
-//! Issue 16, item 2: the secure deployment of docs/safety.md runs the scenarios.
+//! The secure deployment of docs/safety.md runs the scenarios.
 //!
 //! Its steps one by one, with real Zenoh sessions on loopback (explicit tcp endpoints,
 //! multicast scouting off, as `deploy/zenoh/` sets them):

@@ -1,4 +1,4 @@
-//! Issue 16, item 6: the deployment over Zenoh's TLS transport with mutual TLS
+//! The deployment over Zenoh's TLS transport with mutual TLS
 //! (`deploy/zenoh/router-tls.json5`, `client-tls.json5`, docs/safety.md, "TLS").
 //!
 //! Real Zenoh sessions on loopback (explicit `tls/127.0.0.1:PORT` endpoints, multicast

@@ -32,7 +32,8 @@ use pfc_net::QueryError;
 use pfc_proto::config::{ConfigChange, ContactConfig, ForceGains};
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::{
-    decode, ConfigReply, ConfigRequest, DecodeError, Diagnostics, StatusReply, PROTOCOL_VERSION,
+    decode, encode, ConfigReply, ConfigRequest, DecodeError, Diagnostics, StatusReply,
+    StatusRequest, PROTOCOL_VERSION,
 };
 
 pub use self::demo_service::DemoService;
@@ -346,7 +347,12 @@ impl PfcClient {
 
     /// The service's status.
     pub async fn status(&self) -> Result<StatusReply, ClientError> {
-        let bytes = self.query_raw(&self.keys.status(), Vec::new()).await?;
+        let request = StatusRequest {
+            version: PROTOCOL_VERSION,
+        };
+        let bytes = self
+            .query_raw(&self.keys.status(), encode(&request))
+            .await?;
         Ok(decode(&bytes)?)
     }
 

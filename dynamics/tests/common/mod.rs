@@ -62,15 +62,10 @@ pub fn all_joints() -> Model {
     .expect("all_joints.urdf loads")
 }
 
-/// IIT's CoMan from `../shared/robots/coman/`, when that file is present.
-pub fn coman_iit() -> Option<Model> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/robots/coman/coman_no_forearms.urdf"
-    );
-    std::path::Path::new(path)
-        .exists()
-        .then(|| pfc_dynamics::urdf::load_urdf_file(path).expect("CoMan's URDF loads"))
+/// IIT's CoMan from `../shared/robots/coman/` (a test that needs it fails when it is absent).
+pub fn coman_iit() -> Model {
+    pfc_dynamics::urdf::load_urdf_file(pfc_tests::outside::coman_urdf())
+        .expect("CoMan's URDF loads")
 }
 
 /// Max-norm distance relative to the size of `expected` (absolute below 1).

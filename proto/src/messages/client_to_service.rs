@@ -10,7 +10,7 @@ use crate::config::ConfigChange;
 /// never applied twice).
 ///
 /// ```json
-/// {"version":1,"client":"pfc-cli-4711","id":1,
+/// {"version":2,"client":"pfc-cli-4711","id":1,
 ///  "changes":[{"op":"set_force","contact":"r_hand","row":0,"target":20.0,"duration":1.0}]}
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,9 +31,23 @@ pub struct ConfigRequest {
     /// The run token of the [`RunReply`](super::RunReply) that started the current run, sent
     /// by the run's sim only: its requests are then limited by a rate bucket of their own
     /// (that no other client's flood can drain) and their ids are the run's own books. Any
-    /// other request leaves it out (a request with another token is an ordinary client's). Added without a
-    /// version bump: it is optional.
+    /// other request leaves it out (a request with another token is an ordinary client's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub token: Option<u64>,
 }
 message!(ConfigRequest, "ConfigRequest");
+
+/// A status query's payload on `<prefix>/status` (version 2): the version the client reads,
+/// which the [`StatusReply`](super::StatusReply) is written in. A query without a payload is
+/// a version 1 query, answered in version 1.
+///
+/// ```json
+/// {"version":2}
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StatusRequest {
+    /// The client's protocol version (2 or later).
+    pub version: u32,
+}
+message!(StatusRequest, "StatusRequest");

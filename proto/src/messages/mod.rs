@@ -15,25 +15,30 @@
 //! | [`service_to_sim`] | [`RunReply`] | `<prefix>/run` (reply) |
 //! | [`sim_to_clients`] | [`Trace`], [`Scene`], [`Event`] | `<prefix>/trace`, `<prefix>/scene`, `<prefix>/events` |
 //!
-//! Decoding rules ([`decode`]):
-//! - **Version**: a message whose `version` is not [`PROTOCOL_VERSION`] is rejected with
-//!   [`DecodeError::Version`], which names both versions, even when the rest of it would not
-//!   parse (the version is read first on failure).
-//! - **Unknown fields are rejected** ([`DecodeError::Malformed`] names the field): a misspelt
-//!   field (`"targt"`) silently ignored would leave a force target unchanged without anyone
-//!   knowing, which on a robot is worse than an error. A new field comes with a new version.
+//! Decoding rules ([`decode`]; the policy is [`versions`]'s):
+//! - **Versions**: this side reads every version from [`OLDEST_VERSION`] to
+//!   [`PROTOCOL_VERSION`] and answers a peer in the version it wrote. A message of a
+//!   version outside that range is rejected with [`DecodeError::Version`], which names the
+//!   versions this side speaks, even when the rest of it would not parse (the version is read
+//!   first on failure).
+//! - **Unknown fields are rejected within a version** ([`DecodeError::Malformed`] names the
+//!   field): a misspelt field (`"targt"`) silently ignored would leave a force target
+//!   unchanged without anyone knowing, which on a robot is worse than an error. A new field
+//!   comes with a new version, and a field newer than the message's own version is refused
+//!   too ([`Message::newer_field`]).
 //! - **Numbers**: JSON has no NaN or infinity; a `NaN` token (Python's `json.dumps` writes one)
 //!   or an out-of-range literal such as `1e999` is malformed JSON. Receivers still check that
 //!   every number is finite.
 //! - Encoding is canonical: fields in declaration order, absent optional fields left out, floats
-//!   in their shortest round-trip form, so a decoded message re-encodes to the same bytes.
+//!   in their shortest round-trip form, so a decoded message re-encodes to the same bytes, in
+//!   its own version ([`Message::set_version`] writes a message in an older version).
 //!
 //! ```
 //! use pfc_proto::messages::{decode, encode, State, PROTOCOL_VERSION};
 //! let s = State { version: PROTOCOL_VERSION, seq: 7, t: 0.007, q: vec![0.0; 3], v: vec![], wrenches: vec![], stamp_us: None, token: None };
 //! let bytes = encode(&s);
 //! assert_eq!(std::str::from_utf8(&bytes).unwrap(),
-//!            r#"{"version":1,"seq":7,"t":0.007,"q":[0.0,0.0,0.0],"v":[],"wrenches":[]}"#);
+//!            r#"{"version":2,"seq":7,"t":0.007,"q":[0.0,0.0,0.0],"v":[],"wrenches":[]}"#);
 //! assert_eq!(decode::<State>(&bytes).unwrap(), s);
 //! ```
 
@@ -46,9 +51,7 @@ pub use service_to_client::*;
 pub use service_to_sim::*;
 pub use sim_to_clients::*;
 pub use sim_to_service::*;
-
-/// The protocol version this build speaks. Bumped on any change of a message's fields.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub use versions::{speaks, OLDEST_VERSION, PROTOCOL_VERSION};
 
 /// A wire message: a serde type with a version and a name for error messages.
 pub trait Message: Serialize + DeserializeOwned {
@@ -56,6 +59,14 @@ pub trait Message: Serialize + DeserializeOwned {
     const KIND: &'static str;
     /// Its `version` field.
     fn version(&self) -> u32;
+    /// Writes this message in `version` (from [`OLDEST_VERSION`] to [`PROTOCOL_VERSION`]):
+    /// sets its `version` field and drops the fields that version has not.
+    fn set_version(&mut self, version: u32);
+    /// The first field this message carries that its own `version` has not (a version 1
+    /// message with a field of version 2), if any.
+    fn newer_field(&self) -> Option<&'static str> {
+        None
+    }
 }
 
 /// Why a payload is not a valid message.
@@ -71,14 +82,15 @@ pub enum DecodeError {
         reason: String,
     },
     /// A protocol version this side does not speak.
-    #[error("unsupported protocol version {got} in {kind}: this side speaks version {expected}")]
+    #[error(
+        "unsupported protocol version {got} in {kind}: this side speaks {}",
+        speaks()
+    )]
     Version {
         /// The message expected.
         kind: &'static str,
         /// The version in the message.
         got: u32,
-        /// [`PROTOCOL_VERSION`].
-        expected: u32,
     },
 }
 
@@ -100,11 +112,19 @@ pub fn encode_into<M: Message>(msg: &M, out: &mut Vec<u8>) {
 /// Decodes a message, checking its version (see the module docs for the rules).
 pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, DecodeError> {
     match serde_json::from_slice::<M>(bytes) {
-        Ok(m) if m.version() == PROTOCOL_VERSION => Ok(m),
+        Ok(m) if versions::is_spoken(m.version()) => match m.newer_field() {
+            None => Ok(m),
+            Some(field) => Err(DecodeError::Malformed {
+                kind: M::KIND,
+                reason: format!(
+                    "field `{field}` is not in protocol version {}: send version {PROTOCOL_VERSION}, or leave it out",
+                    m.version()
+                ),
+            }),
+        },
         Ok(m) => Err(DecodeError::Version {
             kind: M::KIND,
             got: m.version(),
-            expected: PROTOCOL_VERSION,
         }),
         Err(e) => {
             // A message of another version may not parse as this one: say so rather than
@@ -114,10 +134,9 @@ pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, DecodeError> {
                 version: u32,
             }
             match serde_json::from_slice::<Header>(bytes) {
-                Ok(h) if h.version != PROTOCOL_VERSION => Err(DecodeError::Version {
+                Ok(h) if !versions::is_spoken(h.version) => Err(DecodeError::Version {
                     kind: M::KIND,
                     got: h.version,
-                    expected: PROTOCOL_VERSION,
                 }),
                 _ => Err(DecodeError::Malformed {
                     kind: M::KIND,
@@ -128,6 +147,7 @@ pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, DecodeError> {
     }
 }
 
+/// A message whose fields are the same in every version spoken.
 macro_rules! message {
     ($t:ty, $kind:literal) => {
         impl Message for $t {
@@ -135,9 +155,15 @@ macro_rules! message {
             fn version(&self) -> u32 {
                 self.version
             }
+            fn set_version(&mut self, version: u32) {
+                self.version = version;
+            }
         }
     };
 }
+
+/// The versions, what each changed, and the compatibility policy.
+pub mod versions;
 
 /// The certificate of a torque (in `Torque` and `Diagnostics`).
 pub mod certificate;

@@ -23,8 +23,8 @@ pub enum RejectKind {
 /// The reply to a [`ConfigRequest`](super::ConfigRequest).
 ///
 /// ```json
-/// {"version":1,"client":"pfc-cli-4711","id":1,"accepted":true,"t":1.234,"generation":3}
-/// {"version":1,"client":"pfc-cli-4711","id":2,"accepted":false,"kind":"refused","failed_change":0,
+/// {"version":2,"client":"pfc-cli-4711","id":1,"accepted":true,"t":1.234,"generation":3}
+/// {"version":2,"client":"pfc-cli-4711","id":2,"accepted":false,"kind":"refused","failed_change":0,
 ///  "error":"change 0 (set_force) refused: unknown contact 'r_hnd'; the previous configuration is kept","generation":3}
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -252,7 +252,7 @@ pub struct LastState {
 /// The reply to a query on `<prefix>/status` (the query's payload is ignored).
 ///
 /// ```json
-/// {"version":1,"robot":"coman23","prefix":"pfc/coman23","health":"ok","stale":false,
+/// {"version":2,"robot":"coman23","prefix":"pfc/coman23","health":"ok","stale":false,
 ///  "stale_after_ms":100,"last_state":{"seq":1000,"t":1.0,"age_ms":0.4},
 ///  "config":{"contacts":[{"name":"l_foot","frame":"l_sole","kind":"surface","phase":"active",
 ///    "rows":[{"row":0,"mode":"supporting"},"…"]}],"pending_contacts":[],
@@ -296,8 +296,45 @@ pub struct StatusReply {
     pub last_error: Option<String>,
     /// Seconds since the service started.
     pub uptime_s: f64,
+    /// The protocol versions the service speaks (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub protocol: Option<ProtocolVersions>,
 }
-message!(StatusReply, "StatusReply");
+
+impl Message for StatusReply {
+    const KIND: &'static str = "StatusReply";
+    fn version(&self) -> u32 {
+        self.version
+    }
+    fn set_version(&mut self, version: u32) {
+        self.version = version;
+        if version < 2 {
+            self.protocol = None;
+        }
+    }
+    fn newer_field(&self) -> Option<&'static str> {
+        (self.version < 2 && self.protocol.is_some()).then_some("protocol")
+    }
+}
+
+/// The protocol versions a side speaks: it reads each of them and answers a peer in the
+/// version the peer wrote.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProtocolVersions {
+    /// The oldest version read ([`OLDEST_VERSION`]).
+    pub oldest: u32,
+    /// The newest, the one written by default ([`PROTOCOL_VERSION`]).
+    pub newest: u32,
+}
+
+impl ProtocolVersions {
+    /// This build's versions.
+    pub const THIS: Self = Self {
+        oldest: OLDEST_VERSION,
+        newest: PROTOCOL_VERSION,
+    };
+}
 
 /// One contact row of a control step.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -348,7 +385,7 @@ pub struct TaskDiagnostics {
 /// this key and no separate trace stream is published.
 ///
 /// ```json
-/// {"version":1,"seq":1000,"t":1.0,"q":["… nq"],"tau":["… n"],
+/// {"version":2,"seq":1000,"t":1.0,"q":["… nq"],"tau":["… n"],
 ///  "rows":[{"contact":"r_hand","row":0,"supporting":false,"direction":[0.0,1.0,0.0],"target":20.0,"measured":19.98},
 ///          {"contact":"l_foot","row":2,"supporting":true,"direction":[0.0,0.0,1.0],"predicted":151.0,"measured":150.2}],
 ///  "com":[0.01,0.0,0.52],"com_target":[0.01,0.0,0.52],

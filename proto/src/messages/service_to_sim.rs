@@ -15,8 +15,8 @@ pub enum TorqueStatus {
 /// The joint torques answering one [`State`](super::State), on `<prefix>/torque`.
 ///
 /// ```json
-/// {"version":1,"seq":42,"t":0.042,"tau":[0.12,-3.4,"… n values"],"status":"ok","clipped":0}
-/// {"version":1,"seq":43,"t":0.043,"tau":["…"],"status":"hold","reason":"q: expected 30, got 29","clipped":0}
+/// {"version":2,"seq":42,"t":0.042,"tau":[0.12,-3.4,"… n values"],"status":"ok","clipped":0}
+/// {"version":2,"seq":43,"t":0.043,"tau":["…"],"status":"hold","reason":"q: expected 30, got 29","clipped":0}
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -46,14 +46,34 @@ pub struct Torque {
     /// their limits (absent on a hold).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub certificate: Option<Certificate>,
+    /// The run token of the state this answers, when it had one (version 2): a sim takes
+    /// only the torques that name its own run's token, so a refusal sent to another
+    /// session on the same keys is never mistaken for its answer.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub token: Option<u64>,
 }
-message!(Torque, "Torque");
+
+impl Message for Torque {
+    const KIND: &'static str = "Torque";
+    fn version(&self) -> u32 {
+        self.version
+    }
+    fn set_version(&mut self, version: u32) {
+        self.version = version;
+        if version < 2 {
+            self.token = None;
+        }
+    }
+    fn newer_field(&self) -> Option<&'static str> {
+        (self.version < 2 && self.token.is_some()).then_some("token")
+    }
+}
 
 /// The answer to a [`RunRequest`](super::RunRequest).
 ///
 /// ```json
-/// {"version":1,"accepted":true,"run":3,"subscribed":true}
-/// {"version":1,"accepted":false,"error":"robot 'talos' (nq 39) is not this service's 'coman23' (nq 30)","run":2,"subscribed":true}
+/// {"version":2,"accepted":true,"run":3,"subscribed":true}
+/// {"version":2,"accepted":false,"error":"robot 'talos' (nq 39) is not this service's 'coman23' (nq 30)","run":2,"subscribed":true}
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -75,7 +95,7 @@ pub struct RunReply {
     /// The run's token (a random number, new at each accepted run): the sim puts it in each
     /// [`State`](super::State) and in its configuration requests. It tells the run's sim from
     /// another session on the same keys; it is no authentication (the router's access
-    /// control is). Added without a version bump: it is optional.
+    /// control is).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub token: Option<u64>,
 }

@@ -19,7 +19,7 @@ pub struct ContactTrace {
 /// What the sim applied at one control step, on `<prefix>/trace`.
 ///
 /// ```json
-/// {"version":1,"seq":1000,"t":1.0,"q":["… nq"],"tau":["… n"],"fallback":false,
+/// {"version":2,"seq":1000,"t":1.0,"q":["… nq"],"tau":["… n"],"fallback":false,
 ///  "contacts":[{"name":"r_hand","point":[0.3,-0.2,0.8],"force":[0.0,-20.0,0.0],"moment":[0.0,0.0,0.0],"touching":true}],
 ///  "latency_us":112.0}
 /// ```
@@ -64,7 +64,7 @@ pub struct PlaneView {
 /// a queryable while it lasts).
 ///
 /// ```json
-/// {"version":1,"scenario":"wall","robot":"coman23","nq":30,"nv":29,"control_hz":1000.0,
+/// {"version":2,"scenario":"wall","robot":"coman23","nq":30,"nv":29,"control_hz":1000.0,
 ///  "duration":6.0,"lock_step":true,"planes":[{"name":"ground","point":[0.0,0.0,0.0],"normal":[0.0,0.0,1.0]}]}
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -95,7 +95,7 @@ message!(Scene, "Scene");
 /// `<prefix>/events`.
 ///
 /// ```json
-/// {"version":1,"t":1.0,"source":"sim","text":"set_force r_hand row 1 → 20 N over 1 s: accepted"}
+/// {"version":2,"t":1.0,"source":"sim","text":"set_force r_hand row 1 → 20 N over 1 s: accepted"}
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

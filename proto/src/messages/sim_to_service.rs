@@ -4,7 +4,7 @@ use crate::ContactWrench;
 /// The robot's state at sim time `t`, on `<prefix>/state`.
 ///
 /// ```json
-/// {"version":1,"seq":42,"t":0.042,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0,"… nq values"],
+/// {"version":2,"seq":42,"t":0.042,"q":[0.0,0.0,0.5,0.0,0.0,0.0,1.0,"… nq values"],
 ///  "v":["… nv values"],
 ///  "wrenches":[{"name":"l_foot","force":[0.0,0.0,152.1],"moment":[0.0,0.0,0.0]}]}
 /// ```
@@ -31,10 +31,12 @@ pub struct State {
     pub stamp_us: Option<u64>,
     /// The run token of the [`RunReply`](super::RunReply) that started the current run.
     /// Once a run was started by a [`RunRequest`], a state without the run's token comes from
-    /// another session (a second, misconfigured sim): it is ignored and counted
-    /// (`rejected.state_foreign`), so it cannot take the loop over; a new `RunRequest` is
-    /// the way to take over. Before any run request, states need no token. Added without a
-    /// version bump: it is optional.
+    /// another session (a second, misconfigured sim): it is not stepped, it is counted
+    /// (`rejected.state_foreign`), and it is answered with a hold saying so (at most ten a
+    /// second), so it cannot take the loop over; a new `RunRequest` is the way to take over.
+    /// Before any run request, states need no token. In a run started by a version 1
+    /// request, a version 1 state may leave it out until the run's sim has sent it once (a
+    /// sim written before the token); a version 2 run needs it in every state.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub token: Option<u64>,
 }
@@ -51,7 +53,7 @@ message!(State, "State");
 /// resynchronises the service.
 ///
 /// ```json
-/// {"version":1,"sim":"pfc-sim-4711","robot":"coman23","nq":30,"nv":29,
+/// {"version":2,"sim":"pfc-sim-4711","robot":"coman23","nq":30,"nv":29,
 ///  "stack":{"contacts":["…"],"tasks":["…"]},"diagnostics_every":1}
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -252,9 +252,12 @@ pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
     }
     {
         let core = core.clone();
-        serve(&session, keys.status(), "a status request", move |_| {
-            encode(&lock(&core).status(Instant::now()))
-        })
+        serve(
+            &session,
+            keys.status(),
+            "a status request",
+            move |payload| encode(&lock(&core).on_status(payload, Instant::now())),
+        )
         .await?;
     }
 

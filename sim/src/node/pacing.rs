@@ -189,6 +189,11 @@ impl ZenohLink {
                 Ok(a) => a,
                 Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => return None,
             };
+            // A torque naming another run's token (or none) answers another session's
+            // state: a refusal sent to it, never this run's answer.
+            if a.torque.token != self.state.token {
+                continue;
+            }
             if a.torque.seq != seq {
                 if a.torque.status == TorqueStatus::Ok
                     && self.latest.as_ref().is_none_or(|l| l.seq < a.torque.seq)

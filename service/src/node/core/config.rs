@@ -56,6 +56,8 @@ impl Core {
                 return self.refuse(reply, kind, e.to_string());
             }
         };
+        // Answered in the version the client wrote (ConfigReply has the same fields in both).
+        reply.version = req.version;
         reply.client = Some(req.client.clone());
         reply.id = Some(req.id);
         if req.client.is_empty() || req.client.len() > 128 {

@@ -34,6 +34,11 @@ use self::limits::ConfigLimits;
 pub use crate::controller::validate::check_stack;
 use crate::Controller;
 
+/// A state that is not stepped because of its version or its session is answered with a
+/// hold saying why, at most once in this interval, so that a peer learns what to change
+/// within a second of its first state and a flood of such states is not echoed.
+pub const REFUSAL_EVERY: Duration = Duration::from_millis(100);
+
 /// Largest configuration payload read, bytes (a whole stack is a few kB).
 pub const MAX_CONFIG_BYTES: usize = 1 << 20;
 
@@ -66,8 +71,9 @@ impl Default for CoreSettings {
 /// What to publish in answer to a state payload.
 #[derive(Debug)]
 pub enum StateOutcome {
-    /// Nothing: the payload was not a state this node can answer (malformed, another
-    /// version, a stale or repeated `seq`). Counted in the status.
+    /// Nothing: the payload was not a state this node can answer (malformed, a stale or
+    /// repeated `seq`, or a refusal already sent less than [`REFUSAL_EVERY`] ago). Counted in
+    /// the status.
     Ignored,
     /// A torque answering the state (τ*, or a hold), and diagnostics when due.
     Answer {
@@ -105,6 +111,15 @@ pub struct Core {
     /// The current run's token, once a run request started one: states without it are
     /// foreign, and configuration requests with it are the run's sim's.
     run_token: Option<u64>,
+    /// The protocol version of the current run's request (answers and diagnostics are written
+    /// in it), or of the last accepted state when no run request came.
+    run_version: u32,
+    /// Whether the run's sim has sent the run's token in a state: until then a version 1
+    /// run takes version 1 states without it (a sim written before the token).
+    run_token_seen: bool,
+    /// When a state that is not stepped (another version, another session) was last
+    /// answered with a refusal: at most one every [`REFUSAL_EVERY`].
+    last_refusal: Option<Instant>,
     /// The last request id of the run's sim in the current run.
     run_last_id: Option<u64>,
     started: Instant,
@@ -137,6 +152,9 @@ impl Core {
             initial_stack: stack,
             limits: ConfigLimits::new(settings.config_rate, settings.config_burst, now),
             run_token: None,
+            run_version: PROTOCOL_VERSION,
+            run_token_seen: false,
+            last_refusal: None,
             run_last_id: None,
             diagnostics_every: settings.diagnostics_every,
             received_us: 0,

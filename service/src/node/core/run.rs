@@ -35,6 +35,8 @@ impl Core {
             Ok(r) => r,
             Err(e) => return refuse(self, reply, e.to_string()),
         };
+        // Answered in the version the sim wrote (RunReply has the same fields in both).
+        reply.version = req.version;
         let m = &self.model;
         if req.robot != self.robot || req.nq != m.nq || req.nv != m.nv {
             let why = format!(
@@ -95,6 +97,8 @@ impl Core {
         self.generation += 1;
         self.counters.runs += 1;
         self.run_token = Some(new_token(self.counters.runs));
+        self.run_version = req.version;
+        self.run_token_seen = false;
         self.run_last_id = None;
         self.limits.new_run(std::time::Instant::now());
         reply.token = self.run_token;

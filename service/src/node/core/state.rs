@@ -3,11 +3,12 @@
 
 use std::time::Instant;
 
+use pfc_proto::messages::versions;
 use pfc_proto::messages::*;
 
 use pfc_net::wall_clock_us;
 
-use super::{Core, StateOutcome};
+use super::{Core, StateOutcome, REFUSAL_EVERY};
 use crate::controller::validate::check_sizes;
 use crate::{ControlError, Controller};
 
@@ -19,24 +20,30 @@ impl Core {
         self.received_us = wall_clock_us();
         let state = match decode::<State>(payload) {
             Ok(s) => s,
+            Err(e @ DecodeError::Version { got, .. }) => {
+                self.rejected.state_version += 1;
+                let seq = versions::header(payload).and_then(|h| h.seq).unwrap_or(0);
+                let reason = format!("state not stepped: {e}; {}", versions::what_to_change(got));
+                self.last_error = Some(format!("state seq {seq}: {reason}"));
+                return self.refusal(seq, f64::NAN, None, PROTOCOL_VERSION, reason, now);
+            }
             Err(e) => {
-                match e {
-                    DecodeError::Version { .. } => self.rejected.state_version += 1,
-                    _ => self.rejected.state_malformed += 1,
-                }
+                self.rejected.state_malformed += 1;
                 self.last_error = Some(format!("state ignored: {e}"));
                 return StateOutcome::Ignored;
             }
         };
         if let Some(token) = self.run_token {
-            if state.token != Some(token) {
+            if state.token == Some(token) {
+                self.run_token_seen = true;
+            } else if !self.takes_without_token(&state) {
                 self.rejected.state_foreign += 1;
-                self.last_error = Some(format!(
-                    "state seq {} ignored: it has not the current run's token (another session than the run's sim; a new run request takes over)",
-                    state.seq
-                ));
-                return StateOutcome::Ignored;
+                let reason = "state not stepped: it does not carry the current run's token, so it comes from another session than the run's sim; to control with this service, send a run request on <prefix>/run and put its reply's token into each state".to_string();
+                self.last_error = Some(format!("state seq {}: {reason}", state.seq));
+                return self.refusal(state.seq, state.t, state.token, state.version, reason, now);
             }
+        } else {
+            self.run_version = state.version;
         }
         if let Some(last) = self.last_seq {
             if state.seq <= last {
@@ -96,20 +103,70 @@ impl Core {
         ));
         let diagnostics = (every > 0 && (self.steps_ok - 1).is_multiple_of(every))
             .then(|| Box::new(self.diagnostics(&state, us, certificate.clone())));
+        let mut torque = Torque {
+            version: PROTOCOL_VERSION,
+            seq: state.seq,
+            t: state.t,
+            tau: self.last_tau.clone(),
+            status: TorqueStatus::Ok,
+            reason: None,
+            clipped,
+            received_us: Some(self.received_us),
+            stamp_us: Some(wall_clock_us()),
+            certificate,
+            token: state.token,
+        };
+        torque.set_version(state.version);
         StateOutcome::Answer {
-            torque: Torque {
-                version: PROTOCOL_VERSION,
-                seq: state.seq,
-                t: state.t,
-                tau: self.last_tau.clone(),
-                status: TorqueStatus::Ok,
-                reason: None,
-                clipped,
-                received_us: Some(self.received_us),
-                stamp_us: Some(wall_clock_us()),
-                certificate,
-            },
+            torque,
             diagnostics,
+        }
+    }
+
+    /// Whether a state without the run's token is still the run's: in a run started by a
+    /// version 1 request, a version 1 state without a token, as long as the run's sim has
+    /// never sent the token (a sim written before the token existed).
+    fn takes_without_token(&self, s: &State) -> bool {
+        s.token.is_none() && s.version == 1 && self.run_version == 1 && !self.run_token_seen
+    }
+
+    /// The answer to a state that is not stepped because of its version or its session: a
+    /// hold with zero torques and the reason (what the peer must change), written in
+    /// `version`, naming the state's `token`, at most once every [`REFUSAL_EVERY`] (else
+    /// nothing). It leaves the node's health and torque books alone: the run goes on.
+    fn refusal(
+        &mut self,
+        seq: u64,
+        t: f64,
+        token: Option<u64>,
+        version: u32,
+        reason: String,
+        now: Instant,
+    ) -> StateOutcome {
+        if self
+            .last_refusal
+            .is_some_and(|at| now.saturating_duration_since(at) < REFUSAL_EVERY)
+        {
+            return StateOutcome::Ignored;
+        }
+        self.last_refusal = Some(now);
+        let mut torque = Torque {
+            version: PROTOCOL_VERSION,
+            seq,
+            t: if t.is_finite() { t } else { 0.0 },
+            tau: vec![0.0; self.last_tau.len()],
+            status: TorqueStatus::Hold,
+            reason: Some(reason),
+            clipped: 0,
+            received_us: Some(self.received_us),
+            stamp_us: Some(wall_clock_us()),
+            certificate: None,
+            token,
+        };
+        torque.set_version(version);
+        StateOutcome::Answer {
+            torque,
+            diagnostics: None,
         }
     }
 
@@ -163,23 +220,26 @@ impl Core {
         self.counters.holds += 1;
         self.holding = true;
         self.last_error = Some(format!("state seq {}: {reason}", state.seq));
-        StateOutcome::Answer {
-            torque: Torque {
-                version: PROTOCOL_VERSION,
-                seq: state.seq,
-                t: if state.t.is_finite() {
-                    state.t
-                } else {
-                    self.last_t
-                },
-                tau: self.last_tau.clone(),
-                status: TorqueStatus::Hold,
-                reason: Some(reason),
-                clipped: 0,
-                received_us: Some(self.received_us),
-                stamp_us: Some(wall_clock_us()),
-                certificate: None,
+        let mut torque = Torque {
+            version: PROTOCOL_VERSION,
+            seq: state.seq,
+            t: if state.t.is_finite() {
+                state.t
+            } else {
+                self.last_t
             },
+            tau: self.last_tau.clone(),
+            status: TorqueStatus::Hold,
+            reason: Some(reason),
+            clipped: 0,
+            received_us: Some(self.received_us),
+            stamp_us: Some(wall_clock_us()),
+            certificate: None,
+            token: state.token,
+        };
+        torque.set_version(state.version);
+        StateOutcome::Answer {
+            torque,
             diagnostics: None,
         }
     }
@@ -220,7 +280,8 @@ impl Core {
             })
             .collect();
         Diagnostics {
-            version: PROTOCOL_VERSION,
+            // Diagnostics have the same fields in both versions: written in the run's.
+            version: self.run_version,
             seq: state.seq,
             t: state.t,
             q: state.q.clone(),

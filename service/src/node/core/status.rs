@@ -7,7 +7,21 @@ use pfc_proto::messages::*;
 use super::Core;
 
 impl Core {
-    /// The status now.
+    /// The answer to a status query's payload: written in the version of its
+    /// [`StatusRequest`], in version 1 when it has none (a version 1 client sends an empty
+    /// payload), in the newest version when it is not a status request.
+    pub fn on_status(&mut self, payload: &[u8], now: Instant) -> StatusReply {
+        let version = if payload.is_empty() {
+            1
+        } else {
+            decode::<StatusRequest>(payload).map_or(PROTOCOL_VERSION, |r| r.version)
+        };
+        let mut reply = self.status(now);
+        reply.set_version(version);
+        reply
+    }
+
+    /// The status now, in the newest version.
     pub fn status(&mut self, now: Instant) -> StatusReply {
         self.counters.status_requests += 1;
         let stale = self.is_stale(now);
@@ -42,6 +56,7 @@ impl Core {
             timing: self.timing.summary(),
             last_error: self.last_error.clone(),
             uptime_s: now.saturating_duration_since(self.started).as_secs_f64(),
+            protocol: Some(ProtocolVersions::THIS),
         }
     }
 }
