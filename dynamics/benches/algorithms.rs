@@ -17,25 +17,9 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use nalgebra::{DMatrix, DVector};
 use pfc_dynamics::*;
+use pfc_tests::rng::SplitMix64;
 
 const STATES: usize = 100;
-
-/// SplitMix64 and the Box–Muller transform: deterministic states without a dependency.
-struct Rng(u64);
-
-impl Rng {
-    /// Uniform in [0, 1).
-    fn uniform(&mut self) -> f64 {
-        let mut g = pfc_tests::rng::SplitMix64(self.0);
-        let x = (g.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        self.0 = g.0;
-        x
-    }
-    fn normal(&mut self) -> f64 {
-        let (u1, u2) = (1.0 - self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-}
 
 struct State {
     q: DVector<f64>,
@@ -45,12 +29,12 @@ struct State {
 }
 
 fn states(model: &Model) -> Vec<State> {
-    let mut rng = Rng(42);
+    let mut rng = SplitMix64::new(42);
     (0..STATES)
         .map(|_| {
             let mut q = model.neutral();
             for k in 0..3 {
-                q[k] = 3.0 * rng.uniform() - 1.5;
+                q[k] = 3.0 * rng.uniform01() - 1.5;
             }
             let quat: Vec<f64> = (0..4).map(|_| rng.normal()).collect();
             let n = quat.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -58,7 +42,7 @@ fn states(model: &Model) -> Vec<State> {
                 q[3 + k] = quat[k] / n;
             }
             for k in 7..model.nq {
-                q[k] = 3.0 * rng.uniform() - 1.5;
+                q[k] = 3.0 * rng.uniform01() - 1.5;
             }
             let v = DVector::from_fn(model.nv, |_, _| rng.normal());
             let a = DVector::from_fn(model.nv, |_, _| rng.normal());

@@ -16,7 +16,7 @@ use std::time::Duration;
 /// Deterministic entries in [−1, 1) (SplitMix64).
 fn matrix(seed: u64, m: usize, n: usize) -> DMatrix<f64> {
     let mut g = pfc_tests::rng::SplitMix64(seed);
-    DMatrix::from_fn(m, n, |_, _| g.uniform())
+    DMatrix::from_fn(m, n, |_, _| g.symmetric())
 }
 
 /// `(m, n, rank)`: task and constraint Jacobians on CoMan (nv = 29), full row rank, the

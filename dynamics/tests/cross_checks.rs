@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{all_joints, random_q, rel_err, Rng};
+use common::{all_joints, random_q, random_vector, rel_err, Rng};
 use nalgebra::{DMatrix, DVector};
 use pfc_dynamics::*;
 
@@ -43,8 +43,8 @@ fn aba_inverts_rnea_and_agrees_with_mass_matrix() {
         let mut data = Data::new(&model);
         for _ in 0..20 {
             let q = random_q(&model, &mut rng);
-            let v = rng.vector(model.nv, 2.0);
-            let a = rng.vector(model.nv, 3.0);
+            let v = random_vector(&mut rng, model.nv, 2.0);
+            let a = random_vector(&mut rng, model.nv, 3.0);
             let tau = rnea(&model, &mut data, &q, &v, &a).clone();
             let qdd = aba(&model, &mut data, &q, &v, &tau).clone();
             let err = rel_err(qdd.as_slice(), a.as_slice());
@@ -102,7 +102,7 @@ fn jacobians_and_drifts_match_finite_differences() {
         let frames: Vec<usize> = (0..model.frames.len()).step_by(3).collect();
         for _ in 0..5 {
             let q = random_q(&model, &mut rng);
-            let v = rng.vector(model.nv, 1.0);
+            let v = random_vector(&mut rng, model.nv, 1.0);
             let zero = DVector::zeros(model.nv);
             compute_joint_jacobians(&model, &mut data, &q);
             forward_kinematics_acc(&model, &mut data, &q, &v, &zero);

@@ -9,29 +9,15 @@
 use nalgebra::{DMatrix, DVector, Matrix3x4, SMatrix};
 use pfc_dynamics::linalg::{Cod, LinalgError, Tolerance};
 use pfc_tests::alloc::{allocations_in, CountingAllocator};
+use pfc_tests::rng::SplitMix64 as Rng;
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
-/// SplitMix64: a tiny deterministic generator, enough for test matrices.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        let mut g = pfc_tests::rng::SplitMix64(self.0);
-        let x = g.next_u64();
-        self.0 = g.0;
-        x
-    }
-
-    /// Uniform in [−1, 1).
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
-    }
-
-    fn matrix(&mut self, m: usize, n: usize) -> DMatrix<f64> {
-        DMatrix::from_fn(m, n, |_, _| self.uniform())
-    }
+/// Random test matrices, entries uniform in `[−1, 1)`, drawn from the shared generator.
+trait RandomMatrices {
+    /// `m×n`.
+    fn matrix(&mut self, m: usize, n: usize) -> DMatrix<f64>;
 
     /// `m×k` with orthonormal columns (`k ≤ m`).
     fn orthonormal(&mut self, m: usize, k: usize) -> DMatrix<f64> {
@@ -44,6 +30,12 @@ impl Rng {
             return DMatrix::zeros(m, n);
         }
         self.matrix(m, r) * self.matrix(r, n)
+    }
+}
+
+impl RandomMatrices for Rng {
+    fn matrix(&mut self, m: usize, n: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(m, n, |_, _| self.symmetric())
     }
 }
 

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{random_q, Rng};
+use common::{random_q, random_vector, Rng};
 use nalgebra::{DMatrix, DVector};
 use pfc_dynamics::*;
 use pfc_tests::alloc::{allocations_during, CountingAllocator};
@@ -16,8 +16,8 @@ fn algorithms_do_not_allocate() {
         let mut data = Data::new(&model);
         let mut rng = Rng::new(7);
         let q = random_q(&model, &mut rng);
-        let v = rng.vector(model.nv, 1.0);
-        let a = rng.vector(model.nv, 1.0);
+        let v = random_vector(&mut rng, model.nv, 1.0);
+        let a = random_vector(&mut rng, model.nv, 1.0);
         let mut jac = DMatrix::zeros(6, model.nv);
         let mut q_out = DVector::zeros(model.nq);
         let mut v_out = DVector::zeros(model.nv);

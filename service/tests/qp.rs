@@ -306,17 +306,17 @@ fn matches_brute_force_enumeration_on_the_fixtures() {
 /// A random strictly convex problem with n variables and m constraints, feasible around a
 /// random point (about a third of the constraints tight there).
 fn random_problem(rng: &mut Rng, n: usize, m: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
-    let a = DMatrix::from_fn(n, n, |_, _| rng.uniform());
+    let a = DMatrix::from_fn(n, n, |_, _| rng.symmetric());
     let h = &a * a.transpose() + DMatrix::identity(n, n) * 0.05;
-    let g: Vec<f64> = (0..n).map(|_| 4.0 * rng.uniform()).collect();
-    let c: Vec<f64> = (0..m * n).map(|_| rng.uniform()).collect();
-    let xf: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
+    let g: Vec<f64> = (0..n).map(|_| 4.0 * rng.symmetric()).collect();
+    let c: Vec<f64> = (0..m * n).map(|_| rng.symmetric()).collect();
+    let xf: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
     let d: Vec<f64> = (0..m)
         .map(|i| {
-            let slack = if rng.uniform() < -0.3 {
+            let slack = if rng.symmetric() < -0.3 {
                 0.0
             } else {
-                0.5 * (rng.uniform() + 1.0)
+                0.5 * (rng.symmetric() + 1.0)
             };
             dot(&c[i * n..(i + 1) * n], &xf) - slack
         })
@@ -390,7 +390,7 @@ fn warm_starts_give_the_same_optimum() {
         kkt.kkt(check_kkt(&p, &qp, &case.name));
         // From a random set (some constraints wrongly active, some indices out of range).
         let random: Vec<usize> = (0..case.n)
-            .map(|_| ((rng.uniform() + 1.0) * 0.5 * (case.m + 3) as f64) as usize)
+            .map(|_| ((rng.symmetric() + 1.0) * 0.5 * (case.m + 3) as f64) as usize)
             .collect();
         let r = qp.solve(&p, &random).unwrap();
         assert_eq!(r.status, QpStatus::Optimal, "{}", case.name);

@@ -220,13 +220,13 @@ impl Rng {
     }
 
     /// Uniform in `[0, 1)`, on 53 bits.
-    pub fn uniform(&mut self) -> f64 {
+    pub fn uniform01(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
     /// Uniform in `[−1, 1)`.
     pub fn symmetric(&mut self) -> f64 {
-        2.0 * self.uniform() - 1.0
+        2.0 * self.uniform01() - 1.0
     }
 
     /// Standard normal (Box–Muller: `√(−2 ln u₁)·(cos 2πu₂, sin 2πu₂)`, the sine kept for
@@ -235,8 +235,8 @@ impl Rng {
         if let Some(z) = self.spare.take() {
             return z;
         }
-        let u1 = 1.0 - self.uniform(); // (0, 1]: ln is finite
-        let u2 = self.uniform();
+        let u1 = 1.0 - self.uniform01(); // (0, 1]: ln is finite
+        let u2 = self.uniform01();
         let r = (-2.0 * u1.ln()).sqrt();
         let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
         self.spare = Some(r * s);

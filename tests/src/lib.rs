@@ -3,7 +3,7 @@
 //!
 //! Always there (no Zenoh, `pfc-proto` only):
 //! - [`alloc`]: the counting allocator the no-allocation tests of every crate install;
-//! - [`rng`]: a tiny deterministic generator;
+//! - [`rng`]: the one deterministic generator of the tests and benches;
 //! - [`procs`]: the workspace's binaries as child processes, free ports, endpoints;
 //! - [`cpu`]: what a process costs (CPU time, its threads' time on and waiting for a core, tcp
 //!   bytes sent), from `/proc` and `ss`;
@@ -139,14 +139,22 @@ pub mod alloc {
 }
 
 pub mod rng {
-    //! SplitMix64: a tiny deterministic generator, enough for test states and matrices (no
-    //! `rand` dependency, the same sequence on every machine).
+    //! SplitMix64: the one deterministic generator of the tests and benches, enough for test
+    //! states and matrices (no `rand` dependency, the same sequence on every machine). Its
+    //! draws say their range: [`uniform01`](SplitMix64::uniform01) in `[0, 1)`,
+    //! [`symmetric`](SplitMix64::symmetric) in `[−1, 1)`, [`normal`](SplitMix64::normal)
+    //! standard normal.
 
-    /// The SplitMix64 generator.
+    /// The SplitMix64 generator (Steele, Lea and Flood, 2014); `.0` is its state.
     #[derive(Clone, Debug)]
     pub struct SplitMix64(pub u64);
 
     impl SplitMix64 {
+        /// The generator whose state starts at `seed`.
+        pub const fn new(seed: u64) -> Self {
+            Self(seed)
+        }
+
         /// The next 64 random bits.
         pub fn next_u64(&mut self) -> u64 {
             self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -156,9 +164,57 @@ pub mod rng {
             z ^ (z >> 31)
         }
 
-        /// Uniform in [−1, 1).
-        pub fn uniform(&mut self) -> f64 {
+        /// Uniform in `[0, 1)`: the top 53 bits of one draw, `m·2⁻⁵³`.
+        pub fn uniform01(&mut self) -> f64 {
+            (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+        }
+
+        /// Uniform in `[−1, 1)`: `m·2⁻⁵² − 1` from the top 53 bits `m` of one draw (exactly
+        /// `2·uniform01() − 1` of the same draw).
+        pub fn symmetric(&mut self) -> f64 {
             (self.next_u64() >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
+        }
+
+        /// Standard normal, by Box–Muller from two draws `u₁, u₂` of
+        /// [`uniform01`](Self::uniform01): `√(−2 ln(1 − u₁))·cos(2π u₂)` (the sine of the
+        /// pair is not kept).
+        pub fn normal(&mut self) -> f64 {
+            let (u1, u2) = (1.0 - self.uniform01(), self.uniform01());
+            (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        }
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::SplitMix64;
+
+        #[test]
+        fn the_stream_is_splitmix64s() {
+            let mut g = SplitMix64::new(0);
+            let first = [g.next_u64(), g.next_u64(), g.next_u64()];
+            assert_eq!(
+                first,
+                [
+                    0xE220_A839_7B1D_CDAF,
+                    0x6E78_9E6A_A1B9_65F4,
+                    0x06C4_5D18_8009_454F
+                ]
+            );
+        }
+
+        #[test]
+        fn the_draws_keep_their_ranges_and_formulas() {
+            let (mut a, mut b) = (SplitMix64::new(7), SplitMix64::new(7));
+            for _ in 0..10_000 {
+                let m = (a.clone().next_u64() >> 11) as f64;
+                let u = a.uniform01();
+                let s = b.symmetric();
+                assert!((0.0..1.0).contains(&u) && (-1.0..1.0).contains(&s));
+                // The forms the tests used before they shared this generator, bit for bit.
+                assert_eq!(u.to_bits(), (m * (1.0 / (1u64 << 53) as f64)).to_bits());
+                assert_eq!(s.to_bits(), (2.0 * u - 1.0).to_bits());
+                assert_eq!(s.to_bits(), (m / (1u64 << 53) as f64 * 2.0 - 1.0).to_bits());
+            }
         }
     }
 }

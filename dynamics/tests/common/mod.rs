@@ -1,29 +1,15 @@
-//! Shared helpers of the dynamics tests: a deterministic PRNG and random states.
+//! Shared helpers of the dynamics tests: random states (from the shared generator), the test
+//! models.
 #![allow(dead_code)]
 
 use nalgebra::DVector;
 use pfc_dynamics::{JointModel, Model};
 
-/// SplitMix64: a tiny deterministic generator, enough for test states.
-pub struct Rng(u64);
+pub use pfc_tests::rng::SplitMix64 as Rng;
 
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        let mut g = pfc_tests::rng::SplitMix64(self.0);
-        let x = g.next_u64();
-        self.0 = g.0;
-        x
-    }
-    /// Uniform in [-1, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-    pub fn vector(&mut self, n: usize, scale: f64) -> DVector<f64> {
-        DVector::from_fn(n, |_, _| self.uniform() * scale)
-    }
+/// `n` values uniform in `[−scale, scale)`.
+pub fn random_vector(rng: &mut Rng, n: usize, scale: f64) -> DVector<f64> {
+    DVector::from_fn(n, |_, _| rng.symmetric() * scale)
 }
 
 /// A random configuration: base anywhere within a metre, random unit quaternion, joints in
@@ -35,19 +21,19 @@ pub fn random_q(model: &Model, rng: &mut Rng) -> DVector<f64> {
         match joint.model {
             JointModel::FreeFlyer => {
                 for k in 0..3 {
-                    q[i + k] = rng.uniform();
+                    q[i + k] = rng.symmetric();
                 }
                 let mut quat = [0.0; 4];
                 for x in &mut quat {
-                    *x = rng.uniform();
+                    *x = rng.symmetric();
                 }
                 let n = quat.iter().map(|x| x * x).sum::<f64>().sqrt();
                 for k in 0..4 {
                     q[i + 3 + k] = quat[k] / n;
                 }
             }
-            JointModel::Revolute { .. } => q[i] = 1.5 * rng.uniform(),
-            JointModel::Prismatic { .. } => q[i] = 0.3 * rng.uniform(),
+            JointModel::Revolute { .. } => q[i] = 1.5 * rng.symmetric(),
+            JointModel::Prismatic { .. } => q[i] = 0.3 * rng.symmetric(),
         }
     }
     q

@@ -13,9 +13,9 @@ pub fn random_state(model: &Model, rng: &mut Rng) -> (DVector<f64>, DVector<f64>
     let mut q = model.neutral();
     q[2] = 0.6;
     let (ax, ay, az) = (
-        0.2 * rng.uniform(),
-        0.2 * rng.uniform(),
-        0.5 * rng.uniform(),
+        0.2 * rng.symmetric(),
+        0.2 * rng.symmetric(),
+        0.5 * rng.symmetric(),
     );
     let quat = nalgebra::UnitQuaternion::from_euler_angles(ax, ay, az);
     q[3] = quat.i;
@@ -23,9 +23,9 @@ pub fn random_state(model: &Model, rng: &mut Rng) -> (DVector<f64>, DVector<f64>
     q[5] = quat.k;
     q[6] = quat.w;
     for k in 7..model.nq {
-        q[k] = 0.4 * rng.uniform();
+        q[k] = 0.4 * rng.symmetric();
     }
-    let v = DVector::from_fn(model.nv, |_, _| 0.5 * rng.uniform());
+    let v = DVector::from_fn(model.nv, |_, _| 0.5 * rng.symmetric());
     (q, v)
 }
 
