@@ -1,7 +1,7 @@
 //! Validation of untrusted numeric input (files, the wire) into the library's types.
 
 use nalgebra::{DMatrix, DVector};
-use pfc_dynamics::Model;
+use pfc_dynamics::{non_unit_base_quaternion, Model, UNIT_QUATERNION_TOLERANCE};
 
 /// What is wrong with an input document.
 #[derive(Debug, thiserror::Error)]
@@ -30,7 +30,10 @@ pub enum InputError {
         index: usize,
     },
     /// A base quaternion that is not of unit norm.
-    #[error("state {state}: the base quaternion q[3..7] has norm {norm}, not 1 (within 1e-6)")]
+    #[error(
+        "state {state}: the base quaternion q[3..7] has norm {norm}, not 1 (within {})",
+        UNIT_QUATERNION_TOLERANCE
+    )]
     NonUnitQuaternion {
         /// Index of the state.
         state: usize,
@@ -79,9 +82,8 @@ pub fn check_state_vector(
             index,
         });
     }
-    if field == "q" && model.has_free_flyer() {
-        let norm = x[3..7].iter().map(|v| v * v).sum::<f64>().sqrt();
-        if (norm - 1.0).abs() > 1e-6 {
+    if field == "q" {
+        if let Some(norm) = non_unit_base_quaternion(model, x) {
             return Err(InputError::NonUnitQuaternion { state, norm });
         }
     }

@@ -1,4 +1,5 @@
-//! The configuration manifold: `integrate` (`q ⊕ v`), `difference` (`q₁ ⊖ q₀`), normalisation.
+//! The configuration manifold: `integrate` (`q ⊕ v`), `difference` (`q₁ ⊖ q₀`), normalisation,
+//! and the unit-quaternion rule of a configuration.
 //!
 //! The free-flyer lives on SE(3) as in Pinocchio: `integrate` is `M(q) · exp6(v)` with the
 //! base twist `v` in the base's local frame; `difference` is `log6(M(q₀)⁻¹ · M(q₁))`.
@@ -82,6 +83,22 @@ pub fn normalize(model: &Model, q: &mut DVector<f64>) {
     }
 }
 
+/// How far from 1 the norm of the free-flyer quaternion of a configuration may be for the
+/// controller to take it (a state, an input file): round-off, not an unnormalised quaternion.
+pub const UNIT_QUATERNION_TOLERANCE: f64 = 1e-6;
+
+/// The norm of the free-flyer quaternion of `q` (nq values) when it is not 1 within
+/// [`UNIT_QUATERNION_TOLERANCE`]; `None` when it is, or when the model has no free flyer. A
+/// non-finite quaternion is not caught here: check that `q` is finite first.
+pub fn non_unit_base_quaternion(model: &Model, q: &[f64]) -> Option<f64> {
+    if !model.has_free_flyer() {
+        return None;
+    }
+    let i = model.joints[1].idx_q + 3;
+    let norm = q[i..i + 4].iter().map(|x| x * x).sum::<f64>().sqrt();
+    ((norm - 1.0).abs() > UNIT_QUATERNION_TOLERANCE).then_some(norm)
+}
+
 fn quat_from_slice(x: &[f64]) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(Quaternion::new(x[3], x[0], x[1], x[2]))
 }
@@ -143,5 +160,16 @@ mod tests {
             assert!((v2 - v).norm() < 1e-12, "{v2} vs {v}");
             assert!((w2 - w).norm() < 1e-12);
         }
+    }
+
+    #[test]
+    fn the_base_quaternion_is_unit_within_the_tolerance() {
+        let model = crate::models::coman23();
+        let mut q = model.neutral();
+        assert_eq!(non_unit_base_quaternion(&model, q.as_slice()), None);
+        q[6] = 1.0 + 0.9 * UNIT_QUATERNION_TOLERANCE;
+        assert_eq!(non_unit_base_quaternion(&model, q.as_slice()), None);
+        q[6] = 2.0;
+        assert_eq!(non_unit_base_quaternion(&model, q.as_slice()), Some(2.0));
     }
 }

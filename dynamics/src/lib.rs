@@ -46,7 +46,9 @@ pub mod visual;
 
 pub use aba::aba;
 pub use com::{center_of_mass, com_from_kinematics, jacobian_center_of_mass, update_com_jacobian};
-pub use configuration::{difference, integrate, normalize};
+pub use configuration::{
+    difference, integrate, non_unit_base_quaternion, normalize, UNIT_QUATERNION_TOLERANCE,
+};
 pub use crba::crba;
 pub use data::Data;
 pub use error::{ModelError, ModelWarning};

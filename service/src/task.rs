@@ -5,7 +5,7 @@ use pfc_dynamics::spatial::rpy_to_matrix;
 use pfc_dynamics::{Data, Model};
 use pfc_proto::config::{TaskConfig, TaskKind};
 
-use crate::controller::validate::check_gain;
+use crate::controller::validate::{check_gain, finite};
 use crate::error::ControlError;
 use crate::frame_point::FramePoint;
 use crate::trajectory::{MinJerk, MinJerk3, RotationRamp};
@@ -132,14 +132,6 @@ fn bad_rows(task: &str, rows: &str) -> ControlError {
     }
 }
 
-fn finite3(what: &str, x: &[f64; 3]) -> Result<(), ControlError> {
-    if x.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(ControlError::NonFinite(what.to_string()))
-    }
-}
-
 impl Task {
     /// Builds a task from its configuration; missing targets are taken from the current
     /// state (`data` after [`pfc_dynamics::kinematics_for_control`] and
@@ -164,7 +156,7 @@ impl Task {
                 let now = [data.com.x, data.com.y, data.com.z];
                 let target = match target {
                     Some(t) => {
-                        finite3(&format!("the target of task '{}'", c.name), t)?;
+                        finite(t, &format!("the target of task '{}'", c.name))?;
                         let mut x = now;
                         for k in 0..3 {
                             if axes[k] {
@@ -191,14 +183,14 @@ impl Task {
                 let pose = point.placement(model, data);
                 let p = match position {
                     Some(p) => {
-                        finite3(&format!("the position of task '{}'", c.name), p)?;
+                        finite(p, &format!("the position of task '{}'", c.name))?;
                         *p
                     }
                     None => pose.translation.into(),
                 };
                 let r = match rpy {
                     Some(a) => {
-                        finite3(&format!("the orientation of task '{}'", c.name), a)?;
+                        finite(a, &format!("the orientation of task '{}'", c.name))?;
                         rpy_to_matrix(*a)
                     }
                     None => pose.rotation,
@@ -224,13 +216,10 @@ impl Task {
                             got: t.len(),
                         })
                     }
-                    Some(t) if !t.iter().all(|x| x.is_finite()) => {
-                        return Err(ControlError::NonFinite(format!(
-                            "the target of task '{}'",
-                            c.name
-                        )))
+                    Some(t) => {
+                        finite(t, &format!("the target of task '{}'", c.name))?;
+                        t.clone()
                     }
-                    Some(t) => t.clone(),
                     None => now,
                 };
                 let mut base = [0.0; 7];

@@ -216,9 +216,7 @@ impl Controller {
                         got: target.len(),
                     });
                 }
-                if !target.iter().all(|x| x.is_finite()) {
-                    return Err(ControlError::NonFinite("the posture target".into()));
-                }
+                finite(target, "the posture target")?;
                 self.transaction(|c| match &mut c.tasks[ti].spec {
                     TaskSpec::Posture { joints, .. } => {
                         for (r, x) in joints.iter_mut().zip(target) {

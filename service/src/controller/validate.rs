@@ -4,7 +4,7 @@
 //! [`ControlError`] of the rest.
 
 use nalgebra::DVector;
-use pfc_dynamics::Model;
+use pfc_dynamics::{non_unit_base_quaternion, Model};
 use pfc_proto::config::{
     ContactConfig, ControllerSettings, ForceGains, StackConfig, TaskConfig, TaskKind, TorqueLimit,
 };
@@ -30,7 +30,8 @@ pub fn check_sizes(model: &Model, q: usize, v: usize) -> Result<(), ControlError
 }
 
 /// Checks a state `(t, q, v)` for `model`: the sizes, every number finite, the base
-/// quaternion `q[3..7]` of norm 1 (within 1e-6) when the model has a free flyer. Every failure
+/// quaternion `q[3..7]` of norm 1 (within [`pfc_dynamics::UNIT_QUATERNION_TOLERANCE`]) when
+/// the model has a free flyer. Every failure
 /// is a [`ControlError::InvalidState`] saying what is wrong. The measured wrenches are not
 /// refused: one that is not finite counts as missing (its rows run feed-forward, and the step
 /// reports them in [`ControlOutput::feedback_missing`](super::ControlOutput)).
@@ -45,13 +46,10 @@ pub fn check_state(model: &Model, t: f64, q: &[f64], v: &[f64]) -> Result<(), Co
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(ControlError::InvalidState(format!("v[{i}] is not finite")));
     }
-    if model.has_free_flyer() {
-        let norm = q[3..7].iter().map(|x| x * x).sum::<f64>().sqrt();
-        if (norm - 1.0).abs() > 1e-6 {
-            return Err(ControlError::InvalidState(format!(
-                "the base quaternion q[3..7] has norm {norm}, not 1"
-            )));
-        }
+    if let Some(norm) = non_unit_base_quaternion(model, q) {
+        return Err(ControlError::InvalidState(format!(
+            "the base quaternion q[3..7] has norm {norm}, not 1"
+        )));
     }
     Ok(())
 }
@@ -450,7 +448,8 @@ pub(super) fn check_duration(d: f64) -> Result<f64, ControlError> {
     Ok(d)
 }
 
-pub(super) fn finite(x: &[f64; 3], what: &str) -> Result<(), ControlError> {
+/// Checks that every number of `what` is finite: [`ControlError::NonFinite`] naming it.
+pub(crate) fn finite(x: &[f64], what: &str) -> Result<(), ControlError> {
     if x.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
