@@ -22,6 +22,7 @@ use std::time::Instant;
 use nalgebra::DVector;
 use pfc_proto::config::*;
 use pfc_proto::messages::*;
+use pfc_service::node::core::op_name;
 use pfc_service::node::{default_stack, Core, CoreSettings, StateOutcome};
 use pfc_service::Controller;
 use pfc_tests::fixtures;
@@ -553,4 +554,16 @@ fn random_requests_on_the_core() {
         start.elapsed().as_secs_f64()
     );
     assert!(accepted.get() > 0 && refused.get() > 0);
+}
+
+/// The name a refusal and `pfc control` give a change is the `op` of its JSON.
+#[test]
+fn op_name_is_the_json_op() {
+    runner(2000)
+        .run(&change(), |change| {
+            let json = serde_json::to_value(&change).unwrap();
+            prop_assert_eq!(json["op"].as_str(), Some(op_name(&change)));
+            Ok(())
+        })
+        .unwrap();
 }

@@ -32,6 +32,7 @@ use anyhow::Context;
 use pfc_dynamics::Model;
 use pfc_proto::config::{ConfigChange, StackConfig};
 use pfc_proto::ContactWrench;
+use pfc_service::node::core::op_name;
 use pfc_service::{ControlError, Controller};
 use serde::{Deserialize, Serialize};
 
@@ -218,8 +219,8 @@ pub enum ControlRunError {
     Change {
         /// Index of the change in the input.
         index: usize,
-        /// Its operation.
-        op: String,
+        /// Its operation (the `op` of its JSON).
+        op: &'static str,
         /// Its time.
         t: f64,
         /// Why.
@@ -439,12 +440,4 @@ fn step_result(ctrl: &Controller, t: f64) -> StepResult {
         pending: ctrl.pending_contacts().map(str::to_string).collect(),
         clipped: out.clipped,
     }
-}
-
-/// The change's `op` tag, as in its JSON.
-fn op_name(change: &ConfigChange) -> String {
-    serde_json::to_value(change)
-        .ok()
-        .and_then(|v| v.get("op").and_then(|op| op.as_str()).map(str::to_string))
-        .unwrap_or_else(|| "?".into())
 }
