@@ -1,5 +1,7 @@
 //! Why the controller refused a configuration or a step.
 
+use pfc_dynamics::linalg::LinalgError;
+
 /// A refused configuration change, or a failed control step. On any of these the controller
 /// keeps its previous configuration and publishes no torque from the failed step.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -90,5 +92,27 @@ pub enum ControlError {
     },
     /// A numerical failure in a step (a decomposition failed or a torque came out non-finite).
     #[error("numerical failure: {0}")]
-    Numerical(String),
+    Numerical(#[from] NumericalError),
+}
+
+/// What failed numerically in a control step.
+#[derive(Debug, thiserror::Error, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum NumericalError {
+    /// A decomposition ([`Cod`](pfc_dynamics::linalg::Cod)) of the hierarchy or of the torque
+    /// solve refused its input or failed.
+    #[error(transparent)]
+    Linalg(#[from] LinalgError),
+    /// The torque of a joint came out non-finite.
+    #[error("non-finite torque on joint {joint}")]
+    NonFiniteTorque {
+        /// The joint (0-based, in joint order).
+        joint: usize,
+    },
+}
+
+impl From<LinalgError> for ControlError {
+    fn from(e: LinalgError) -> Self {
+        Self::Numerical(e.into())
+    }
 }

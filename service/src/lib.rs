@@ -33,4 +33,4 @@ pub mod task;
 pub mod trajectory;
 
 pub use controller::{ControlOutput, Controller, RowInfo, MAX_CONTACTS, MAX_TASKS};
-pub use error::ControlError;
+pub use error::{ControlError, NumericalError};

@@ -1,5 +1,8 @@
 //! Errors of the simulator and of scenario files.
 
+use pfc_dynamics::linalg::LinalgError;
+use pfc_service::ControlError;
+
 /// Why the simulator or a scenario refused, or a step failed.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 #[non_exhaustive]
@@ -25,13 +28,30 @@ pub enum SimError {
     /// A NaN or infinite number.
     #[error("non-finite {0}")]
     NonFinite(String),
-    /// A numerical failure (the system matrix was not positive definite).
-    #[error("numerical failure: {0}")]
-    Numerical(String),
+    /// A numerical failure: the factorisation of the implicit step's system matrix failed
+    /// (it was not positive definite), with the state the step started from.
+    #[error(
+        "numerical failure: factorising the step's system matrix at t = {t:.4} s (q finite: \
+         {q_finite}, |v|∞ = {v_max:.3e}, τ finite: {tau_finite}, |τ|∞ = {tau_max:.3e}): {source}"
+    )]
+    Numerical {
+        /// What the factorisation reported.
+        source: LinalgError,
+        /// The sim time of the step, s.
+        t: f64,
+        /// Whether every number of `q` was finite.
+        q_finite: bool,
+        /// The largest velocity magnitude, `|v|∞`.
+        v_max: f64,
+        /// Whether every torque was finite.
+        tau_finite: bool,
+        /// The largest torque magnitude, `|τ|∞`, N·m.
+        tau_max: f64,
+    },
     /// A scenario that cannot be run.
     #[error("scenario: {0}")]
     Scenario(String),
     /// The controller refused a change or a step.
     #[error("controller: {0}")]
-    Control(String),
+    Control(#[from] ControlError),
 }

@@ -414,17 +414,16 @@ impl Simulator {
                 }
             }
         }
-        if tree_cholesky::factor(&mut self.a, &self.model.parent_dof).is_err() {
+        if let Err(source) = tree_cholesky::factor(&mut self.a, &self.model.parent_dof) {
             let finite = |x: &DVector<f64>| x.iter().all(|v| v.is_finite());
-            return Err(SimError::Numerical(format!(
-                "the step's system matrix is not positive definite (t = {:.4} s, q finite: {}, \
-                 |v|∞ = {:.3e}, τ finite: {}, |τ|∞ = {:.3e})",
-                self.t,
-                finite(&self.q),
-                self.v.amax(),
-                finite(&self.tau),
-                self.tau.amax()
-            )));
+            return Err(SimError::Numerical {
+                source,
+                t: self.t,
+                q_finite: finite(&self.q),
+                v_max: self.v.amax(),
+                tau_finite: finite(&self.tau),
+                tau_max: self.tau.amax(),
+            });
         }
         self.v_next.copy_from(&self.rhs);
         tree_cholesky::solve(&self.a, &self.model.parent_dof, &mut self.v_next);

@@ -7,7 +7,7 @@ use pfc_proto::ContactWrench;
 
 use super::{check_state, ControlOutput, Controller};
 use crate::contact::RowMode;
-use crate::error::ControlError;
+use crate::error::{ControlError, NumericalError};
 use crate::task::TaskSpec;
 use crate::trajectory::MinJerk;
 
@@ -53,10 +53,8 @@ impl Controller {
         // The hierarchy: constraints first, then the tasks in priority order.
         let kc = self.fill_constraints();
         self.hierarchy.reset(&mut self.out.qdd);
-        let num = |e: pfc_dynamics::linalg::LinalgError| ControlError::Numerical(e.to_string());
         self.hierarchy
-            .push(&self.j_c.rows(0, kc), &self.c_rhs, &mut self.out.qdd)
-            .map_err(num)?;
+            .push(&self.j_c.rows(0, kc), &self.c_rhs, &mut self.out.qdd)?;
         self.out.task_errors.clear();
         self.out.task_ranks.clear();
         for ti in 0..self.tasks.len() {
@@ -82,8 +80,7 @@ impl Controller {
                 self.hierarchy.push_identity(&self.t_rhs, &mut self.out.qdd)
             } else {
                 self.hierarchy
-                    .push(&self.j_task.rows(0, dim), &self.t_rhs, &mut self.out.qdd)
-                    .map_err(num)?
+                    .push(&self.j_task.rows(0, dim), &self.t_rhs, &mut self.out.qdd)?
             };
             self.out.task_errors.push(err);
             self.out.task_ranks.push(report.rank);
@@ -139,9 +136,7 @@ impl Controller {
         self.out.clipped_joints.clear();
         for (k, tau) in self.out.tau.iter_mut().enumerate() {
             if !tau.is_finite() {
-                return Err(ControlError::Numerical(format!(
-                    "non-finite torque on joint {k}"
-                )));
+                return Err(NumericalError::NonFiniteTorque { joint: k }.into());
             }
             let limit = self.tau_limit[k];
             if tau.abs() > limit {

@@ -131,9 +131,7 @@ impl TorqueSolver {
             return Ok(0);
         }
         self.load_base(j_s);
-        self.svd_b
-            .compute(&self.jb_t.columns(0, ks))
-            .map_err(|e| ControlError::Numerical(e.to_string()))?;
+        self.svd_b.compute(&self.jb_t.columns(0, ks))?;
         self.base_rank = self.svd_b.rank();
         Ok(self.base_rank)
     }
@@ -170,7 +168,6 @@ impl TorqueSolver {
         tau: &mut DVector<f64>,
         f_s: &mut [f64],
     ) -> Result<(), ControlError> {
-        let num = |e: pfc_dynamics::linalg::LinalgError| ControlError::Numerical(e.to_string());
         let ks = j_s.nrows();
         let rank = self.base_rank(j_s)?;
         if rank < 6 {
@@ -180,9 +177,7 @@ impl TorqueSolver {
         let j_j = j_s.columns(6, n);
         // f0 = (J_bᵀ)⁺ b_b, c = b_j − J_jᵀ f0.
         let mut f0 = self.f0.rows_mut(0, ks);
-        self.svd_b
-            .solve_min_norm(&b.rows(0, 6), &mut f0)
-            .map_err(num)?;
+        self.svd_b.solve_min_norm(&b.rows(0, 6), &mut f0)?;
         self.c.copy_from(&b.rows(6, n));
         self.c.gemv_tr(-1.0, &j_j, &self.f0.rows(0, ks), 1.0);
         tau.copy_from(&self.c);
@@ -212,9 +207,9 @@ impl TorqueSolver {
         };
         if !chosen {
             // y = (J_jᵀ W)⁺ c: the least-norm τ.
-            self.svd_w.compute(&self.jw.columns(0, nw)).map_err(num)?;
+            self.svd_w.compute(&self.jw.columns(0, nw))?;
             let mut y = self.y.rows_mut(0, nw);
-            self.svd_w.solve_min_norm(&self.c, &mut y).map_err(num)?;
+            self.svd_w.solve_min_norm(&self.c, &mut y)?;
         }
         // τ = c − J_jᵀ W y, f_s = f0 + W y.
         tau.gemv(-1.0, &self.jw.columns(0, nw), &self.y.rows(0, nw), 1.0);

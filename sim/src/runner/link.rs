@@ -109,8 +109,7 @@ impl InProcess {
         q: &DVector<f64>,
         v: &DVector<f64>,
     ) -> Result<Self, SimError> {
-        let ctrl = Controller::new(model.clone(), &scenario.stack, q, v, 0.0)
-            .map_err(|e| SimError::Control(e.to_string()))?;
+        let ctrl = Controller::new(model.clone(), &scenario.stack, q, v, 0.0)?;
         Ok(Self {
             ctrl,
             com_task: scenario.com_task().map(str::to_owned),
