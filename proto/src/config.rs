@@ -161,7 +161,7 @@ pub enum TaskKind {
     /// The centre of mass along a subset of the world axes.
     Com {
         /// The controlled axes, e.g. `"xy"` or `"xyz"`.
-        axes: String,
+        axes: Axes,
         /// Target position (m); default: where the COM is when the stack is applied.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         target: Option<[f64; 3]>,
@@ -189,6 +189,114 @@ pub enum TaskKind {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         target: Option<Vec<f64>>,
     },
+}
+
+/// The world axes a COM task controls: a non-empty subset of x, y and z.
+///
+/// On the wire it is a string of the letters `x`, `y` and `z` in any order, with spaces or
+/// commas between them if wished (`"xy"`, `"x, z"`); it is written back in the order x, y, z
+/// without separators (`"xy"`, `"xz"`). Decoding refuses any other character and a string
+/// with no axis, so a task's axes are checked once, when its configuration is read.
+///
+/// ```
+/// use pfc_proto::config::Axes;
+///
+/// let a: Axes = "y, x".parse()?;
+/// assert_eq!((a.mask(), a.to_string()), ([true, true, false], "xy".to_string()));
+/// assert!("xw".parse::<Axes>().is_err());
+/// # Ok::<(), pfc_proto::config::AxesError>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct Axes([bool; 3]);
+
+/// Why a string is not a task's [`Axes`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum AxesError {
+    /// A character that is neither an axis nor a separator.
+    #[error(
+        "invalid axes '{axes}': '{found}' is not an axis; use a subset of \"xyz\" such as \"xy\""
+    )]
+    NotAnAxis {
+        /// The string given.
+        axes: String,
+        /// The first character that is not `x`, `y`, `z`, a space or a comma.
+        found: char,
+    },
+    /// No axis at all.
+    #[error("invalid axes '{0}': no axis selected; use a subset of \"xyz\" such as \"xy\"")]
+    Empty(String),
+}
+
+impl Axes {
+    /// x, y and z.
+    pub const XYZ: Axes = Axes([true; 3]);
+    /// x and y (the COM over the support polygon).
+    pub const XY: Axes = Axes([true, true, false]);
+
+    /// The axes whose entry of `mask` (x, y, z) is true; `None` if none is.
+    pub fn from_mask(mask: [bool; 3]) -> Option<Self> {
+        mask.contains(&true).then_some(Self(mask))
+    }
+
+    /// Which of x, y, z are controlled.
+    pub fn mask(self) -> [bool; 3] {
+        self.0
+    }
+
+    /// How many axes are controlled (1 to 3).
+    pub fn count(self) -> usize {
+        self.0.iter().filter(|&&on| on).count()
+    }
+}
+
+impl std::str::FromStr for Axes {
+    type Err = AxesError;
+
+    fn from_str(text: &str) -> Result<Self, AxesError> {
+        let mut mask = [false; 3];
+        for ch in text.chars() {
+            match ch {
+                'x' => mask[0] = true,
+                'y' => mask[1] = true,
+                'z' => mask[2] = true,
+                ' ' | ',' => {}
+                found => {
+                    return Err(AxesError::NotAnAxis {
+                        axes: text.to_string(),
+                        found,
+                    })
+                }
+            }
+        }
+        Self::from_mask(mask).ok_or_else(|| AxesError::Empty(text.to_string()))
+    }
+}
+
+impl std::fmt::Display for Axes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (on, name) in self.0.iter().zip(["x", "y", "z"]) {
+            if *on {
+                f.write_str(name)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl TryFrom<String> for Axes {
+    type Error = AxesError;
+
+    fn try_from(text: String) -> Result<Self, AxesError> {
+        text.parse()
+    }
+}
+
+impl From<Axes> for String {
+    fn from(axes: Axes) -> String {
+        axes.to_string()
+    }
 }
 
 /// How the torques are computed.
@@ -474,14 +582,18 @@ impl ContactConfig {
 }
 
 impl TaskConfig {
-    /// A COM task on `axes` (e.g. `"xy"`) holding the COM where it is, critically damped.
-    pub fn com(name: impl Into<String>, axes: impl Into<String>, kp: f64) -> Self {
+    /// A COM task on `axes` (e.g. `"xy"`, as [`Axes`] reads it) holding the COM where it is,
+    /// critically damped.
+    ///
+    /// # Panics
+    /// If `axes` is not valid [`Axes`]: this is for axes written in the code.
+    pub fn com(name: impl Into<String>, axes: &str, kp: f64) -> Self {
+        let axes = axes
+            .parse()
+            .unwrap_or_else(|e| panic!("TaskConfig::com: {e}"));
         Self {
             name: name.into(),
-            kind: TaskKind::Com {
-                axes: axes.into(),
-                target: None,
-            },
+            kind: TaskKind::Com { axes, target: None },
             kp,
             kd: None,
         }

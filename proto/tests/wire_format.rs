@@ -50,6 +50,62 @@ fn config_request_round_trip() {
 }
 
 #[test]
+fn task_axes_are_typed_at_decode() {
+    // The canonical forms go through byte for byte.
+    let r: ConfigRequest = round_trip(
+        r#"{"version":1,"client":"c","id":1,"changes":[{"op":"add_task","task":{"name":"a","type":"com","axes":"xy","kp":1.0}},{"op":"add_task","task":{"name":"b","type":"com","axes":"xyz","kp":1.0}},{"op":"add_task","task":{"name":"c","type":"com","axes":"z","target":[0.0,0.0,0.5],"kp":1.0},"priority":0}]}"#,
+    );
+    let masks: Vec<[bool; 3]> = r
+        .changes
+        .iter()
+        .map(|c| match c {
+            ConfigChange::AddTask {
+                task:
+                    TaskConfig {
+                        kind: TaskKind::Com { axes, .. },
+                        ..
+                    },
+                ..
+            } => axes.mask(),
+            c => panic!("{c:?}"),
+        })
+        .collect();
+    assert_eq!(
+        masks,
+        [[true, true, false], [true; 3], [false, false, true]]
+    );
+    // Any order and separators read as the same axes, written canonically.
+    let task = |axes: &str| format!(r#"{{"name":"com","type":"com","axes":"{axes}","kp":1.0}}"#);
+    let read = |axes: &str| serde_json::from_str::<TaskConfig>(&task(axes));
+    let spaced = read("y, x").unwrap();
+    assert_eq!(spaced, read("xy").unwrap());
+    assert_eq!(serde_json::to_string(&spaced).unwrap(), task("xy"));
+    // A stray character or no axis at all is refused when the request is read, saying so.
+    for (bad, why) in [
+        ("xw", "invalid axes 'xw': 'w' is not an axis"),
+        ("q", "invalid axes 'q': 'q' is not an axis"),
+        ("", "invalid axes '': no axis selected"),
+        (" , ", "invalid axes ' , ': no axis selected"),
+    ] {
+        let e = read(bad).unwrap_err().to_string();
+        assert!(e.starts_with(why), "{bad:?}: {e}");
+        assert!(e.contains(r#"use a subset of "xyz""#), "{e}");
+        let json = format!(
+            r#"{{"version":1,"client":"c","id":1,"changes":[{{"op":"add_task","task":{}}}]}}"#,
+            task(bad)
+        );
+        let e = decode::<ConfigRequest>(json.as_bytes()).unwrap_err();
+        assert!(
+            matches!(&e, DecodeError::Malformed { kind: "ConfigRequest", reason } if reason.contains(why)),
+            "{e}"
+        );
+    }
+    assert_eq!("xy".parse::<Axes>().unwrap().mask(), [true, true, false]);
+    assert!("xw".parse::<Axes>().is_err() && "".parse::<Axes>().is_err());
+    assert_eq!(Axes::from_mask([false; 3]), None);
+}
+
+#[test]
 fn config_reply_round_trip() {
     round_trip::<ConfigReply>(
         r#"{"version":1,"client":"pfc-cli-4711","id":1,"accepted":true,"t":1.234,"generation":3}"#,

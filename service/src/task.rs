@@ -3,7 +3,7 @@
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use pfc_dynamics::spatial::rpy_to_matrix;
 use pfc_dynamics::{Data, Model};
-use pfc_proto::config::{TaskConfig, TaskKind};
+use pfc_proto::config::{Axes, TaskConfig, TaskKind};
 
 use crate::controller::validate::{check_gain, finite};
 use crate::error::ControlError;
@@ -15,8 +15,8 @@ use crate::trajectory::{MinJerk, MinJerk3, RotationRamp};
 pub enum TaskSpec {
     /// The centre of mass along the selected world axes.
     Com {
-        /// Controlled axes x, y, z.
-        axes: [bool; 3],
+        /// The controlled axes.
+        axes: Axes,
         /// Reference position trajectory.
         reference: MinJerk3,
     },
@@ -74,31 +74,6 @@ pub fn check_gains(
     Ok((kp, kd))
 }
 
-fn parse_axes(task: &str, axes: &str) -> Result<[bool; 3], ControlError> {
-    let mut out = [false; 3];
-    for ch in axes.chars() {
-        match ch {
-            'x' => out[0] = true,
-            'y' => out[1] = true,
-            'z' => out[2] = true,
-            ' ' | ',' => {}
-            _ => {
-                return Err(ControlError::Invalid {
-                    what: format!("axes of task '{task}'"),
-                    why: format!("'{axes}': use a subset of \"xyz\""),
-                })
-            }
-        }
-    }
-    if out == [false; 3] {
-        return Err(ControlError::Invalid {
-            what: format!("axes of task '{task}'"),
-            why: "no axis selected".into(),
-        });
-    }
-    Ok(out)
-}
-
 fn parse_rows(task: &str, rows: &str) -> Result<[bool; 6], ControlError> {
     let mut out = [false; 6];
     for token in rows.split([' ', ',']).filter(|s| !s.is_empty()) {
@@ -152,14 +127,14 @@ impl Task {
         let (kp, kd) = check_gains(&c.name, c.kp, c.kd, max_kp)?;
         let spec = match &c.kind {
             TaskKind::Com { axes, target } => {
-                let axes = parse_axes(&c.name, axes)?;
                 let now = [data.com.x, data.com.y, data.com.z];
                 let target = match target {
                     Some(t) => {
                         finite(t, &format!("the target of task '{}'", c.name))?;
+                        let on = axes.mask();
                         let mut x = now;
                         for k in 0..3 {
-                            if axes[k] {
+                            if on[k] {
                                 x[k] = t[k];
                             }
                         }
@@ -168,7 +143,7 @@ impl Task {
                     None => now,
                 };
                 TaskSpec::Com {
-                    axes,
+                    axes: *axes,
                     reference: MinJerk3::hold(target),
                 }
             }
@@ -270,7 +245,7 @@ impl Task {
     /// Number of rows of this task.
     pub fn dim(&self, model: &Model) -> usize {
         match &self.spec {
-            TaskSpec::Com { axes, .. } => axes.iter().filter(|a| **a).count(),
+            TaskSpec::Com { axes, .. } => axes.count(),
             TaskSpec::Frame { rows, .. } => rows.iter().filter(|a| **a).count(),
             TaskSpec::Posture {
                 joints_only: true, ..
@@ -304,10 +279,11 @@ impl Task {
         match &self.spec {
             TaskSpec::Com { axes, reference } => {
                 let r = reference.sample(t);
+                let on = axes.mask();
                 let mut row = 0;
                 let mut err2 = 0.0;
                 for k in 0..3 {
-                    if !axes[k] {
+                    if !on[k] {
                         continue;
                     }
                     for c in 0..nv {
@@ -403,10 +379,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rows_and_axes_parse() {
-        assert_eq!(parse_axes("t", "xy").unwrap(), [true, true, false]);
-        assert!(parse_axes("t", "xw").is_err());
-        assert!(parse_axes("t", "").is_err());
+    fn rows_parse() {
         assert_eq!(parse_rows("t", "xyz rx ry rz").unwrap(), [true; 6]);
         assert_eq!(
             parse_rows("t", "z,rz").unwrap(),

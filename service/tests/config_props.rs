@@ -157,7 +157,9 @@ fn limits() -> impl Strategy<Value = ContactLimits> {
 }
 
 fn task() -> impl Strategy<Value = TaskConfig> {
-    let axes = prop::sample::select(vec!["xy", "xyz", "z", "", "q"]).prop_map(String::from);
+    // Axes are typed at decode (a bad string is not a `TaskConfig`): five of them.
+    let axes = prop::sample::select(vec!["xy", "xyz", "z", "x", "yz"])
+        .prop_map(|a| a.parse::<Axes>().unwrap());
     let rows =
         prop::sample::select(vec!["xyz", "xyz rx ry rz", "rz", "", "w"]).prop_map(String::from);
     let kind = prop_oneof![

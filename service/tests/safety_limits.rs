@@ -153,7 +153,7 @@ fn com_targets_outside_the_step_or_the_box_are_refused() {
     // A new COM task with an explicit target is checked too.
     let mut task = TaskConfig::com("com2", "xyz", 50.0);
     task.kind = TaskKind::Com {
-        axes: "xyz".into(),
+        axes: Axes::XYZ,
         target: Some([com.x + 0.035, com.y, com.z]),
     };
     refused(

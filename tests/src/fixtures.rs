@@ -2,7 +2,7 @@
 //! the same way. [`standing`] (feature `robot`) needs a model.
 
 use pfc_proto::config::{
-    ContactConfig, ContactKind, ControllerSettings, ForceRow, FrameRef, TaskConfig, TaskKind,
+    Axes, ContactConfig, ContactKind, ControllerSettings, ForceRow, FrameRef, TaskConfig, TaskKind,
 };
 use pfc_proto::messages::*;
 use pfc_proto::ContactWrench;
@@ -65,7 +65,7 @@ pub fn com_and_posture(com_target: Option<[f64; 3]>) -> Vec<TaskConfig> {
         TaskConfig {
             name: "com".into(),
             kind: TaskKind::Com {
-                axes: "xy".into(),
+                axes: Axes::XY,
                 target: com_target,
             },
             kp: 100.0,

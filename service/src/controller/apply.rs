@@ -2,7 +2,9 @@
 //! transaction that is rolled back when the new configuration cannot hold the base.
 
 use pfc_dynamics::spatial::rpy_to_matrix;
-use pfc_proto::config::{ConfigChange, ContactConfig, ControlMode, StackConfig, TransitionMode};
+use pfc_proto::config::{
+    Axes, ConfigChange, ContactConfig, ControlMode, StackConfig, TransitionMode,
+};
 
 use super::validate::{
     check_duration, check_force_gains, check_limits_within, check_settings, finite,
@@ -151,14 +153,15 @@ impl Controller {
                 };
                 let axes = match &self.tasks[ti].spec {
                     TaskSpec::Com { axes, .. } => *axes,
-                    _ => [true; 3],
+                    _ => Axes::XYZ,
                 };
-                self.check_com_target(&self.settings, &axes, target)?;
+                self.check_com_target(&self.settings, axes, target)?;
                 self.transaction(|c| match &mut c.tasks[ti].spec {
                     TaskSpec::Com { axes, reference } => {
+                        let on = axes.mask();
                         let mut goal = reference.target();
                         for k in 0..3 {
-                            if axes[k] {
+                            if on[k] {
                                 goal[k] = target[k];
                             }
                         }

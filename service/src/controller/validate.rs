@@ -6,7 +6,8 @@
 use nalgebra::DVector;
 use pfc_dynamics::{non_unit_base_quaternion, Model};
 use pfc_proto::config::{
-    ContactConfig, ControllerSettings, ForceGains, StackConfig, TaskConfig, TaskKind, TorqueLimit,
+    Axes, ContactConfig, ControllerSettings, ForceGains, StackConfig, TaskConfig, TaskKind,
+    TorqueLimit,
 };
 
 use super::Controller;
@@ -92,10 +93,11 @@ impl Controller {
     pub(super) fn check_com_target(
         &self,
         settings: &ControllerSettings,
-        axes: &[bool; 3],
+        axes: Axes,
         target: &[f64; 3],
     ) -> Result<(), ControlError> {
         finite(target, "the COM target")?;
+        let axes = axes.mask();
         let com = self.data.com;
         let step = (0..3)
             .filter(|&k| axes[k])
@@ -145,11 +147,7 @@ impl Controller {
             target: Some(target),
         } = &t.kind
         {
-            let mut on = [false; 3];
-            for (k, a) in ['x', 'y', 'z'].iter().enumerate() {
-                on[k] = axes.contains(*a);
-            }
-            self.check_com_target(settings, &on, target)?;
+            self.check_com_target(settings, *axes, target)?;
         }
         Ok(())
     }

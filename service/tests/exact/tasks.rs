@@ -30,7 +30,7 @@ fn stack(damping: f64) -> StackConfig {
             TaskConfig {
                 name: "com".into(),
                 kind: TaskKind::Com {
-                    axes: "xy".into(),
+                    axes: Axes::XY,
                     target: Some([0.03, 0.01, 0.0]),
                 },
                 kp: 100.0,
