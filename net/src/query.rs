@@ -9,7 +9,7 @@ use pfc_proto::messages::{decode, encode, ConfigReply, ConfigRequest, DecodeErro
 use zenoh::Wait;
 
 /// Why a query got no usable answer.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum QueryError {
     /// Zenoh could not send the query (the session closed, a key refused).

@@ -118,7 +118,9 @@ impl ControlLink for PublishingLink {
         if reply.accepted {
             Ok(())
         } else {
-            Err(LinkError::Control(reply.error.unwrap_or_default()))
+            Err(LinkError::Refused {
+                reason: reply.error.unwrap_or_default(),
+            })
         }
     }
 
@@ -169,9 +171,9 @@ impl ControlLink for PublishingLink {
                 }
                 Ok(&self.report)
             }
-            StateOutcome::Ignored => {
-                Err(LinkError::Control("the service ignored the state".into()))
-            }
+            StateOutcome::Ignored => Err(LinkError::Refused {
+                reason: "the service ignored the state".into(),
+            }),
         }
     }
 

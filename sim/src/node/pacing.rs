@@ -30,17 +30,18 @@ impl ZenohLink {
         let sent = self.publish_state(t, q, v, wrenches)?;
         self.seq += 1;
         let deadline = sent + self.cfg.step_timeout;
-        let torque = self.wait_torque(seq, sent, deadline).ok_or_else(|| {
-            LinkError::Timeout(format!(
-                "no torque for state seq {seq} within {:.1} s",
-                self.cfg.step_timeout.as_secs_f64()
-            ))
-        })?;
+        let torque = self
+            .wait_torque(seq, sent, deadline)
+            .ok_or(LinkError::Timeout {
+                what: crate::runner::Awaited::Torque { seq },
+                waited: self.cfg.step_timeout,
+            })?;
         if torque.status == TorqueStatus::Hold {
             self.books.summary.holds += 1;
-            return Err(LinkError::Hold(
-                torque.reason.unwrap_or_else(|| "hold".into()),
-            ));
+            return Err(LinkError::Hold {
+                seq,
+                reason: torque.reason.unwrap_or_else(|| "no reason given".into()),
+            });
         }
         self.books.summary.torques += 1;
         self.report.tau.copy_from_slice(&torque.tau);
@@ -171,8 +172,11 @@ impl ZenohLink {
             .state_pub
             .put(self.buf.as_slice())
             .wait()
-            .map_err(|e| {
-                LinkError::Disconnected(format!("publishing state seq {}: {e}", self.seq))
+            .map_err(|e| LinkError::Disconnected {
+                source: crate::runner::LinkFault::Publish {
+                    seq: self.seq,
+                    message: e.to_string(),
+                },
             })?;
         let b = &mut self.books;
         b.encode.push(us(sent - encoding));

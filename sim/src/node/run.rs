@@ -172,28 +172,38 @@ impl ZenohLink {
                 self.cfg.request_timeout,
             )
             .map_err(|e| match e {
-                QueryError::Timeout { .. } => LinkError::Timeout(e.to_string()),
-                QueryError::ErrorReply { .. } => LinkError::Control(e.to_string()),
-                _ => LinkError::Disconnected(e.to_string()),
+                QueryError::Timeout { key, timeout } => LinkError::Timeout {
+                    what: crate::runner::Awaited::ConfigReply {
+                        key,
+                        id: request.id,
+                    },
+                    waited: timeout,
+                },
+                QueryError::ErrorReply { .. } => LinkError::Refused {
+                    reason: e.to_string(),
+                },
+                _ => LinkError::Disconnected { source: e.into() },
             });
             match reply {
                 Ok(ConfigReply { accepted: true, .. }) => break Ok(()),
                 Ok(r) if r.kind == Some(RejectKind::RateLimited) => {
                     let why = r.error.unwrap_or_else(|| "rate limited".into());
                     if start.elapsed() >= RATE_LIMIT_RETRY {
-                        break Err(LinkError::Control(format!(
-                            "the scenario's change {what} at t = {t} s (request id {}) was still refused as rate-limited after {tries} tries over {:.1} s: {why}",
-                            request.id,
-                            RATE_LIMIT_RETRY.as_secs_f64()
-                        )));
+                        break Err(LinkError::Refused {
+                            reason: format!(
+                                "the scenario's change {what} at t = {t} s (request id {}) was still refused as rate-limited after {tries} tries over {:.1} s: {why}",
+                                request.id,
+                                RATE_LIMIT_RETRY.as_secs_f64()
+                            ),
+                        });
                     }
                     std::thread::sleep(pause);
                     pause = (pause * 2).min(Duration::from_millis(50));
                 }
                 Ok(r) => {
-                    break Err(LinkError::Control(
-                        r.error.unwrap_or_else(|| "refused".into()),
-                    ))
+                    break Err(LinkError::Refused {
+                        reason: r.error.unwrap_or_else(|| "refused".into()),
+                    })
                 }
                 Err(e) => break Err(e),
             }

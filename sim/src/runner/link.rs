@@ -1,11 +1,13 @@
 //! The seam between the runner and a controller: [`ControlLink`], what a step gives back
-//! ([`StepReport`]), why it gave nothing ([`LinkError`]), and the in-process link
-//! ([`InProcess`]).
+//! ([`StepReport`]), why it gave nothing ([`LinkError`], with [`Awaited`] and [`LinkFault`]),
+//! and the in-process link ([`InProcess`]).
+
+use std::time::Duration;
 
 use nalgebra::DVector;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::ContactWrench;
-use pfc_service::Controller;
+use pfc_service::{ControlError, Controller};
 use serde::Serialize;
 
 use super::summary::LinkSummary;
@@ -18,20 +20,85 @@ use crate::simulator::Simulator;
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum LinkError {
-    /// No answer came in time (a torque, a configuration reply).
-    #[error("timeout: {0}")]
-    Timeout(String),
-    /// The service answered the state with a hold (it could not control it), with its reason.
-    #[error("hold: {0}")]
-    Hold(String),
-    /// The controller refused the change or failed the step (in process: its
-    /// `ControlError`; over the network: the service's reason).
+    /// No answer came in time.
+    #[error("timeout: no {what} within {:.1} s", .waited.as_secs_f64())]
+    Timeout {
+        /// What the link waited for.
+        what: Awaited,
+        /// How long it waited.
+        waited: Duration,
+    },
+    /// The service answered the state `seq` with a hold (it could not control it).
+    #[error("hold: the service held state seq {seq}: {reason}")]
+    Hold {
+        /// The state's seq.
+        seq: u64,
+        /// The service's reason.
+        reason: String,
+    },
+    /// The controller in process refused the change or failed the step.
     #[error("controller: {0}")]
-    Control(String),
-    /// The link to the controller is broken (a publication or a request failed, a reply
-    /// could not be decoded).
-    #[error("disconnected: {0}")]
-    Disconnected(String),
+    Control(#[from] ControlError),
+    /// Over the network: the service refused the change (or ignored the state), with its
+    /// reason.
+    #[error("controller: {reason}")]
+    Refused {
+        /// The service's reason, or the link's account of the refusal.
+        reason: String,
+    },
+    /// The link to the controller is broken.
+    #[error("disconnected: {source}")]
+    Disconnected {
+        /// What broke it.
+        source: LinkFault,
+    },
+}
+
+/// What a [`LinkError::Timeout`] waited for.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Awaited {
+    /// The torque answering the state `seq`.
+    Torque {
+        /// The state's seq.
+        seq: u64,
+    },
+    /// The reply to the configuration request `id`, queried on `key`.
+    ConfigReply {
+        /// The key queried.
+        key: String,
+        /// The request's id.
+        id: u64,
+    },
+}
+
+impl std::fmt::Display for Awaited {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Awaited::Torque { seq } => write!(f, "torque for state seq {seq}"),
+            Awaited::ConfigReply { key, id } => {
+                write!(f, "reply to configuration request {id} on {key}")
+            }
+        }
+    }
+}
+
+/// What broke a link ([`LinkError::Disconnected`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LinkFault {
+    /// Zenoh could not publish the state `seq`.
+    #[error("publishing state seq {seq}: {message}")]
+    Publish {
+        /// The state's seq.
+        seq: u64,
+        /// Zenoh's words.
+        message: String,
+    },
+    /// A query got no usable answer: zenoh could not send it, or its reply did not decode.
+    #[cfg(feature = "node")]
+    #[error(transparent)]
+    Query(#[from] pfc_net::QueryError),
 }
 
 /// One row of `J_c` as the runner sees it after a control step.
@@ -128,9 +195,7 @@ impl InProcess {
 
 impl ControlLink for InProcess {
     fn apply(&mut self, change: &ConfigChange, t: f64) -> Result<(), LinkError> {
-        self.ctrl
-            .apply(change, t)
-            .map_err(|e| LinkError::Control(e.to_string()))
+        Ok(self.ctrl.apply(change, t)?)
     }
 
     fn step(
@@ -140,9 +205,7 @@ impl ControlLink for InProcess {
         v: &DVector<f64>,
         wrenches: &[ContactWrench],
     ) -> Result<&StepReport, LinkError> {
-        self.ctrl
-            .step(t, q, v, wrenches)
-            .map_err(|e| LinkError::Control(e.to_string()))?;
+        self.ctrl.step(t, q, v, wrenches)?;
         let (ctrl, r) = (&self.ctrl, &mut self.report);
         let out = ctrl.output();
         r.tau.copy_from_slice(out.tau.as_slice());
@@ -168,5 +231,63 @@ impl ControlLink for InProcess {
             .and_then(|n| ctrl.tasks().iter().position(|t| &t.name == n))
             .map(|i| out.task_errors[i]);
         Ok(&self.report)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::error::Error;
+
+    use super::*;
+
+    #[test]
+    fn link_errors_say_what_happened() {
+        let torque = LinkError::Timeout {
+            what: Awaited::Torque { seq: 7 },
+            waited: Duration::from_secs(2),
+        };
+        assert_eq!(
+            torque.to_string(),
+            "timeout: no torque for state seq 7 within 2.0 s"
+        );
+        let reply = LinkError::Timeout {
+            what: Awaited::ConfigReply {
+                key: "pfc/coman23/config".into(),
+                id: 3,
+            },
+            waited: Duration::from_millis(500),
+        };
+        assert_eq!(
+            reply.to_string(),
+            "timeout: no reply to configuration request 3 on pfc/coman23/config within 0.5 s"
+        );
+        let hold = LinkError::Hold {
+            seq: 5,
+            reason: "invalid state: q[3] is not finite".into(),
+        };
+        assert_eq!(
+            hold.to_string(),
+            "hold: the service held state seq 5: invalid state: q[3] is not finite"
+        );
+        let control = LinkError::from(ControlError::UnknownTask("reach".into()));
+        assert_eq!(control.to_string(), "controller: unknown task 'reach'");
+        assert!(control
+            .source()
+            .and_then(|e| e.downcast_ref::<ControlError>())
+            .is_some());
+        let gone = LinkError::Disconnected {
+            source: LinkFault::Publish {
+                seq: 9,
+                message: "session closed".into(),
+            },
+        };
+        assert_eq!(
+            gone.to_string(),
+            "disconnected: publishing state seq 9: session closed"
+        );
+        assert!(matches!(
+            gone.source().and_then(|e| e.downcast_ref::<LinkFault>()),
+            Some(LinkFault::Publish { seq: 9, .. })
+        ));
     }
 }

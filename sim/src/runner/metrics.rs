@@ -152,10 +152,12 @@ impl<'a> Metrics<'a> {
         self.measuring = t >= self.cfg.settle_time;
         match result {
             Ok(report) => self.report(sim, t, report),
-            Err(LinkError::Control(_)) => self.s.non_finite_torques += 1,
-            Err(LinkError::Hold(_)) => self.s.holds += 1,
-            Err(LinkError::Timeout(_)) => self.s.link_timeouts += 1,
-            Err(LinkError::Disconnected(_)) => self.s.link_disconnects += 1,
+            Err(LinkError::Control(_) | LinkError::Refused { .. }) => {
+                self.s.non_finite_torques += 1
+            }
+            Err(LinkError::Hold { .. }) => self.s.holds += 1,
+            Err(LinkError::Timeout { .. }) => self.s.link_timeouts += 1,
+            Err(LinkError::Disconnected { .. }) => self.s.link_disconnects += 1,
         }
         if self.measuring {
             if let Some(prev) = &self.prev_tau {

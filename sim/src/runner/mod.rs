@@ -19,7 +19,7 @@ use std::time::Instant;
 use pfc_proto::ContactWrench;
 
 pub use lean::Lean;
-pub use link::{ControlLink, InProcess, LinkError, RowReport, StepReport};
+pub use link::{Awaited, ControlLink, InProcess, LinkError, LinkFault, RowReport, StepReport};
 use metrics::Metrics;
 pub use rows::RowForce;
 pub use series::Series;
