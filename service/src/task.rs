@@ -3,9 +3,9 @@
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use pfc_dynamics::spatial::rpy_to_matrix;
 use pfc_dynamics::{Data, Model};
-use pfc_proto::config::{TaskConfig, TaskKind};
+use pfc_proto::config::{Axes, TaskConfig, TaskKind};
 
-use crate::controller::validate::check_gain;
+use crate::controller::validate::{check_gain, finite};
 use crate::error::ControlError;
 use crate::frame_point::FramePoint;
 use crate::trajectory::{MinJerk, MinJerk3, RotationRamp};
@@ -15,8 +15,8 @@ use crate::trajectory::{MinJerk, MinJerk3, RotationRamp};
 pub enum TaskSpec {
     /// The centre of mass along the selected world axes.
     Com {
-        /// Controlled axes x, y, z.
-        axes: [bool; 3],
+        /// The controlled axes.
+        axes: Axes,
         /// Reference position trajectory.
         reference: MinJerk3,
     },
@@ -74,31 +74,6 @@ pub fn check_gains(
     Ok((kp, kd))
 }
 
-fn parse_axes(task: &str, axes: &str) -> Result<[bool; 3], ControlError> {
-    let mut out = [false; 3];
-    for ch in axes.chars() {
-        match ch {
-            'x' => out[0] = true,
-            'y' => out[1] = true,
-            'z' => out[2] = true,
-            ' ' | ',' => {}
-            _ => {
-                return Err(ControlError::Invalid {
-                    what: format!("axes of task '{task}'"),
-                    why: format!("'{axes}': use a subset of \"xyz\""),
-                })
-            }
-        }
-    }
-    if out == [false; 3] {
-        return Err(ControlError::Invalid {
-            what: format!("axes of task '{task}'"),
-            why: "no axis selected".into(),
-        });
-    }
-    Ok(out)
-}
-
 fn parse_rows(task: &str, rows: &str) -> Result<[bool; 6], ControlError> {
     let mut out = [false; 6];
     for token in rows.split([' ', ',']).filter(|s| !s.is_empty()) {
@@ -132,14 +107,6 @@ fn bad_rows(task: &str, rows: &str) -> ControlError {
     }
 }
 
-fn finite3(what: &str, x: &[f64; 3]) -> Result<(), ControlError> {
-    if x.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(ControlError::NonFinite(what.to_string()))
-    }
-}
-
 impl Task {
     /// Builds a task from its configuration; missing targets are taken from the current
     /// state (`data` after [`pfc_dynamics::kinematics_for_control`] and
@@ -160,14 +127,14 @@ impl Task {
         let (kp, kd) = check_gains(&c.name, c.kp, c.kd, max_kp)?;
         let spec = match &c.kind {
             TaskKind::Com { axes, target } => {
-                let axes = parse_axes(&c.name, axes)?;
                 let now = [data.com.x, data.com.y, data.com.z];
                 let target = match target {
                     Some(t) => {
-                        finite3(&format!("the target of task '{}'", c.name), t)?;
+                        finite(t, &format!("the target of task '{}'", c.name))?;
+                        let on = axes.mask();
                         let mut x = now;
                         for k in 0..3 {
-                            if axes[k] {
+                            if on[k] {
                                 x[k] = t[k];
                             }
                         }
@@ -176,7 +143,7 @@ impl Task {
                     None => now,
                 };
                 TaskSpec::Com {
-                    axes,
+                    axes: *axes,
                     reference: MinJerk3::hold(target),
                 }
             }
@@ -191,14 +158,14 @@ impl Task {
                 let pose = point.placement(model, data);
                 let p = match position {
                     Some(p) => {
-                        finite3(&format!("the position of task '{}'", c.name), p)?;
+                        finite(p, &format!("the position of task '{}'", c.name))?;
                         *p
                     }
                     None => pose.translation.into(),
                 };
                 let r = match rpy {
                     Some(a) => {
-                        finite3(&format!("the orientation of task '{}'", c.name), a)?;
+                        finite(a, &format!("the orientation of task '{}'", c.name))?;
                         rpy_to_matrix(*a)
                     }
                     None => pose.rotation,
@@ -224,13 +191,10 @@ impl Task {
                             got: t.len(),
                         })
                     }
-                    Some(t) if !t.iter().all(|x| x.is_finite()) => {
-                        return Err(ControlError::NonFinite(format!(
-                            "the target of task '{}'",
-                            c.name
-                        )))
+                    Some(t) => {
+                        finite(t, &format!("the target of task '{}'", c.name))?;
+                        t.clone()
                     }
-                    Some(t) => t.clone(),
                     None => now,
                 };
                 let mut base = [0.0; 7];
@@ -281,7 +245,7 @@ impl Task {
     /// Number of rows of this task.
     pub fn dim(&self, model: &Model) -> usize {
         match &self.spec {
-            TaskSpec::Com { axes, .. } => axes.iter().filter(|a| **a).count(),
+            TaskSpec::Com { axes, .. } => axes.count(),
             TaskSpec::Frame { rows, .. } => rows.iter().filter(|a| **a).count(),
             TaskSpec::Posture {
                 joints_only: true, ..
@@ -315,10 +279,11 @@ impl Task {
         match &self.spec {
             TaskSpec::Com { axes, reference } => {
                 let r = reference.sample(t);
+                let on = axes.mask();
                 let mut row = 0;
                 let mut err2 = 0.0;
                 for k in 0..3 {
-                    if !axes[k] {
+                    if !on[k] {
                         continue;
                     }
                     for c in 0..nv {
@@ -414,10 +379,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rows_and_axes_parse() {
-        assert_eq!(parse_axes("t", "xy").unwrap(), [true, true, false]);
-        assert!(parse_axes("t", "xw").is_err());
-        assert!(parse_axes("t", "").is_err());
+    fn rows_parse() {
         assert_eq!(parse_rows("t", "xyz rx ry rz").unwrap(), [true; 6]);
         assert_eq!(
             parse_rows("t", "z,rz").unwrap(),
