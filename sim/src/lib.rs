@@ -10,6 +10,7 @@
 //!   inertial errors, sensor noise and bias, encoder noise, delay, torque errors).
 //! - [`sweep`]: a scenario on plants with growing model errors, for four controllers.
 //! - [`fallback`]: the real-time safe fallback's joint damping, capped per joint.
+//! - [`pacing`]: lock-step or real time, and the real-time settings.
 #![warn(missing_docs)]
 
 pub mod contact;
@@ -17,6 +18,7 @@ mod error;
 pub mod fallback;
 #[cfg(feature = "node")]
 pub mod node;
+pub mod pacing;
 pub mod plant;
 pub mod runner;
 pub mod scenario;

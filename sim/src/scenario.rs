@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::contact::{ContactParams, ContactPoint, Plane, SensorGroup};
 use crate::error::SimError;
 use crate::plant::PlantConfig;
+use crate::runner::metric_table;
 use crate::simulator::{Simulator, DEFAULT_DT};
 
 /// The shipped scenarios, by name.
@@ -211,9 +212,10 @@ pub struct MetricsConfig {
     /// `allow_clipping` is not read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regression: Option<Thresholds>,
-    /// Regression guards of a real-time run over Zenoh (a summary whose link's mode is
-    /// `real_time`), used there instead of `regression`: near what real time achieves on a
-    /// 2-core machine (about twice the worst of 20 runs), for the torques that come late.
+    /// Regression guards of a real-time run over Zenoh (a summary whose link was paced on
+    /// the wall clock, [`Pacing::RealTime`](crate::pacing::Pacing)), used there instead of
+    /// `regression`: near what real time achieves on a 2-core machine (about twice the worst
+    /// of 20 runs), for the torques that come late.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub real_time_regression: Option<Thresholds>,
     /// Measure how far the COM leans before a sole corner unloads (the summary's `lean`).
@@ -252,34 +254,121 @@ impl Default for MetricsConfig {
     }
 }
 
-/// Pass thresholds (absent: not checked).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+/// A threshold set: limits on the run's figures, each under the key of a limit of the
+/// [metric table](crate::runner::metric_table) (absent: not checked), and whether the torque
+/// may be clipped. In a scenario file, an object of those keys (a number each, `null` for
+/// none) and `allow_clipping`; any other key is refused.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Thresholds {
-    /// Largest force RMSE of the normal rows over their held phases (the paper's figure), N.
-    pub normal_force_rmse_n: Option<f64>,
-    /// Largest force RMSE of every force-controlled row pooled, over their held phases, N.
-    pub force_rmse_n: Option<f64>,
-    /// Largest force RMSE of any one force-controlled row over the whole time it is
-    /// force-controlled, its ramps included, N.
-    pub row_force_rmse_n: Option<f64>,
-    /// Largest COM RMSE, mm.
-    pub com_rmse_mm: Option<f64>,
-    /// Largest normal-force change between two control steps, N.
-    pub max_force_jump_n: Option<f64>,
-    /// Largest normal-force change between two control steps away from impacts (the 20
-    /// periods from a touch left out: `Summary::max_force_jump_off_impact_n`), N.
-    pub max_force_jump_off_impact_n: Option<f64>,
-    /// Smallest force a supporting sole corner may carry, N.
-    pub min_corner_force_n: Option<f64>,
-    /// Smallest force jump that must be seen (for the hard-switch baseline), N.
-    pub min_force_jump_n: Option<f64>,
-    /// Largest horizontal drift of a supporting foot, mm.
-    pub max_foot_slip_mm: Option<f64>,
+    /// The limits set, by key.
+    limits: BTreeMap<&'static str, f64>,
     /// Whether a torque clipped to the safety limits may be applied (default: no, the
     /// scenario fails on the first, see [`Summary::clipped_steps`](crate::runner::Summary)).
-    #[serde(default)]
+    /// Read from the pass thresholds only.
     pub allow_clipping: bool,
+}
+
+impl Thresholds {
+    /// The limit set under `key`, if any.
+    ///
+    /// # Panics
+    /// If `key` is no limit of the metric table.
+    pub fn get(&self, key: &str) -> Option<f64> {
+        let key = known_limit(key);
+        self.limits.get(key).copied()
+    }
+
+    /// Sets the limit under `key` (`None`: none).
+    ///
+    /// # Panics
+    /// If `key` is no limit of the metric table.
+    pub fn set(&mut self, key: &str, limit: Option<f64>) {
+        let key = known_limit(key);
+        match limit {
+            Some(x) => self.limits.insert(key, x),
+            None => self.limits.remove(key),
+        };
+    }
+
+    /// The same set with the limit under `key` at `limit`.
+    ///
+    /// # Panics
+    /// If `key` is no limit of the metric table.
+    pub fn with(mut self, key: &str, limit: f64) -> Self {
+        self.set(key, Some(limit));
+        self
+    }
+}
+
+/// The metric table's own name for `key`.
+fn known_limit(key: &str) -> &'static str {
+    match metric_table::limit(key) {
+        Some((_, limit)) => limit.key,
+        None => panic!("no limit of the metric table is named '{key}'"),
+    }
+}
+
+/// The limits set, in the metric table's order, then `allow_clipping`.
+impl Serialize for Thresholds {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(self.limits.len() + 1))?;
+        for key in metric_table::limit_keys() {
+            if let Some(x) = self.limits.get(key) {
+                map.serialize_entry(key, x)?;
+            }
+        }
+        map.serialize_entry("allow_clipping", &self.allow_clipping)?;
+        map.end()
+    }
+}
+
+/// The metric table's limit keys and `allow_clipping`, each at most once; any other key is
+/// refused, naming the known ones.
+impl<'de> Deserialize<'de> for Thresholds {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Thresholds;
+
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("thresholds: an object of limits and allow_clipping")
+            }
+
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<Thresholds, A::Error> {
+                use serde::de::Error;
+                let mut th = Thresholds::default();
+                let mut seen: Vec<String> = Vec::new();
+                while let Some(key) = map.next_key::<String>()? {
+                    if seen.contains(&key) {
+                        return Err(A::Error::custom(format!("duplicate field `{key}`")));
+                    }
+                    if key == "allow_clipping" {
+                        th.allow_clipping = map.next_value()?;
+                    } else if let Some((_, limit)) = metric_table::limit(&key) {
+                        if let Some(x) = map.next_value::<Option<f64>>()? {
+                            th.limits.insert(limit.key, x);
+                        }
+                    } else {
+                        let known: Vec<String> = metric_table::limit_keys()
+                            .chain(["allow_clipping"])
+                            .map(|k| format!("`{k}`"))
+                            .collect();
+                        return Err(A::Error::custom(format!(
+                            "unknown field `{key}`, expected one of {}",
+                            known.join(", ")
+                        )));
+                    }
+                    seen.push(key);
+                }
+                Ok(th)
+            }
+        }
+        deserializer.deserialize_map(Visitor)
+    }
 }
 
 impl Scenario {

@@ -371,13 +371,45 @@ fn a_metric_naming_nothing_is_refused_when_the_scenario_loads() {
     with("jump_sensors", serde_json::json!(["r_hand"])).unwrap();
 }
 
+/// A threshold is a limit of the metric table: a misspelt one is refused when the scenario
+/// loads, naming the known ones; `null` sets none; and each shipped scenario's threshold sets
+/// are written back as its file has them.
+#[test]
+fn a_misspelt_threshold_is_refused_when_the_scenario_loads() {
+    let wall = serde_json::to_value(Scenario::load("wall").unwrap()).unwrap();
+    let mut doc = wall.clone();
+    doc["metrics"]["regression"]["com_rmse"] = 0.1.into();
+    let e = Scenario::from_json(&doc.to_string())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("unknown field `com_rmse`") && e.contains("`com_rmse_mm`"),
+        "{e}"
+    );
+    let mut doc = wall.clone();
+    doc["metrics"]["thresholds"]["com_rmse_mm"] = serde_json::Value::Null;
+    let s = Scenario::from_json(&doc.to_string()).unwrap();
+    assert_eq!(s.metrics.thresholds.get("com_rmse_mm"), None);
+    for (name, text) in pfc_sim::scenario::BUILT_IN {
+        let file: serde_json::Value = serde_json::from_str(text).unwrap();
+        let written = serde_json::to_value(Scenario::load(name).unwrap()).unwrap();
+        for set in ["thresholds", "regression", "real_time_regression"] {
+            let mut ours = written["metrics"][set].clone();
+            if let Some(o) = ours.as_object_mut() {
+                o.remove("allow_clipping");
+            }
+            assert_eq!(ours, file["metrics"][set], "{name}: metrics.{set}");
+        }
+    }
+}
+
 /// A COM RMSE over no samples is no figure: its threshold fails (as the force RMSE's does).
 #[test]
 fn a_com_threshold_with_no_samples_fails() {
     let mut scenario = Scenario::load("wall").unwrap();
     scenario.duration = 0.3;
     scenario.metrics.settle_time = 1.0; // after the end: nothing is measured
-    assert!(scenario.metrics.thresholds.com_rmse_mm.is_some());
+    assert!(scenario.metrics.thresholds.get("com_rmse_mm").is_some());
     let s = run(&scenario, Series(None)).unwrap();
     assert_eq!(s.com_samples, 0);
     assert!(
@@ -416,15 +448,18 @@ fn a_regression_guard_fails_a_run_that_misses_it() {
     assert!(measured.passed, "{:?}", measured.failures);
     // Each committed guard is above its figure, and within 3× of it.
     let pairs = [
-        (guard.normal_force_rmse_n, measured.normal_force_rmse_n),
-        (guard.force_rmse_n, measured.force_rmse_n),
-        (guard.com_rmse_mm, measured.com_rmse_mm),
-        (guard.max_force_jump_n, measured.max_force_jump_n),
         (
-            guard.max_force_jump_off_impact_n,
+            guard.get("normal_force_rmse_n"),
+            measured.normal_force_rmse_n,
+        ),
+        (guard.get("force_rmse_n"), measured.force_rmse_n),
+        (guard.get("com_rmse_mm"), measured.com_rmse_mm),
+        (guard.get("max_force_jump_n"), measured.max_force_jump_n),
+        (
+            guard.get("max_force_jump_off_impact_n"),
             measured.max_force_jump_off_impact_n,
         ),
-        (guard.max_foot_slip_mm, measured.max_foot_slip_mm),
+        (guard.get("max_foot_slip_mm"), measured.max_foot_slip_mm),
     ];
     for (g, x) in pairs {
         let g = g.expect("a guard on each figure");
@@ -435,16 +470,14 @@ fn a_regression_guard_fails_a_run_that_misses_it() {
         .iter()
         .map(|r| r.rmse_n)
         .fold(0.0, f64::max);
-    let g = guard.row_force_rmse_n.unwrap();
+    let g = guard.get("row_force_rmse_n").unwrap();
     assert!(
         worst_row <= g && g <= 3.0 * worst_row,
         "{g} for {worst_row}"
     );
     // A guard 10 % under the figure fails the same run.
-    scenario.metrics.regression = Some(Thresholds {
-        normal_force_rmse_n: Some(0.9 * measured.normal_force_rmse_n),
-        ..Thresholds::default()
-    });
+    scenario.metrics.regression =
+        Some(Thresholds::default().with("normal_force_rmse_n", 0.9 * measured.normal_force_rmse_n));
     let s = run(&scenario, Series(None)).unwrap();
     assert!(!s.passed);
     assert_eq!(
@@ -468,9 +501,9 @@ fn force_thresholds_with_no_samples_fail() {
     scenario.duration = 3.0;
     scenario.metrics.regression = None;
     let th = &mut scenario.metrics.thresholds;
-    th.normal_force_rmse_n = Some(0.01);
-    th.force_rmse_n = Some(0.01);
-    th.row_force_rmse_n = Some(1.0);
+    th.set("normal_force_rmse_n", Some(0.01));
+    th.set("force_rmse_n", Some(0.01));
+    th.set("row_force_rmse_n", Some(1.0));
     let s = run(&scenario, Series(None)).unwrap();
     assert!(s.force_rows.is_empty(), "{:?}", s.force_rows);
     assert_eq!((s.normal_force_samples, s.force_samples), (0, 0));

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use pfc_sim::node::LinkConfig;
+use pfc_sim::node::{LinkConfig, Pacing};
 use pfc_sim::runner::{run_with, ControlLink, InProcess, LinkError, Series, StepReport, Summary};
 use pfc_sim::scenario::Scenario;
 use pfc_sim::Simulator;
@@ -127,7 +127,7 @@ pub fn assert_identical(name: &str, local: &Recorded, remote: &Recorded) {
     );
     assert!(s.refused_events.is_empty(), "{:?}", s.refused_events);
     let l = s.link.as_ref().expect("a networked run has a link summary");
-    assert_eq!(l.mode, "lock_step");
+    assert_eq!(l.mode, Pacing::LockStep);
     assert_eq!(l.missing_reports, 0, "every step had its diagnostics");
     assert_eq!(l.torques as usize, s.steps);
     assert!(!local.applied.is_empty(), "{name} has events");

@@ -48,7 +48,7 @@ fn real_time_keeps_the_wall_clock() {
         "real-time: {l:?}, real-time factor {:.3}",
         s.realtime_factor
     );
-    assert_eq!(l.mode, "real_time");
+    assert!(l.mode.is_real_time(), "{:?}", l.mode);
     assert_eq!(l.states, 2000);
     assert_eq!(
         l.torques + l.stale_torque_steps + l.fallback_steps,

@@ -12,8 +12,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use pfc_sim::node::{Pacing, Progress, RealTime, ZenohLink};
-use pfc_sim::runner::{run_with, Series, Summary};
-use pfc_sim::scenario::Scenario;
+use pfc_sim::runner::{run_with, Series, Summary, ThresholdSet, METRICS};
+use pfc_sim::scenario::{Scenario, Thresholds};
 
 use crate::net::DemoService;
 
@@ -173,14 +173,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
     let started = Instant::now();
     eprintln!(
         "pfc demo: {} ({} s at {} Hz): service and sim as two Zenoh sessions on loopback, {}",
-        scenario.name,
-        scenario.duration,
-        scenario.control_hz,
-        if args.real_time {
-            "real-time"
-        } else {
-            "lock-step"
-        }
+        scenario.name, scenario.duration, scenario.control_hz, pacing
     );
     // --- Rerun (issue 6): --rrd FILE, --viewer.
     #[cfg(feature = "rerun")]
@@ -255,99 +248,38 @@ fn draw_progress(p: &Progress, scenario: &Scenario, started: Instant) {
     let _ = err.flush();
 }
 
-/// The summary as a table: each measured figure beside the scenario's threshold (what any
-/// plant must meet: the paper's figures, physical limits) and its regression guard (near what
-/// pfc's simulator achieves: the real-time one for a real-time run); then each
-/// force-controlled row's figures, whole and held.
+/// The summary as a table: each metric of the metric table ([`METRICS`]) beside the
+/// scenario's threshold (what any plant must meet: the paper's figures, physical limits) and
+/// its regression guard (near what pfc's simulator achieves: the real-time one for a run paced
+/// on the wall clock); the steps not served; then each force-controlled row's figures, whole
+/// and held, each sensor's force jump and the link's figures.
 pub fn table(scenario: &Scenario, s: &Summary) -> String {
-    let th = &scenario.metrics.thresholds;
-    let m = &scenario.metrics;
-    let real_time = s.link.as_ref().is_some_and(|l| l.mode == "real_time");
-    let guard = if real_time {
-        m.real_time_regression.clone()
-    } else {
-        m.regression.clone()
-    }
-    .unwrap_or_default();
-    let le = |x: Option<f64>| x.map_or(String::new(), |x| format!("<= {x}"));
-    let ge = |x: Option<f64>| x.map_or(String::new(), |x| format!(">= {x}"));
-    let jump = |t: &pfc_sim::scenario::Thresholds| match (t.max_force_jump_n, t.min_force_jump_n) {
-        (Some(x), _) => format!("<= {x}"),
-        (None, x) => ge(x),
-    };
-    let worst_row = s
-        .force_rows
+    let none = Thresholds::default();
+    let limits = |set: ThresholdSet| set.of(&scenario.metrics).unwrap_or(&none);
+    let (th, guard) = (
+        limits(ThresholdSet::Paper),
+        limits(ThresholdSet::guard_of(s)),
+    );
+    let mut rows: Vec<[String; 4]> = METRICS
         .iter()
-        .map(|r| r.rmse_n)
-        .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
-    let mut rows: Vec<[String; 4]> = vec![
-        [
-            "normal-row force RMSE, held (N)".into(),
-            format!(
-                "{:.6} ({} steps)",
-                s.normal_force_rmse_n, s.normal_force_samples
-            ),
-            le(th.normal_force_rmse_n),
-            le(guard.normal_force_rmse_n),
-        ],
-        [
-            "force RMSE, every row held (N)".into(),
-            format!("{:.6} ({} row-steps)", s.force_rmse_n, s.force_samples),
-            le(th.force_rmse_n),
-            le(guard.force_rmse_n),
-        ],
-        [
-            "worst row's force RMSE, ramps incl. (N)".into(),
-            worst_row.map_or("-".into(), |x| format!("{x:.4}")),
-            le(th.row_force_rmse_n),
-            le(guard.row_force_rmse_n),
-        ],
-        [
-            "COM RMSE (mm)".into(),
-            format!("{:.4} ({} steps)", s.com_rmse_mm, s.com_samples),
-            le(th.com_rmse_mm),
-            le(guard.com_rmse_mm),
-        ],
-        [
-            "largest force jump per step (N)".into(),
-            format!("{:.3}", s.max_force_jump_n),
-            jump(th),
-            jump(&guard),
-        ],
-        [
-            "  off impacts (20 ms from a touch left out)".into(),
-            format!("{:.3}", s.max_force_jump_off_impact_n),
-            le(th.max_force_jump_off_impact_n),
-            le(guard.max_force_jump_off_impact_n),
-        ],
-        [
-            "smallest sole-corner force (N)".into(),
-            format!("{:.2}", s.min_corner_force_n),
-            ge(th.min_corner_force_n),
-            ge(guard.min_corner_force_n),
-        ],
-        [
-            "largest foot slip (mm)".into(),
-            format!("{:.3}", s.max_foot_slip_mm),
-            le(th.max_foot_slip_mm),
-            le(guard.max_foot_slip_mm),
-        ],
-        [
-            "largest torque jump per step (N m)".into(),
-            format!("{:.3}", s.max_torque_jump_nm),
-            String::new(),
-            String::new(),
-        ],
-        [
-            "failed / held / timed-out / clipped steps".into(),
-            format!(
-                "{} / {} / {} / {}",
-                s.non_finite_torques, s.holds, s.link_timeouts, s.clipped_steps
-            ),
-            "0 / 0 / 0 / 0".into(),
-            String::new(),
-        ],
-    ];
+        .map(|m| {
+            [
+                m.label.to_string(),
+                m.shown(s),
+                m.limits_shown(th),
+                m.limits_shown(guard),
+            ]
+        })
+        .collect();
+    rows.push([
+        "failed / held / timed-out / clipped steps".into(),
+        format!(
+            "{} / {} / {} / {}",
+            s.non_finite_torques, s.holds, s.link_timeouts, s.clipped_steps
+        ),
+        "0 / 0 / 0 / 0".into(),
+        String::new(),
+    ]);
     for r in &s.force_rows {
         rows.push([
             format!(
@@ -429,12 +361,15 @@ pub fn table(scenario: &Scenario, s: &Summary) -> String {
     }
     let width = |k: usize| rows.iter().map(|r| r[k].chars().count()).max().unwrap_or(0);
     let (w0, w1, w2) = (width(0), width(1).max(5), width(2).max(9));
-    let mode = s.link.as_ref().map_or("in process", |l| l.mode.as_str());
+    let mode = s
+        .link
+        .as_ref()
+        .map_or("in process".to_string(), |l| l.mode.to_string());
     let mut out = format!(
         "\n{}: {} ({}, {} steps, {:.1} s simulated, real-time factor {:.1})\n",
         s.scenario,
         if s.passed { "PASSED" } else { "FAILED" },
-        mode.replace('_', "-"),
+        mode,
         s.steps,
         s.duration_s,
         s.realtime_factor

@@ -5,6 +5,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+use super::Pacing;
 use crate::runner::{percentiles, LinkSummary};
 
 /// How far a run is, shared with whoever shows it (steps done of the total).
@@ -53,11 +54,11 @@ pub(super) struct Books {
 }
 
 impl Books {
-    /// Books for a run in `mode` (`lock_step` or `real_time`).
-    pub fn new(mode: &str) -> Self {
+    /// Books for a run paced by `pacing`.
+    pub fn new(pacing: Pacing) -> Self {
         Self {
             summary: LinkSummary {
-                mode: mode.into(),
+                mode: pacing,
                 ..LinkSummary::default()
             },
             ..Self::default()

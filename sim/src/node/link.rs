@@ -99,16 +99,16 @@ impl ZenohLink {
     ) -> Self {
         let model = sim.model();
         let period = 1.0 / scenario.control_hz;
-        let (mode, fallback, awake) = match cfg.pacing {
-            Pacing::LockStep => ("lock_step", Fallback::new(Vec::new(), 1), None),
+        let (fallback, awake) = match cfg.pacing {
+            Pacing::LockStep => (Fallback::new(Vec::new(), 1), None),
             Pacing::RealTime(rt) => {
                 let mut data = pfc_dynamics::Data::new(model);
                 let d = fallback_damping(model, &mut data, q0, rt.damping, period);
                 let awake = rt.keep_awake.then(pfc_net::keep_awake::KeepAwake::start);
-                ("real_time", Fallback::new(d, rt.blend_steps), awake)
+                (Fallback::new(d, rt.blend_steps), awake)
             }
         };
-        let mut books = Books::new(mode);
+        let mut books = Books::new(cfg.pacing);
         books.summary.keep_awake = awake.as_ref().map(|a| a.describe());
         Self {
             state: State {

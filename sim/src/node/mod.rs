@@ -48,56 +48,14 @@ mod session;
 
 use std::time::Duration;
 
+/// Lock-step or real time (outside the `node` feature: the runner's summary names it).
+pub use crate::pacing::{Pacing, RealTime};
 pub use books::Progress;
 pub use link::ZenohLink;
 /// The Zenoh configuration layers (one set of rules for every participant: [`pfc_net`]).
 pub use pfc_net::{DefaultEndpoint, Mode, ZenohArgs, ZenohCli};
 use pfc_proto::keys::Keys;
 pub use run::RATE_LIMIT_RETRY;
-
-/// How the sim paces its steps.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Pacing {
-    /// Wait for each state's torque: deterministic.
-    LockStep,
-    /// On the wall clock.
-    RealTime(RealTime),
-}
-
-/// Real-time settings.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RealTime {
-    /// A torque must answer its state within this fraction of the control period of the
-    /// state's publication.
-    pub deadline: f64,
-    /// The latest valid torque may stand in for a late one if it answers a state at most
-    /// this many periods older; a longer gap means the service is gone (the fallback).
-    pub max_age: u64,
-    /// The fallback's joint damping `D`, N·m·s/rad, capped per joint by
-    /// [`fallback_damping`](crate::fallback::fallback_damping) so that the held damping
-    /// torque is stable on light joints.
-    pub damping: f64,
-    /// The latest torque is blended out into the fallback over this many steps, and the
-    /// service's torque back in after it over as many, so that the torque changes by at
-    /// most `|τ_service − τ_fallback| / blend_steps` a step on top of its own change.
-    pub blend_steps: usize,
-    /// Keep the CPUs awake while the run lasts ([`pfc_net::keep_awake::KeepAwake`]:
-    /// idle-class pollers and a PM QoS request), so that no message of the loop waits for an
-    /// idle CPU to wake.
-    pub keep_awake: bool,
-}
-
-impl Default for RealTime {
-    fn default() -> Self {
-        Self {
-            deadline: 0.8,
-            max_age: 20,
-            damping: 5.0,
-            blend_steps: 100,
-            keep_awake: true,
-        }
-    }
-}
 
 /// Everything the link needs.
 #[derive(Clone, Debug)]

@@ -4,11 +4,13 @@
 //! - [`link`]: the seam to the controller ([`ControlLink`], [`LinkError`], [`InProcess`]);
 //! - [`metrics`](Metrics): what the run is measured on;
 //! - [`summary`]: the summary and its verdict;
+//! - [`metric_table`]: every figure a run is judged on, declared once ([`METRICS`]);
 //! - [`rows`](RowForce): each force-controlled row's figures, whole and held;
 //! - [`series`](Series): the per-step time series.
 
 mod lean;
 mod link;
+pub mod metric_table;
 mod metrics;
 mod rows;
 mod series;
@@ -20,6 +22,7 @@ use pfc_proto::ContactWrench;
 
 pub use lean::Lean;
 pub use link::{ControlLink, InProcess, LinkError, RowReport, StepReport};
+pub use metric_table::{Metric, ThresholdSet, METRICS};
 use metrics::Metrics;
 pub use rows::RowForce;
 pub use series::Series;

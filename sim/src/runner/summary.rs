@@ -3,8 +3,10 @@
 
 use serde::Serialize;
 
+use super::metric_table::{self, ThresholdSet};
 use super::rows::RowForce;
-use crate::scenario::{Scenario, Thresholds};
+use crate::pacing::Pacing;
+use crate::scenario::Scenario;
 
 /// Percentiles of the controller's step time, µs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -104,8 +106,8 @@ pub struct Summary {
 /// What a networked [`ControlLink`] reports of a run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct LinkSummary {
-    /// `lock_step` or `real_time`.
-    pub mode: String,
+    /// How the run was paced (written `lock_step` or `real_time`).
+    pub mode: Pacing,
     /// States published.
     pub states: u64,
     /// Torques received that answered their state in time and were applied.
@@ -179,17 +181,18 @@ pub fn percentiles(x: &mut [f64]) -> StepTimes {
     }
 }
 
+/// The verdict on `s`: its figures against the scenario's pass thresholds and the regression
+/// guard that applies ([`ThresholdSet::guard_of`]: the real-time one for a run paced on the
+/// wall clock), by the [metric table](super::metric_table); then every step served (none
+/// failed, held, timed out or lost, none clipped unless the scenario allows it) and every
+/// event accepted.
 pub(super) fn judge(scenario: &Scenario, s: &mut Summary) {
     let m = &scenario.metrics;
-    let mut failures = figures_against(&m.thresholds, s, "");
-    let real_time = s.link.as_ref().is_some_and(|l| l.mode == "real_time");
-    let (guard, what) = if real_time {
-        (&m.real_time_regression, "real-time regression guard: ")
-    } else {
-        (&m.regression, "regression guard: ")
-    };
-    if let Some(guard) = guard {
-        failures.extend(figures_against(guard, s, what));
+    let mut failures = Vec::new();
+    for set in [ThresholdSet::Paper, ThresholdSet::guard_of(s)] {
+        if let Some(th) = set.of(m) {
+            failures.extend(metric_table::failures(th, s, set.label()));
+        }
     }
     s.failures = failures;
     let allow_clipping = m.thresholds.allow_clipping;
@@ -219,100 +222,4 @@ pub(super) fn judge(scenario: &Scenario, s: &mut Summary) {
     fail(ld == 0, format!("{ld} control steps lost to a broken link"));
     fail(refused == 0, format!("{refused} events refused"));
     s.passed = s.failures.is_empty();
-}
-
-/// The figures of `s` that miss the thresholds `th`, each prefixed with `label`. A threshold
-/// on a figure with no samples fails.
-fn figures_against(th: &Thresholds, s: &Summary, label: &str) -> Vec<String> {
-    let mut failures = Vec::new();
-    let mut fail = |ok: bool, what: String| {
-        if !ok {
-            failures.push(format!("{label}{what}"));
-        }
-    };
-    if let Some(x) = th.normal_force_rmse_n {
-        fail(
-            s.normal_force_samples > 0 && s.normal_force_rmse_n <= x,
-            format!(
-                "normal-row force RMSE {:.5} N > {x} N (or no samples)",
-                s.normal_force_rmse_n
-            ),
-        );
-    }
-    if let Some(x) = th.force_rmse_n {
-        fail(
-            s.force_samples > 0 && s.force_rmse_n <= x,
-            format!("force RMSE {:.5} N > {x} N (or no samples)", s.force_rmse_n),
-        );
-    }
-    if let Some(x) = th.row_force_rmse_n {
-        let worst = s
-            .force_rows
-            .iter()
-            .max_by(|a, b| a.rmse_n.total_cmp(&b.rmse_n));
-        fail(
-            worst.is_some_and(|r| r.rmse_n <= x) && s.force_rows.iter().all(|r| r.samples > 0),
-            match worst {
-                Some(r) => format!(
-                    "force RMSE of {} row {} with its ramps {:.4} N > {x} N (or a row with no \
-                     samples)",
-                    r.contact, r.row, r.rmse_n
-                ),
-                None => format!("no force-controlled row to hold to {x} N"),
-            },
-        );
-    }
-    if let Some(x) = th.com_rmse_mm {
-        fail(
-            s.com_samples > 0 && s.com_rmse_mm <= x,
-            format!("COM RMSE {:.4} mm > {x} mm (or no samples)", s.com_rmse_mm),
-        );
-    }
-    let sensed = s.measured_periods > 1;
-    if let Some(x) = th.max_force_jump_n {
-        fail(
-            sensed && s.max_force_jump_n <= x,
-            format!(
-                "force jump {:.3} N > {x} N (or not measured)",
-                s.max_force_jump_n
-            ),
-        );
-    }
-    if let Some(x) = th.max_force_jump_off_impact_n {
-        fail(
-            sensed && s.max_force_jump_off_impact_n <= x,
-            format!(
-                "force jump off impacts {:.3} N > {x} N (or not measured)",
-                s.max_force_jump_off_impact_n
-            ),
-        );
-    }
-    if let Some(x) = th.min_force_jump_n {
-        fail(
-            sensed && s.max_force_jump_n >= x,
-            format!(
-                "force jump {:.3} N < {x} N (the hard switch should jump)",
-                s.max_force_jump_n
-            ),
-        );
-    }
-    if let Some(x) = th.min_corner_force_n {
-        fail(
-            sensed && s.min_corner_force_n >= x,
-            format!(
-                "a supporting sole corner carried {:.2} N < {x} N (or not measured)",
-                s.min_corner_force_n
-            ),
-        );
-    }
-    if let Some(x) = th.max_foot_slip_mm {
-        fail(
-            sensed && s.max_foot_slip_mm <= x,
-            format!(
-                "a supporting foot slipped {:.3} mm > {x} mm (or not measured)",
-                s.max_foot_slip_mm
-            ),
-        );
-    }
-    failures
 }
