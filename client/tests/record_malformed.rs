@@ -97,7 +97,7 @@ async fn malformed_and_truncated_payloads_are_reported_and_the_recording_goes_on
             keys.diagnostics(),
             good_diag[..good_diag.len() - 1].to_vec(),
         ),
-        (keys.diagnostics(), br#"{"version":2,"seq":1}"#.to_vec()),
+        (keys.diagnostics(), br#"{"version":9,"seq":1}"#.to_vec()),
         (
             keys.events(),
             br#"{"version":1,"t":1.0,"source":"x","txt":"typo"}"#.to_vec(),
@@ -157,7 +157,7 @@ async fn malformed_and_truncated_payloads_are_reported_and_the_recording_goes_on
         .any(|w| w.starts_with("trace: malformed Trace")));
     assert!(warnings
         .iter()
-        .any(|w| w.starts_with("diagnostics: unsupported protocol version 2")));
+        .any(|w| w.starts_with("diagnostics: unsupported protocol version 9")));
     assert!(warnings.iter().any(|w| w.contains("unknown field `txt`")));
     assert_eq!(file.entities["plots/torque"].scalars.len() as u64, n_bad);
     assert_eq!(
