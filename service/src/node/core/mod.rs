@@ -69,6 +69,9 @@ impl Default for CoreSettings {
 }
 
 /// What to publish in answer to a state payload.
+// Returned by value once per state and matched at once: boxing the torque would only add an
+// allocation per step.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum StateOutcome {
     /// Nothing: the payload was not a state this node can answer (malformed, a stale or
