@@ -150,24 +150,9 @@ impl Core {
             return StateOutcome::Ignored;
         }
         self.last_refusal = Some(now);
-        let mut torque = Torque {
-            version: PROTOCOL_VERSION,
-            seq,
-            t: if t.is_finite() { t } else { 0.0 },
-            tau: vec![0.0; self.last_tau.len()],
-            status: TorqueStatus::Hold,
-            reason: Some(reason),
-            clipped: 0,
-            received_us: Some(self.received_us),
-            stamp_us: Some(wall_clock_us()),
-            certificate: None,
-            token,
-        };
-        torque.set_version(version);
-        StateOutcome::Answer {
-            torque,
-            diagnostics: None,
-        }
+        let t = if t.is_finite() { t } else { 0.0 };
+        let tau = vec![0.0; self.last_tau.len()];
+        self.hold_answer(seq, t, tau, reason, token, version)
     }
 
     /// What the node checks itself: the time (finite, not before the last state's once a
@@ -220,24 +205,40 @@ impl Core {
         self.counters.holds += 1;
         self.holding = true;
         self.last_error = Some(format!("state seq {}: {reason}", state.seq));
+        let t = if state.t.is_finite() {
+            state.t
+        } else {
+            self.last_t
+        };
+        let tau = self.last_tau.clone();
+        self.hold_answer(state.seq, t, tau, reason, state.token, state.version)
+    }
+
+    /// A hold torque answering `seq` at `t` with `tau` and the reason, naming `token`, written
+    /// in `version`.
+    fn hold_answer(
+        &self,
+        seq: u64,
+        t: f64,
+        tau: Vec<f64>,
+        reason: String,
+        token: Option<u64>,
+        version: u32,
+    ) -> StateOutcome {
         let mut torque = Torque {
             version: PROTOCOL_VERSION,
-            seq: state.seq,
-            t: if state.t.is_finite() {
-                state.t
-            } else {
-                self.last_t
-            },
-            tau: self.last_tau.clone(),
+            seq,
+            t,
+            tau,
             status: TorqueStatus::Hold,
             reason: Some(reason),
             clipped: 0,
             received_us: Some(self.received_us),
             stamp_us: Some(wall_clock_us()),
             certificate: None,
-            token: state.token,
+            token,
         };
-        torque.set_version(state.version);
+        torque.set_version(version);
         StateOutcome::Answer {
             torque,
             diagnostics: None,
