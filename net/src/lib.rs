@@ -8,6 +8,9 @@
 //! - [`priority::realtime`]: `SCHED_FIFO` for a control loop's threads, where allowed;
 //! - [`keep_awake::KeepAwake`]: the CPUs kept out of their idle state while a real-time loop
 //!   runs (idle-class pollers, and a PM QoS request);
+//! - [`RealTimeCli`]: the command line's real-time flags (`--priority`, `--no-keep-awake`,
+//!   `--no-low-latency`), one set with one set of defaults for every program that runs the
+//!   loop;
 //! - [`query`]: one query with its first reply, and a [`ConfigRequest`] answered by its
 //!   [`ConfigReply`], blocking ([`query::config_request`]) and async
 //!   ([`query::config_request_async`]).
@@ -20,10 +23,12 @@ pub mod clock;
 pub mod keep_awake;
 pub mod priority;
 pub mod query;
+pub mod realtime_cli;
 pub mod zenoh_config;
 
 pub use clock::wall_clock_us;
 pub use query::{config_request, config_request_async, query, query_async, QueryError};
+pub use realtime_cli::RealTimeCli;
 pub use zenoh_config::{DefaultEndpoint, Mode, ZenohArgs, ZenohCli, ZenohConfigError};
 
 /// The endpoint the service (or a router) listens on, and the sim and the clients connect to,

@@ -185,7 +185,12 @@ fn fifty_watchers_and_ten_writers_at_100_hz_while_the_loop_runs_at_1_khz() {
     // The service, then the router connected to it, each a process.
     let port = free_port();
     let ep = endpoint(port);
-    let service = Proc::spawn("pfc-service", &["--listen", &ep]);
+    // Its real-time defaults off: `PFC_LOAD_RT` sets the priority (`chrt`), and CPU pollers
+    // would count in the service's CPU time.
+    let service = Proc::spawn(
+        "pfc-service",
+        &["--listen", &ep, "--priority", "0", "--no-keep-awake"],
+    );
     wait_listening(port);
     let probe = session_to(&ep);
     let (router, clients_ep) = if via == "router" {

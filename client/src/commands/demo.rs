@@ -11,6 +11,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
+use pfc_net::RealTimeCli;
 use pfc_sim::node::{Pacing, Progress, RealTime, ZenohLink};
 use pfc_sim::runner::{run_with, Series, Summary, ThresholdSet, METRICS};
 use pfc_sim::scenario::{Scenario, Thresholds};
@@ -29,19 +30,11 @@ pub struct DemoArgs {
     /// one; a gap over 20 ms blends into joint damping).
     #[arg(long)]
     pub real_time: bool,
-    /// Real time: run the loop's threads (the sim's, the service's and zenoh's) at this
-    /// `SCHED_FIFO` priority, where the system allows it (0: the normal priority).
-    #[arg(long, default_value_t = 10)]
-    pub priority: i32,
-    /// Real time: let the CPUs idle (by default pollers at `SCHED_IDLE` keep them awake while
-    /// the run lasts, so that no message waits for a CPU to wake: see the README).
-    #[arg(long)]
-    pub no_keep_awake: bool,
-    /// Zenoh's ordinary transport between the service and the sim (by default its
-    /// low-latency one, which writes each message from the thread that puts it: see the
-    /// README).
-    #[arg(long)]
-    pub no_low_latency: bool,
+    /// The real-time flags: `--priority` for the loop's threads (the sim's, the service's
+    /// and zenoh's) and the CPUs kept awake, for a `--real-time` run; zenoh's low-latency
+    /// transport between the service and the sim.
+    #[command(flatten)]
+    pub realtime: RealTimeCli,
     /// No progress display.
     #[arg(long)]
     pub quiet: bool,
@@ -157,17 +150,15 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
     let scenario = Scenario::load(&args.scenario)?;
     let pacing = if args.real_time {
         Pacing::RealTime(RealTime {
-            keep_awake: !args.no_keep_awake,
+            keep_awake: args.realtime.keep_awake(),
             ..RealTime::default()
         })
     } else {
         Pacing::LockStep
     };
-    if args.real_time && args.priority > 0 {
+    if pacing.is_real_time() {
         // Before any session or runtime thread exists, so that they all inherit it.
-        if let Err(e) = pfc_net::priority::realtime(args.priority) {
-            eprintln!("pfc demo: {e}");
-        }
+        args.realtime.raise_priority("pfc demo");
     }
     let show = !args.quiet && std::io::stderr().is_terminal();
     let started = Instant::now();
@@ -193,12 +184,17 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
     #[cfg(not(feature = "rerun"))]
     let record = None;
     // --- end Rerun.
-    let (summary, recorded) =
-        run_scenario_recorded(&scenario, pacing, !args.no_low_latency, record, |p| {
+    let (summary, recorded) = run_scenario_recorded(
+        &scenario,
+        pacing,
+        args.realtime.low_latency(),
+        record,
+        |p| {
             if show {
                 draw_progress(p, &scenario, started);
             }
-        })?;
+        },
+    )?;
     if show {
         eprintln!();
     }

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
-use pfc_net::{DefaultEndpoint, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
+use pfc_net::{DefaultEndpoint, RealTimeCli, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
 use pfc_proto::config::StackConfig;
 use pfc_proto::keys::Keys;
 use pfc_service::node::{self, CoreSettings, NodeConfig};
@@ -37,20 +37,12 @@ struct Args {
     /// Configuration requests accepted in a burst.
     #[arg(long, default_value_t = 200.0)]
     config_burst: f64,
-    /// Run the control loop's threads (zenoh's, which step the controller) at this
-    /// `SCHED_FIFO` priority, where the system allows it (0: the normal priority).
-    #[arg(long, default_value_t = 0)]
-    priority: i32,
-    /// Keep the CPUs awake while the service runs: a poller per CPU at `SCHED_IDLE` and a 0 µs
-    /// PM QoS request, so that no state waits for a halted CPU to wake (it burns their idle
-    /// time; `pfc-sim --real-time` does it by default).
-    #[arg(long)]
-    keep_awake: bool,
-    /// Zenoh's ordinary transport (by default its low-latency one, on links to peers that
-    /// ask for it too, as `pfc-sim` does: each message is written by the thread that puts
-    /// it; QoS off; see the README's "Real time over Zenoh").
-    #[arg(long)]
-    no_low_latency: bool,
+    /// The real-time flags, taken from the start for as long as the service serves (it
+    /// cannot tell a real-time run from a lock-step one): `--priority` for the loop's
+    /// threads (zenoh's, which step the controller), the CPUs kept awake, zenoh's
+    /// low-latency transport.
+    #[command(flatten)]
+    realtime: RealTimeCli,
     /// How to reach the network (default: listen on tcp/127.0.0.1:7447).
     #[command(flatten)]
     zenoh: ZenohCli,
@@ -91,7 +83,7 @@ fn config(args: Args) -> anyhow::Result<NodeConfig> {
         stack,
         keys,
         zenoh: ZenohArgs {
-            low_latency: !args.no_low_latency,
+            low_latency: args.realtime.low_latency(),
             ..args.zenoh.layers(DefaultEndpoint::Listen(DEFAULT_ENDPOINT))
         },
         settings: CoreSettings {
@@ -106,16 +98,8 @@ fn config(args: Args) -> anyhow::Result<NodeConfig> {
 fn main() -> ExitCode {
     let args = Args::parse();
     // Before any runtime thread exists, so that they all inherit it.
-    if args.priority > 0 {
-        match pfc_net::priority::realtime(args.priority) {
-            Ok(()) => eprintln!("pfc-service: SCHED_FIFO priority {}", args.priority),
-            Err(e) => eprintln!("pfc-service: {e}"),
-        }
-    }
-    let awake = args.keep_awake.then(pfc_net::keep_awake::KeepAwake::start);
-    if let Some(a) = &awake {
-        eprintln!("pfc-service: keeping the CPUs awake: {}", a.describe());
-    }
+    args.realtime.raise_priority("pfc-service");
+    let _awake = args.realtime.start_keep_awake("pfc-service");
     let result = config(args).and_then(|config| {
         // Two workers: the control loop itself runs in zenoh's receive threads.
         let rt = tokio::runtime::Builder::new_multi_thread()

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
-use pfc_net::{DefaultEndpoint, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
+use pfc_net::{DefaultEndpoint, RealTimeCli, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
 use pfc_proto::keys::Keys;
 use pfc_sim::node::{LinkConfig, Pacing, RealTime, ZenohLink};
 use pfc_sim::runner::{run_with, Series};
@@ -37,19 +37,10 @@ struct Args {
     /// Real-time: after a fallback, blend the service's torque in over this many steps.
     #[arg(long, default_value_t = RealTime::default().blend_steps)]
     blend_steps: usize,
-    /// Real-time: run the loop's threads (the sim's and zenoh's) at this `SCHED_FIFO`
-    /// priority, where the system allows it (0: the normal priority).
-    #[arg(long, default_value_t = 10)]
-    priority: i32,
-    /// Real-time: let the CPUs idle (by default pollers at `SCHED_IDLE` keep them awake while
-    /// the run lasts, so that no message waits for a CPU to wake: see the README).
-    #[arg(long)]
-    no_keep_awake: bool,
-    /// Zenoh's ordinary transport (by default its low-latency one, on links to peers that
-    /// ask for it too, as `pfc-service` does: each message is written by the thread that
-    /// puts it; QoS off; see the README's "Real time over Zenoh").
-    #[arg(long)]
-    no_low_latency: bool,
+    /// The real-time flags: `--priority` for the loop's threads (the sim's and zenoh's) and
+    /// the CPUs kept awake, for a `--real-time` run; zenoh's low-latency transport.
+    #[command(flatten)]
+    realtime: RealTimeCli,
     /// Key prefix of the service (default `pfc/<robot name>`).
     #[arg(long)]
     prefix: Option<String>,
@@ -89,7 +80,7 @@ fn real_main() -> anyhow::Result<bool> {
         })?,
     };
     let zenoh = ZenohArgs {
-        low_latency: !args.no_low_latency,
+        low_latency: args.realtime.low_latency(),
         ..args
             .zenoh
             .layers(DefaultEndpoint::Connect(DEFAULT_ENDPOINT))
@@ -103,30 +94,21 @@ fn real_main() -> anyhow::Result<bool> {
             "--deadline must be in (0, 1]"
         );
         anyhow::ensure!(args.damping >= 0.0, "--damping must not be negative");
-        if args.priority > 0 {
-            // Before the session opens, so that zenoh's threads inherit it.
-            match pfc_net::priority::realtime(args.priority) {
-                Ok(()) => eprintln!("pfc-sim: SCHED_FIFO priority {}", args.priority),
-                Err(e) => eprintln!("pfc-sim: {e}"),
-            }
-        }
+        // Before the session opens, so that zenoh's threads inherit it.
+        args.realtime.raise_priority("pfc-sim");
         cfg.pacing = Pacing::RealTime(RealTime {
             deadline: args.deadline,
             max_age: args.max_age,
             damping: args.damping,
             blend_steps: args.blend_steps,
-            keep_awake: !args.no_keep_awake,
+            keep_awake: args.realtime.keep_awake(),
         });
     }
     eprintln!(
         "pfc-sim: {} on {} ({}), waiting for the service",
         scenario.name,
         cfg.keys.prefix(),
-        if args.real_time {
-            "real-time"
-        } else {
-            "lock-step"
-        }
+        cfg.pacing
     );
     let mut link = ZenohLink::connect(cfg, &scenario, &sim, &q0, &v0)?;
     if let Some(a) = link.keep_awake() {
