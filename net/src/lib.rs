@@ -5,12 +5,6 @@
 //! - [`DEFAULT_ENDPOINT`]: where the service and a router listen, and the sim and the clients
 //!   connect, when a command line names no endpoint and no file;
 //! - [`wall_clock_us`]: the wall clock the messages' `stamp_us` fields carry;
-//! - [`priority::realtime`]: `SCHED_FIFO` for a control loop's threads, where allowed;
-//! - [`keep_awake::KeepAwake`]: the CPUs kept out of their idle state while a real-time loop
-//!   runs (idle-class pollers, and a PM QoS request);
-//! - [`RealTimeCli`]: the command line's real-time flags (`--priority`, `--no-keep-awake`,
-//!   `--no-low-latency`), one set with one set of defaults for every program that runs the
-//!   loop;
 //! - [`query`]: one query with its first reply, and a [`ConfigRequest`] answered by its
 //!   [`ConfigReply`], blocking ([`query::config_request`]) and async
 //!   ([`query::config_request_async`]).
@@ -20,15 +14,11 @@
 #![warn(missing_docs)]
 
 pub mod clock;
-pub mod keep_awake;
-pub mod priority;
 pub mod query;
-pub mod realtime_cli;
 pub mod zenoh_config;
 
 pub use clock::wall_clock_us;
 pub use query::{config_request, config_request_async, query, query_async, QueryError};
-pub use realtime_cli::RealTimeCli;
 pub use zenoh_config::{DefaultEndpoint, Mode, ZenohArgs, ZenohCli, ZenohConfigError};
 
 /// The endpoint the service (or a router) listens on, and the sim and the clients connect to,

@@ -74,7 +74,7 @@ pub struct RealTime {
     /// service's torque back in after it over as many, so that the torque changes by at
     /// most `|τ_service − τ_fallback| / blend_steps` a step on top of its own change.
     pub blend_steps: usize,
-    /// Keep the CPUs awake while the run lasts (`pfc_net::keep_awake::KeepAwake`:
+    /// Keep the CPUs awake while the run lasts (`pfc_realtime::keep_awake::KeepAwake`:
     /// idle-class pollers and a PM QoS request), so that no message of the loop waits for an
     /// idle CPU to wake.
     pub keep_awake: bool,

@@ -64,7 +64,7 @@ pub struct Scenario {
     pub sim_dt: f64,
     /// Contact spring-damper parameters (default: the paper's).
     #[serde(default)]
-    pub contact: ContactConfig,
+    pub contact: PlantContact,
     /// Planes of the environment.
     pub planes: Vec<PlaneConfig>,
     /// Force/torque sensors: one per controller contact, named like it.
@@ -78,7 +78,7 @@ pub struct Scenario {
     pub stack: StackConfig,
     /// Timed changes, applied at the first control step at or after their time.
     #[serde(default)]
-    pub events: Vec<Event>,
+    pub events: Vec<TimedChange>,
     /// What the run is measured on and must meet.
     #[serde(default)]
     pub metrics: MetricsConfig,
@@ -99,7 +99,7 @@ fn default_dt() -> f64 {
 /// Contact parameters in a scenario file.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct ContactConfig {
+pub struct PlantContact {
     /// Normal stiffness, N/m.
     pub stiffness: f64,
     /// Normal damping, N·s/m.
@@ -110,7 +110,7 @@ pub struct ContactConfig {
     pub tangential_damping: f64,
 }
 
-impl Default for ContactConfig {
+impl Default for PlantContact {
     fn default() -> Self {
         let p = ContactParams::default();
         Self {
@@ -185,7 +185,7 @@ pub struct InitialState {
 /// A timed change of the controller.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Event {
+pub struct TimedChange {
     /// When, s.
     pub t: f64,
     /// What.

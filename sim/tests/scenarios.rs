@@ -2,7 +2,7 @@
 //! switch against the jump the paper warns of); the step-size convergence test that
 //! justifies the default step; the scenarios on IIT's CoMan when its URDF is present.
 
-use pfc_sim::runner::{run, RowForce, Series, Summary};
+use pfc_sim::runner::{run, ForceRowSummary, Series, Summary};
 use pfc_sim::scenario::Scenario;
 
 fn run_named(name: &str) -> Summary {
@@ -12,7 +12,7 @@ fn run_named(name: &str) -> Summary {
 }
 
 /// The row of `s`'s force figures for `contact` row `row`.
-fn force_row<'a>(s: &'a Summary, contact: &str, row: usize) -> &'a RowForce {
+fn force_row<'a>(s: &'a Summary, contact: &str, row: usize) -> &'a ForceRowSummary {
     s.force_rows
         .iter()
         .find(|r| r.contact == contact && r.row == row)

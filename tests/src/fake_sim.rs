@@ -106,3 +106,43 @@ impl FakeSim {
         decode(text.as_bytes()).unwrap_or_else(|e| panic!("{e}: {text}"))
     }
 }
+
+/// A [`FakeSim`] keeping `coman23` standing in lock-step (one state a millisecond, each
+/// torque checked `Ok`) until [`Standing::stop`]: the loop a client test needs running while
+/// it changes the service.
+pub struct Standing {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    task: tokio::task::JoinHandle<u64>,
+}
+
+impl Standing {
+    /// Connects to the service under `prefix` at `connect` and starts stepping it; returns
+    /// once the first state has had time to create the controller.
+    pub async fn start(prefix: &str, connect: &str) -> Self {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let sim = FakeSim::connect(prefix, connect).await;
+        let stop = std::sync::Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let task = tokio::spawn(async move {
+            let (q, v, w) = crate::fixtures::standing(&pfc_dynamics::models::coman23());
+            let mut seq = 0;
+            while !flag.load(Ordering::Relaxed) {
+                seq += 1;
+                let t = sim.step(&crate::fixtures::state(seq, &q, &v, &w)).await;
+                assert_eq!(t.status, TorqueStatus::Ok, "{t:?}");
+                tokio::time::sleep(Duration::from_millis(1)).await;
+            }
+            sim.session.close().await.unwrap();
+            seq
+        });
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        Self { stop, task }
+    }
+
+    /// Stops stepping; the number of steps taken (the task panics, and this with it, if a
+    /// torque was not `Ok`).
+    pub async fn stop(self) -> u64 {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.task.await.expect("the sim never saw a bad torque")
+    }
+}

@@ -15,9 +15,10 @@
 //!
 //! Behind features (see `Cargo.toml`): `props`, the seeded proptest runner ([`props`]);
 //! `robot`, fixtures on a model; `zenoh`, loopback session configurations and raw queries
-//! ([`loopback`]) and a sim played by the test ([`fake_sim`]); `sim`, a scenario run over a
+//! ([`loopback`], with waits for remote subscribers) and a sim played by the test ([`fake_sim`],
+//! [`fake_sim::Standing`]); `sim`, a scenario run over a
 //! link with a tap on every step ([`link`]) and the bit-for-bit comparison of a networked
-//! run with the in-process one ([`identity`]).
+//! run with the in-process one ([`identity`]); `rerun`, an `.rrd` read back (`rrd`).
 
 use std::time::{Duration, Instant};
 
@@ -36,6 +37,8 @@ pub mod outside;
 #[cfg(feature = "props")]
 pub mod props;
 pub mod relay;
+#[cfg(feature = "rerun")]
+pub mod rrd;
 pub mod tls;
 
 /// Holds the calling test's binary to one such test at a time while the guard lives: a
@@ -336,6 +339,75 @@ pub mod procs {
         pub fn kill(&mut self) {
             let _ = self.child.kill();
             let _ = self.child.wait();
+        }
+    }
+
+    impl Proc {
+        /// How it stands now: `running`, or how it exited.
+        pub fn state(&mut self) -> String {
+            match self.child.try_wait() {
+                Ok(None) => "running".into(),
+                Ok(Some(status)) => format!("exited: {status}"),
+                Err(e) => format!("unknown: {e}"),
+            }
+        }
+    }
+
+    /// The processes of one test (a router, the service, the sim, …): a failure reports every
+    /// one's state and log, not only the one that failed.
+    #[derive(Default)]
+    pub struct Procs(Vec<Proc>);
+
+    impl Procs {
+        /// No process yet.
+        pub fn new() -> Self {
+            Self::default()
+        }
+
+        /// Starts `bin(name)` with `args` ([`Proc::spawn`]); its index in the group.
+        pub fn spawn(&mut self, name: &str, args: &[&str]) -> usize {
+            self.0.push(Proc::spawn(name, args));
+            self.0.len() - 1
+        }
+
+        /// Every process's name, state and log so far.
+        pub fn logs(&mut self) -> String {
+            let mut out = String::new();
+            for p in &mut self.0 {
+                let state = p.state();
+                out.push_str(&format!("--- {} ({state}) ---\n{}\n", p.name, p.log()));
+            }
+            out
+        }
+
+        /// Waits until process `i` exits, at most `timeout`, and returns its status; panics
+        /// with every process's log if it does not exit in time.
+        pub fn wait(&mut self, i: usize, timeout: Duration) -> std::process::ExitStatus {
+            let start = Instant::now();
+            loop {
+                if let Some(status) = self.0[i].child.try_wait().expect("try_wait") {
+                    return status;
+                }
+                if start.elapsed() > timeout {
+                    let logs = self.logs();
+                    let _ = self.0[i].child.kill();
+                    panic!(
+                        "{} did not exit within {timeout:?}:\n{logs}",
+                        self.0[i].name
+                    );
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+
+        /// [`Procs::wait`], and a panic with every process's log if it failed.
+        pub fn wait_success(&mut self, i: usize, timeout: Duration) -> std::process::ExitStatus {
+            let status = self.wait(i, timeout);
+            if !status.success() {
+                let logs = self.logs();
+                panic!("{} failed ({status}):\n{logs}", self.0[i].name);
+            }
+            status
         }
     }
 

@@ -28,7 +28,7 @@ pub fn real_time(mut cfg: LinkConfig) -> LinkConfig {
 /// opens the process's first session), at `SCHED_FIFO` priority 10 where the system allows
 /// it, as `pfc demo --real-time` does; says why not otherwise.
 pub fn real_time_priority() {
-    if let Err(e) = pfc_net::priority::realtime(10) {
+    if let Err(e) = pfc_realtime::priority::realtime(10) {
         eprintln!("{e}");
     }
 }

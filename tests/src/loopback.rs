@@ -87,3 +87,39 @@ pub async fn wait_alive(session: &zenoh::Session, key: &str) {
     }
     panic!("no liveliness token on {key}");
 }
+
+/// Waits (up to 10 s) until `session` sees a subscriber on each key a recording counts
+/// (scene, traces, diagnostics, events): a put made before a remote subscription has reached the
+/// publishing session goes nowhere (seen once in CI: the first 37 of 5064 messages missing).
+pub async fn wait_for_subscribers(session: &zenoh::Session, keys: &pfc_proto::keys::Keys) {
+    for key in [
+        keys.scene(),
+        keys.trace(),
+        keys.diagnostics(),
+        keys.events(),
+    ] {
+        let publisher = session.declare_publisher(key.clone()).await.unwrap();
+        let end = Instant::now() + Duration::from_secs(10);
+        while !publisher
+            .matching_status()
+            .await
+            .is_ok_and(|m| m.matching())
+        {
+            assert!(Instant::now() < end, "no subscriber on {key} after 10 s");
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        publisher.undeclare().await.unwrap();
+    }
+}
+
+/// Waits until `f()` holds, up to `timeout`.
+pub async fn wait_for(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let end = Instant::now() + timeout;
+    while Instant::now() < end {
+        if f() {
+            return true;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    f()
+}

@@ -3,30 +3,26 @@
 
 use std::time::Duration;
 
-use pfc_tests::procs::{endpoint, free_port, run, wait_listening, Proc};
+use pfc_tests::procs::{endpoint, free_port, run, wait_listening, Procs};
 
 #[test]
 fn service_sim_and_client_through_a_router() {
     let port = free_port();
     let router_ep = endpoint(port);
-    let _router = Proc::spawn("pfc", &["router", "--listen", &router_ep]);
+    // Every process's log is in any failure's message.
+    let mut procs = Procs::new();
+    procs.spawn("pfc", &["router", "--listen", &router_ep]);
     // Client-mode sessions give up at once when no router is there yet.
     wait_listening(port);
     let client = ["--mode", "client", "--connect", router_ep.as_str()];
-    let service = Proc::spawn("pfc-service", &client);
+    procs.spawn("pfc-service", &client);
 
     let json = std::env::temp_dir().join(format!("pfc-distributed-{}.json", std::process::id()));
     let json_s = json.to_str().unwrap();
     let mut sim_args = vec!["wall", "--json", json_s];
     sim_args.extend(client);
-    let mut sim = Proc::spawn("pfc-sim", &sim_args);
-    let status = sim.wait(Duration::from_secs(120));
-    assert!(
-        status.success(),
-        "pfc-sim failed:\n{}\nservice:\n{}",
-        sim.log(),
-        service.log()
-    );
+    let sim = procs.spawn("pfc-sim", &sim_args);
+    procs.wait_success(sim, Duration::from_secs(120));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let _ = std::fs::remove_file(&json);
@@ -41,8 +37,9 @@ fn service_sim_and_client_through_a_router() {
     let out = run("pfc", &args);
     assert!(
         out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        "pfc status failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        procs.logs()
     );
     let st: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(st["counters"]["runs"], 1);

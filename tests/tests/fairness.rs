@@ -17,7 +17,7 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use pfc_client::net::DemoService;
+use pfc_cli::DemoService;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::{encode, ConfigRequest, State, PROTOCOL_VERSION};

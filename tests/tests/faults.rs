@@ -6,7 +6,7 @@
 
 use std::time::{Duration, Instant};
 
-use pfc_client::net::DemoService;
+use pfc_cli::DemoService;
 use pfc_proto::config::ConfigChange;
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::{

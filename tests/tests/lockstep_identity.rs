@@ -2,7 +2,7 @@
 //! controller and the same torques reach the simulator at every control step, the same
 //! changes are applied at the same times, and the summaries' figures are the same.
 
-use pfc_client::net::DemoService;
+use pfc_cli::DemoService;
 use pfc_sim::node::ZenohLink;
 use pfc_sim::runner::InProcess;
 use pfc_sim::scenario::Scenario;

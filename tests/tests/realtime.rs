@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use pfc_client::net::DemoService;
+use pfc_cli::DemoService;
 use pfc_sim::node::{LinkConfig, ZenohLink};
 use pfc_sim::runner::{LinkError, StepReport, Summary};
 use pfc_sim::scenario::Scenario;

@@ -18,17 +18,17 @@
 //! comparison in the same conditions, kept as `<name>-ordinary-<k>.json`.
 //!
 //! The loop runs at `SCHED_FIFO` priority 10 where the system allows it, as `pfc demo` and
-//! `pfc-sim` do (`pfc_net::priority`); one test at a time, as the round trips are the test's.
+//! `pfc-sim` do (`pfc_realtime::priority`); one test at a time, as the round trips are the test's.
 
 use std::path::PathBuf;
 use std::time::Duration;
 
-use pfc_client::net::DemoService;
+use pfc_cli::DemoService;
 use pfc_sim::node::ZenohLink;
 use pfc_sim::runner::{LinkError, StepReport};
 use pfc_sim::scenario::Scenario;
 use pfc_tests::link::{real_time, real_time_priority, run_over_link, StepCall, Watch};
-use pfc_tests::procs::{endpoint, free_port, wait_listening, Proc};
+use pfc_tests::procs::{endpoint, free_port, wait_listening, Procs};
 use serde_json::Value;
 
 /// How many runs each test makes (`PFC_RT_RUNS`, default 1).
@@ -159,20 +159,16 @@ fn two_processes(name: &str) {
             service_args.push("--no-low-latency");
             sim_args.push("--no-low-latency");
         }
-        let service = Proc::spawn("pfc-service", &service_args);
+        let mut procs = Procs::new();
+        procs.spawn("pfc-service", &service_args);
         wait_listening(port);
         let json = std::env::temp_dir().join(format!("pfc-rt-{}-{port}.json", std::process::id()));
         let json_arg = json.to_string_lossy().to_string();
         sim_args.extend(["--json", &json_arg]);
-        let mut sim = Proc::spawn("pfc-sim", &sim_args);
-        let status = sim.wait(Duration::from_secs(60));
-        let text = std::fs::read_to_string(&json).unwrap_or_else(|e| {
-            panic!(
-                "no summary ({e}), status {status}:\n{}\nservice:\n{}",
-                sim.log(),
-                service.log()
-            )
-        });
+        let sim = procs.spawn("pfc-sim", &sim_args);
+        let status = procs.wait(sim, Duration::from_secs(60));
+        let text = std::fs::read_to_string(&json)
+            .unwrap_or_else(|e| panic!("no summary ({e}), status {status}:\n{}", procs.logs()));
         let _ = std::fs::remove_file(&json);
         let s: Value = serde_json::from_str(&text).unwrap();
         println!("two processes ({kept}), run {k}: {}", figures(&s));
@@ -184,7 +180,7 @@ fn two_processes(name: &str) {
             figures(&s)
         );
         check(&s, steps);
-        drop(service);
+        drop(procs);
     }
 }
 

@@ -5,7 +5,7 @@
 //! 1. a dictionary of random passwords for the users `service`, `sim`, `operator` and
 //!    `observer` (as `service/tests/access_control.rs` makes it);
 //! 2. the router of `pfc router --config deploy/zenoh/router.json5` (the command's own
-//!    configuration, `pfc_client::commands::router::zenoh_config`; here on a free port and with
+//!    configuration, `pfc_cli::commands::router::zenoh_config`; here on a free port and with
 //!    the test's dictionary), access-control rules on;
 //! 3. the service from `deploy/zenoh/client.json5` as user `service`;
 //! 4. `pfc-sim wall` from `deploy/zenoh/client.json5` as user `sim`: the lock-step link, its
@@ -15,8 +15,8 @@
 //! The run passes with each of its scenario events accepted, and it is the in-process run bit
 //! for bit.
 
-use pfc_client::commands::router::{zenoh_config, RouterArgs};
-use pfc_client::net::DemoService;
+use pfc_cli::commands::router::{zenoh_config, RouterArgs};
+use pfc_cli::DemoService;
 use pfc_service::node::NodeConfig;
 use pfc_sim::node::{LinkConfig, ZenohArgs, ZenohCli, ZenohLink};
 use pfc_sim::scenario::Scenario;

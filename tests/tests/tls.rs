@@ -28,8 +28,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use pfc_client::commands::router::{zenoh_config, RouterArgs};
-use pfc_client::net::DemoService;
+use pfc_cli::commands::router::{zenoh_config, RouterArgs};
+use pfc_cli::DemoService;
 use pfc_service::node::NodeConfig;
 use pfc_sim::node::{LinkConfig, ZenohArgs, ZenohCli, ZenohLink};
 use pfc_sim::runner::LinkSummary;

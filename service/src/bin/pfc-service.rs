@@ -7,9 +7,10 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
-use pfc_net::{DefaultEndpoint, RealTimeCli, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
+use pfc_net::{DefaultEndpoint, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
 use pfc_proto::config::StackConfig;
 use pfc_proto::keys::Keys;
+use pfc_realtime::RealTimeCli;
 use pfc_service::node::{self, CoreSettings, NodeConfig};
 
 /// The partial force controller (Del Prete et al., eq. 2) served over Zenoh.

@@ -7,8 +7,9 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::Parser;
-use pfc_net::{DefaultEndpoint, RealTimeCli, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
+use pfc_net::{DefaultEndpoint, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
 use pfc_proto::keys::Keys;
+use pfc_realtime::RealTimeCli;
 use pfc_sim::node::{LinkConfig, Pacing, RealTime, ZenohLink};
 use pfc_sim::runner::{run_with, Series};
 use pfc_sim::scenario::Scenario;

@@ -1,5 +1,5 @@
 //! What the link counts and measures: its [`LinkSummary`] counters, the latencies, the loop
-//! rate, and the run's [`Progress`] for whoever shows it.
+//! rate, and the run's [`RunProgress`] for whoever shows it.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -10,9 +10,9 @@ use crate::runner::{percentiles, LinkSummary};
 
 /// How far a run is, shared with whoever shows it (steps done of the total).
 #[derive(Clone, Debug, Default)]
-pub struct Progress(Arc<(AtomicU64, AtomicU64)>);
+pub struct RunProgress(Arc<(AtomicU64, AtomicU64)>);
 
-impl Progress {
+impl RunProgress {
     /// Control steps done.
     pub fn done(&self) -> u64 {
         self.0 .0.load(Ordering::Relaxed)

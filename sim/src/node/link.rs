@@ -10,7 +10,7 @@ use pfc_proto::config::{ConfigChange, StackConfig};
 use pfc_proto::messages::{encode, State, Torque, Trace, PROTOCOL_VERSION};
 use pfc_proto::ContactWrench;
 
-use super::books::{Books, Progress};
+use super::books::{Books, RunProgress};
 use super::fallback::Fallback;
 use super::session::Session;
 use super::{ConnectError, LinkConfig, Pacing};
@@ -41,7 +41,7 @@ pub struct ZenohLink {
     pub(super) last_round_trip: Option<f64>,
     pub(super) last_fallback: bool,
     pub(super) trace: Trace,
-    pub(super) progress: Progress,
+    pub(super) progress: RunProgress,
     pub(super) books: Books,
     pub(super) robot: String,
     pub(super) stack: StackConfig,
@@ -51,7 +51,7 @@ pub struct ZenohLink {
     pub(super) run_epoch: u64,
     pub(super) fallback: Fallback,
     /// Real time: the CPUs kept awake while the link lives (held for its drop).
-    pub(super) _awake: Option<pfc_net::keep_awake::KeepAwake>,
+    pub(super) _awake: Option<pfc_realtime::keep_awake::KeepAwake>,
 }
 
 /// Real time: the calling thread, which steps the sim, one `SCHED_FIFO` priority above the
@@ -59,8 +59,8 @@ pub struct ZenohLink {
 /// the same CPU then wakes it at once, rather than after that thread has read the next
 /// message (the step's diagnostics). A thread not under `SCHED_FIFO` is left as it is.
 fn raise_above_zenoh() {
-    if let Some(p) = pfc_net::priority::fifo() {
-        if let Err(e) = pfc_net::priority::realtime(p + 1) {
+    if let Some(p) = pfc_realtime::priority::fifo() {
+        if let Err(e) = pfc_realtime::priority::realtime(p + 1) {
             eprintln!("pfc-sim: {e}");
         }
     }
@@ -104,7 +104,9 @@ impl ZenohLink {
             Pacing::RealTime(rt) => {
                 let mut data = pfc_dynamics::Data::new(model);
                 let d = fallback_damping(model, &mut data, q0, rt.damping, period);
-                let awake = rt.keep_awake.then(pfc_net::keep_awake::KeepAwake::start);
+                let awake = rt
+                    .keep_awake
+                    .then(pfc_realtime::keep_awake::KeepAwake::start);
                 (Fallback::new(d, rt.blend_steps), awake)
             }
         };
@@ -137,7 +139,7 @@ impl ZenohLink {
             latest: None,
             last_round_trip: None,
             last_fallback: false,
-            progress: Progress::default(),
+            progress: RunProgress::default(),
             robot: model.name.clone(),
             stack: scenario.stack.clone(),
             applied: Vec::new(),
@@ -148,7 +150,7 @@ impl ZenohLink {
     }
 
     /// The run's progress, to show while it runs.
-    pub fn progress(&self) -> Progress {
+    pub fn progress(&self) -> RunProgress {
         self.progress.clone()
     }
 
@@ -159,7 +161,7 @@ impl ZenohLink {
     }
 
     /// Real time: what keeps the CPUs awake
-    /// ([`KeepAwake::describe`](pfc_net::keep_awake::KeepAwake::describe)), if anything.
+    /// ([`KeepAwake::describe`](pfc_realtime::keep_awake::KeepAwake::describe)), if anything.
     pub fn keep_awake(&self) -> Option<&str> {
         self.books.summary.keep_awake.as_deref()
     }

@@ -50,7 +50,7 @@ use std::time::Duration;
 
 /// Lock-step or real time (outside the `node` feature: the runner's summary names it).
 pub use crate::pacing::{Pacing, RealTime};
-pub use books::Progress;
+pub use books::RunProgress;
 pub use link::ZenohLink;
 /// The Zenoh configuration layers (one set of rules for every participant: [`pfc_net`]).
 pub use pfc_net::{DefaultEndpoint, Mode, ZenohArgs, ZenohCli};

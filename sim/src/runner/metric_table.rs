@@ -10,7 +10,7 @@
 //! achieves, and the real-time regression guards that replace them for a run paced on the
 //! wall clock. Each may set any limit of the table.
 
-use super::rows::RowForce;
+use super::rows::ForceRowSummary;
 use super::summary::Summary;
 use crate::scenario::{MetricsConfig, Thresholds};
 
@@ -300,7 +300,7 @@ pub const METRICS: &[Metric] = &[
 ];
 
 /// The force-controlled row with the largest RMSE over its whole time, ramps included.
-fn worst_row(s: &Summary) -> Option<&RowForce> {
+fn worst_row(s: &Summary) -> Option<&ForceRowSummary> {
     s.force_rows
         .iter()
         .max_by(|a, b| a.rmse_n.total_cmp(&b.rmse_n))

@@ -5,7 +5,7 @@
 //! - [`metrics`](Metrics): what the run is measured on;
 //! - [`summary`]: the summary and its verdict;
 //! - [`metric_table`]: every figure a run is judged on, declared once ([`METRICS`]);
-//! - [`rows`](RowForce): each force-controlled row's figures, whole and held;
+//! - [`rows`](ForceRowSummary): each force-controlled row's figures, whole and held;
 //! - [`series`](Series): the per-step time series.
 
 mod lean;
@@ -24,7 +24,7 @@ pub use lean::Lean;
 pub use link::{Awaited, ControlLink, InProcess, LinkError, LinkFault, RowReport, StepReport};
 pub use metric_table::{Metric, ThresholdSet, METRICS};
 use metrics::Metrics;
-pub use rows::RowForce;
+pub use rows::ForceRowSummary;
 pub use series::Series;
 use series::SeriesWriter;
 pub use summary::{percentiles, LinkSummary, StepTimes, Summary};

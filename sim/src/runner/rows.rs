@@ -1,4 +1,4 @@
-//! The force figures of each force-controlled row ([`RowForce`]), per phase: over the whole
+//! The force figures of each force-controlled row ([`ForceRowSummary`]), per phase: over the whole
 //! time the row is force-controlled (make and break ramps, retargets and handovers included,
 //! against the ramp's reference `f_f*(t)`), and over its held phase (after its ramp, once
 //! `force_settle` has passed).
@@ -10,7 +10,7 @@ use super::link::RowReport;
 
 /// The force figures of one force-controlled row of a run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct RowForce {
+pub struct ForceRowSummary {
     /// The contact's name.
     pub contact: String,
     /// Row within the contact.
@@ -33,7 +33,7 @@ pub struct RowForce {
 
 /// One row's sums as the run goes.
 struct Acc {
-    figures: RowForce,
+    figures: ForceRowSummary,
     se: f64,
     held_se: f64,
     /// Since when the row holds its target (None: not holding now).
@@ -88,11 +88,11 @@ impl RowForces {
                         && normal_of(&info.contact)
                             .is_some_and(|n| n.dot(&Vector3::from(info.direction)).abs() > 0.999);
                     self.rows.push(Acc {
-                        figures: RowForce {
+                        figures: ForceRowSummary {
                             contact: info.contact.clone(),
                             row: info.row,
                             normal,
-                            ..RowForce::default()
+                            ..ForceRowSummary::default()
                         },
                         se: 0.0,
                         held_se: 0.0,
@@ -122,7 +122,7 @@ impl RowForces {
     }
 
     /// The figures of every row seen, in order of first appearance.
-    pub fn finish(self) -> Vec<RowForce> {
+    pub fn finish(self) -> Vec<ForceRowSummary> {
         self.rows
             .into_iter()
             .map(|a| {
@@ -146,7 +146,10 @@ pub(super) fn rms(se: f64, n: usize) -> f64 {
 }
 
 /// The pooled held-phase RMSE of the rows `which` picks, with its sample count.
-pub(super) fn pooled_held(rows: &[RowForce], which: impl Fn(&RowForce) -> bool) -> (f64, usize) {
+pub(super) fn pooled_held(
+    rows: &[ForceRowSummary],
+    which: impl Fn(&ForceRowSummary) -> bool,
+) -> (f64, usize) {
     let (se, n) = rows
         .iter()
         .filter(|r| which(r))

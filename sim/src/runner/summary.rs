@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::metric_table::{self, ThresholdSet};
-use super::rows::RowForce;
+use super::rows::ForceRowSummary;
 use crate::pacing::Pacing;
 use crate::scenario::Scenario;
 
@@ -33,7 +33,7 @@ pub struct Summary {
     /// Control steps run.
     pub steps: usize,
     /// RMS error of the normal rows' measured force against `f_f*` over their held phases,
-    /// N: the paper's force figure (one row, the wall's normal). See [`RowForce::normal`].
+    /// N: the paper's force figure (one row, the wall's normal). See [`ForceRowSummary::normal`].
     pub normal_force_rmse_n: f64,
     /// Samples (row-steps) in `normal_force_rmse_n`.
     pub normal_force_samples: usize,
@@ -44,7 +44,7 @@ pub struct Summary {
     pub force_samples: usize,
     /// Each force-controlled row's figures: over the whole time it is force-controlled, ramps
     /// included, and over its held phase.
-    pub force_rows: Vec<RowForce>,
+    pub force_rows: Vec<ForceRowSummary>,
     /// RMS error of the COM task (its axes) over every control step after settling (every
     /// transition included), mm.
     pub com_rmse_mm: f64,
@@ -162,7 +162,7 @@ pub struct LinkSummary {
     pub wake_late_us: StepTimes,
     /// Control steps per second of wall-clock time over the whole loop.
     pub loop_hz: f64,
-    /// Real time: what kept the CPUs awake, if anything (`pfc_net::keep_awake`).
+    /// Real time: what kept the CPUs awake, if anything (`pfc_realtime::keep_awake`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub keep_awake: Option<String>,
 }

@@ -1,7 +1,7 @@
 //! `pfc com`: ramp the COM target.
 
-use crate::net::args::{block_on, NetArgs};
-use crate::net::PfcClient;
+use crate::args::{block_on, NetArgs};
+use pfc_client::PfcClient;
 
 /// Arguments of `pfc com`.
 #[derive(clap::Args, Debug)]

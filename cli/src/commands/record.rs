@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 
-use crate::net::args::{block_on, NetArgs};
+use crate::args::{block_on, NetArgs};
 use crate::record::{Bridge, RecordOptions, Sink, DEFAULT_CONNECT_URL};
 
 /// Arguments of `pfc record`.

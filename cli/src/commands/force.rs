@@ -1,8 +1,8 @@
 //! `pfc force`: ramp a contact row's force target (a supporting row becomes force-controlled,
 //! from its measured force), or `--support` to turn a row back into a supporting row.
 
-use crate::net::args::{block_on, NetArgs};
-use crate::net::PfcClient;
+use crate::args::{block_on, NetArgs};
+use pfc_client::PfcClient;
 
 /// Arguments of `pfc force`.
 #[derive(clap::Args, Debug)]

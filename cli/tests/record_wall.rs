@@ -1,74 +1,55 @@
 //! A real run of the wall scenario (the paper's Test 1, shortened to 4.6 s: the hand is sent
-//! to the wall at 2 s, touches it at about 3.1 s, and its force ramps to 20 N over 1 s) published over a real
-//! Zenoh session on loopback, recorded by `pfc_client::record::Bridge` from another session
-//! into an `.rrd` file, which is then decoded with the rerun crate's own decoder and checked:
-//! entity paths, number of samples, the 20 N target, the blueprint.
-
-mod record_support;
+//! to the wall at 2 s, touches it at about 3.1 s, and its force ramps to 20 N over 1 s) by the
+//! real service node and the real sim node (`pfc_sim::node::ZenohLink`) over loopback, recorded
+//! by `pfc_cli::record::Recording` on a session of its own into an `.rrd` file, as `pfc demo
+//! wall --rrd FILE` does; the file is then decoded with the rerun crate's own decoder and
+//! checked: entity paths, number of samples, the 20 N target, the blueprint.
 
 use std::time::Duration;
 
-use pfc_client::record::{Bridge, RecordOptions, Sink};
-use pfc_proto::keys::Keys;
-use pfc_tests::loopback::{ep, peer};
-use record_support::*;
+use pfc_cli::commands::demo::run_scenario_recorded;
+use pfc_cli::record::{RecordOptions, Sink};
+use pfc_sim::node::Pacing;
+use pfc_sim::scenario::Scenario;
+use pfc_tests::rrd::read_rrd;
 
 const DURATION: f64 = 4.6;
 /// Traces (one per control step) and diagnostics (one in 10) of the run.
 const TRACES: u64 = 4600;
 const DIAGNOSTICS: u64 = 460;
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
-    let port = 27631;
-    let keys = Keys::for_robot("coman23").unwrap();
-    let sim = zenoh::open(peer(&[ep(port)], &[])).await.unwrap();
-    let recorder = zenoh::open(peer(&[], &[ep(port)])).await.unwrap();
-    // Let the two sessions meet before anything is published.
-    tokio::time::sleep(Duration::from_millis(300)).await;
-
+#[test]
+fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
+    let mut scenario = Scenario::load("wall").unwrap();
+    scenario.duration = DURATION;
+    let changes = scenario.events.iter().filter(|e| e.t <= DURATION).count() as u64;
     let dir = std::env::temp_dir().join(format!("pfc-record-wall-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let rrd = dir.join("wall.rrd");
     let opts = RecordOptions {
-        // The scene comes from its put at the start of the run.
         scene_timeout: Duration::from_millis(200),
         ..RecordOptions::default()
     };
-    let bridge = Bridge::start(&recorder, &keys, Sink::Rrd(rrd.clone()), opts)
-        .await
-        .unwrap();
-    let progress = bridge.progress();
-    // The sim's session publishes only once it sees the recorder's subscribers.
-    wait_for_subscribers(&sim, &keys).await;
-
-    let sim_session = sim.clone();
-    let k = keys.clone();
-    let (summary, published) =
-        tokio::task::spawn_blocking(move || run_published("wall", DURATION, sim_session, k))
-            .await
-            .unwrap();
+    let (summary, rec) = run_scenario_recorded(
+        &scenario,
+        Pacing::LockStep,
+        true,
+        Some((Sink::Rrd(rrd.clone()), opts)),
+        |_| {},
+    )
+    .unwrap();
+    let rec = rec.expect("a recording");
     assert!(
         summary.refused_events.is_empty(),
         "{:?}",
         summary.refused_events
     );
-    let expected = 1 + published.traces + published.diagnostics + published.events;
-    assert_eq!(published.traces, TRACES);
-    assert_eq!(published.diagnostics, DIAGNOSTICS);
-    assert!(
-        wait_for(Duration::from_secs(20), || progress.received() >= expected).await,
-        "the bridge received {} of {expected} messages",
-        progress.received()
-    );
-    let rec = bridge.finish().await.unwrap();
     assert_eq!(rec.malformed, 0, "{rec:?}");
     assert_eq!(rec.invalid, 0, "{rec:?}");
     assert_eq!(rec.log_errors, 0, "{rec:?}");
-    assert_eq!(rec.scenes, 1);
-    assert_eq!(rec.traces, published.traces);
-    assert_eq!(rec.diagnostics, published.diagnostics);
-    assert_eq!(rec.events, published.events);
+    assert_eq!(rec.scenes, 1, "{rec:?}");
+    assert_eq!(rec.traces, TRACES, "{rec:?}");
+    assert_eq!(rec.diagnostics, DIAGNOSTICS, "{rec:?}");
     // 100 poses per second of sim time.
     assert!(rec.poses.abs_diff(DIAGNOSTICS) <= 1, "{} poses", rec.poses);
 
@@ -199,7 +180,7 @@ async fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
         "{:?}",
         run.texts
     );
-    assert_eq!(run.texts.len() as u64, 1 + published.events);
+    assert_eq!(run.texts.len() as u64, 1 + changes, "{:?}", run.texts);
     let contacts = &e("events/contacts").texts;
     assert!(
         contacts
@@ -220,7 +201,5 @@ async fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
         .iter()
         .any(|p| p.contains("viewport")));
 
-    sim.close().await.unwrap();
-    recorder.close().await.unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }

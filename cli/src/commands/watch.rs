@@ -4,8 +4,8 @@ use std::time::{Duration, Instant};
 
 use pfc_proto::messages::{encode, Certificate, Diagnostics, QpOutcomeView};
 
-use crate::net::args::{block_on, NetArgs};
-use crate::net::PfcClient;
+use crate::args::{block_on, NetArgs};
+use pfc_client::PfcClient;
 
 /// Arguments of `pfc watch`.
 #[derive(clap::Args, Debug)]

@@ -33,7 +33,7 @@ pub fn run(args: RouterArgs) -> anyhow::Result<()> {
         listen.push(DEFAULT_ENDPOINT.to_string());
     }
     let config = zenoh_config(args)?;
-    crate::net::args::block_on(async move {
+    crate::args::block_on(async move {
         let session = zenoh::open(config)
             .await
             .map_err(|e| anyhow::anyhow!("opening the router session: {e}"))?;

@@ -1,18 +1,16 @@
 //! What `pfc demo --rrd FILE` does: the real service node and the real sim node
 //! (`pfc_sim::node::ZenohLink`) as separate Zenoh sessions on loopback, and a
-//! `pfc_client::record::Recording` on a third, which the sim connects to. The `.rrd` is read
+//! `pfc_cli::record::Recording` on a third, which the sim connects to. The `.rrd` is read
 //! back: the scene and traces came from the sim, the diagnostics from the service.
-
-mod record_support;
 
 use std::time::Duration;
 
-use pfc_client::net::DemoService;
-use pfc_client::record::{RecordOptions, Recording, Sink};
+use pfc_cli::record::{RecordOptions, Recording, Sink};
+use pfc_cli::DemoService;
 use pfc_sim::node::ZenohLink;
 use pfc_sim::runner::{run_with, Series};
 use pfc_sim::scenario::Scenario;
-use record_support::read_rrd;
+use pfc_tests::rrd::read_rrd;
 
 #[test]
 fn the_demo_run_of_the_switch_scenario_is_recorded_from_the_real_nodes() {

@@ -10,8 +10,8 @@ use std::net::TcpListener;
 
 use pfc_proto::keys::Keys;
 
-use super::{Bridge, Progress, RecordError, RecordOptions, RecordSummary, Sink};
-use crate::net::ZenohArgs;
+use super::{Bridge, BridgeProgress, RecordError, RecordOptions, RecordSummary, Sink};
+use pfc_client::ZenohArgs;
 
 /// A recording running on its own session and runtime (see the module docs).
 pub struct Recording {
@@ -70,7 +70,7 @@ impl Recording {
     }
 
     /// Live counters.
-    pub fn progress(&self) -> Progress {
+    pub fn progress(&self) -> BridgeProgress {
         self.bridge
             .as_ref()
             .map(Bridge::progress)

@@ -1,12 +1,12 @@
 //! The `pfc` command line. `main` only parses arguments and dispatches; each subcommand lives
-//! in `pfc_client::commands`.
+//! in `pfc_cli::commands`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use pfc_client::commands;
+use pfc_cli::commands;
 
 #[derive(Parser)]
 #[command(

@@ -30,16 +30,16 @@ pub struct Bridge {
     tx: mpsc::Sender<Msg>,
     thread: Option<std::thread::JoinHandle<RecordSummary>>,
     subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
-    progress: Progress,
+    progress: BridgeProgress,
 }
 
 /// Live counters of a [`Bridge`] (cheap to clone and poll).
 #[derive(Clone, Debug, Default)]
-pub struct Progress {
+pub struct BridgeProgress {
     received: Arc<AtomicU64>,
 }
 
-impl Progress {
+impl BridgeProgress {
     /// Payloads received so far (every key, good or bad).
     pub fn received(&self) -> u64 {
         self.received.load(Ordering::Acquire)
@@ -61,7 +61,7 @@ impl Bridge {
         let scene_timeout = opts.scene_timeout;
         let recorder = Recorder::new(rec, opts);
         let (tx, rx) = mpsc::channel();
-        let progress = Progress::default();
+        let progress = BridgeProgress::default();
         let mut subscribers = Vec::new();
         for kind in [Kind::Scene, Kind::Trace, Kind::Diagnostics, Kind::Event] {
             let (tx, received) = (tx.clone(), progress.received.clone());
@@ -97,7 +97,7 @@ impl Bridge {
     }
 
     /// Live counters.
-    pub fn progress(&self) -> Progress {
+    pub fn progress(&self) -> BridgeProgress {
         self.progress.clone()
     }
 
@@ -106,10 +106,10 @@ impl Bridge {
     ///
     /// What it guarantees: every payload whose subscriber callback ran before the
     /// subscribers were undeclared is recorded, in arrival order. In particular every payload
-    /// counted by [`Progress::received`] before `finish` was called is recorded (the count is
+    /// counted by [`BridgeProgress::received`] before `finish` was called is recorded (the count is
     /// taken after the payload is queued). Payloads still on their way through Zenoh when
     /// `finish` is called are not waited for: a caller that knows what was published waits for
-    /// [`Progress::received`] to reach it first (as `pfc demo` and the recording tests do, or
+    /// [`BridgeProgress::received`] to reach it first (as `pfc demo` and the recording tests do, or
     /// [`Recording::settle`](super::Recording::settle) when it cannot know).
     pub async fn finish(mut self) -> Result<RecordSummary, RecordError> {
         for sub in self.subscribers.drain(..) {

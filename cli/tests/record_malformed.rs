@@ -3,15 +3,14 @@
 //! drawn (wrong lengths, times out of range, a zero quaternion, odd names), fed to the
 //! recorder directly. Each recording is read back from its `.rrd`.
 
-mod record_support;
-
 use std::time::Duration;
 
-use pfc_client::record::{Bridge, Kind, RecordOptions, Recorder, Sink};
+use pfc_cli::record::{Bridge, Kind, RecordOptions, Recorder, Sink};
 use pfc_proto::keys::Keys;
 use pfc_proto::messages::*;
 use pfc_tests::loopback::{ep, peer};
-use record_support::*;
+use pfc_tests::loopback::{wait_for, wait_for_subscribers};
+use pfc_tests::rrd::read_rrd;
 
 fn trace(seq: u64, t: f64, q: Vec<f64>) -> Trace {
     Trace {

@@ -48,8 +48,8 @@
 //! and returns the [`RecordSummary`]:
 //!
 //! ```no_run
-//! # async fn f(session: zenoh::Session) -> Result<(), pfc_client::record::RecordError> {
-//! use pfc_client::record::{Bridge, RecordOptions, Sink};
+//! # async fn f(session: zenoh::Session) -> Result<(), pfc_cli::record::RecordError> {
+//! use pfc_cli::record::{Bridge, RecordOptions, Sink};
 //! let keys = pfc_proto::keys::Keys::for_robot("coman23").unwrap();
 //! // Start it before the run so that nothing is missed (the scene is then taken from its
 //! // put at the start of the run), or during it (the scene is queried).
@@ -66,7 +66,7 @@
 //!
 //! ```no_run
 //! # fn f(service_endpoint: &str, mut link: pfc_sim::node::LinkConfig) -> Result<(), Box<dyn std::error::Error>> {
-//! use pfc_client::record::{RecordOptions, Recording, Sink};
+//! use pfc_cli::record::{RecordOptions, Recording, Sink};
 //! let keys = pfc_proto::keys::Keys::for_robot("coman23")?;
 //! let recording = Recording::start(&[service_endpoint], &keys, Sink::Rrd("wall.rrd".into()), RecordOptions::default())?;
 //! link.zenoh.connect.push(recording.endpoint().to_string());
@@ -91,7 +91,7 @@ pub mod robot;
 use std::path::PathBuf;
 use std::time::Duration;
 
-pub use self::bridge::{Bridge, Progress};
+pub use self::bridge::{Bridge, BridgeProgress};
 pub use self::recorder::{Kind, Recorder};
 pub use self::recording::Recording;
 

@@ -18,7 +18,7 @@ pub const DEFAULT_PRIORITY: i32 = 10;
 /// - the CPUs kept awake ([`KeepAwake`]: a `SCHED_IDLE` poller per CPU and a 0 µs PM QoS
 ///   request; `--no-keep-awake` lets them idle);
 /// - zenoh's low-latency transport between the service and the sim
-///   ([`ZenohArgs::low_latency`](crate::ZenohArgs::low_latency); `--no-low-latency`: the
+///   (`pfc_net::ZenohArgs::low_latency`; `--no-low-latency`: the
 ///   ordinary one).
 ///
 /// The transport applies to every run. The priority and the CPUs kept awake apply to a

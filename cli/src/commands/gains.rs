@@ -2,8 +2,8 @@
 
 use pfc_proto::config::ForceGains;
 
-use crate::net::args::{block_on, NetArgs};
-use crate::net::PfcClient;
+use crate::args::{block_on, NetArgs};
+use pfc_client::PfcClient;
 
 /// Arguments of `pfc gains`.
 ///

@@ -30,10 +30,11 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use pfc_dynamics::Model;
-use pfc_proto::config::{ConfigChange, StackConfig};
+use pfc_proto::config::StackConfig;
 use pfc_proto::ContactWrench;
 use pfc_service::node::core::op_name;
 use pfc_service::{ControlError, Controller};
+pub use pfc_sim::scenario::TimedChange;
 use serde::{Deserialize, Serialize};
 
 use crate::input::{check_state_vector, parse_json, InputError};
@@ -77,16 +78,6 @@ pub struct ControlState {
     /// Measured wrenches by contact name (world axes, moment about the contact point).
     #[serde(default)]
     pub wrenches: Vec<ContactWrench>,
-}
-
-/// A change of the stack at a time.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TimedChange {
-    /// When it is applied, s.
-    pub t: f64,
-    /// The change (as a client sends it to the service).
-    pub change: ConfigChange,
 }
 
 /// The output document.

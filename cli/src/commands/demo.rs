@@ -11,12 +11,12 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use pfc_net::RealTimeCli;
-use pfc_sim::node::{Pacing, Progress, RealTime, ZenohLink};
+use pfc_realtime::RealTimeCli;
+use pfc_sim::node::{Pacing, RealTime, RunProgress, ZenohLink};
 use pfc_sim::runner::{run_with, Series, Summary, ThresholdSet, METRICS};
 use pfc_sim::scenario::{Scenario, Thresholds};
 
-use crate::net::DemoService;
+use crate::DemoService;
 
 /// `pfc demo` arguments.
 #[derive(clap::Args, Debug)]
@@ -38,7 +38,7 @@ pub struct DemoArgs {
     /// No progress display.
     #[arg(long)]
     pub quiet: bool,
-    // --- Rerun (issue 6, `crate::record`): record the run.
+    // --- Rerun (`crate::record`): record the run.
     /// Save the run as a Rerun recording (open it with `rerun FILE`).
     #[cfg(feature = "rerun")]
     #[arg(long)]
@@ -56,12 +56,12 @@ pub struct DemoArgs {
 pub fn run_scenario(
     scenario: &Scenario,
     pacing: Pacing,
-    on_progress: impl FnMut(&Progress),
+    on_progress: impl FnMut(&RunProgress),
 ) -> anyhow::Result<Summary> {
     run_scenario_recorded(scenario, pacing, true, None, on_progress).map(|(s, _)| s)
 }
 
-// --- Rerun (issue 6, `crate::record`): a recording on a session of its own, connected to the
+// --- Rerun (`crate::record`): a recording on a session of its own, connected to the
 // service (diagnostics) and listened to by the sim (scene, traces, events).
 /// Where to record a demo run, and how.
 #[cfg(feature = "rerun")]
@@ -79,20 +79,20 @@ pub type DemoRecordSummary = std::convert::Infallible;
 
 /// [`run_scenario`], recorded into Rerun when `record` is given, on zenoh's low-latency
 /// transport between the service and the sim when `low_latency`
-/// ([`ZenohArgs::low_latency`](crate::net::ZenohArgs::low_latency)); returns the recording's
+/// ([`ZenohArgs::low_latency`](pfc_client::ZenohArgs::low_latency)); returns the recording's
 /// summary too.
 pub fn run_scenario_recorded(
     scenario: &Scenario,
     pacing: Pacing,
     low_latency: bool,
     record: Option<DemoRecord>,
-    mut on_progress: impl FnMut(&Progress),
+    mut on_progress: impl FnMut(&RunProgress),
 ) -> anyhow::Result<(Summary, Option<DemoRecordSummary>)> {
     let (sim, q0, v0) = scenario.build()?;
     let service = DemoService::start_with(scenario, low_latency)?;
     let mut cfg = service.link_config();
     cfg.pacing = pacing;
-    // --- Rerun (issue 6).
+    // --- Rerun.
     #[cfg(feature = "rerun")]
     let recording = match record {
         Some((sink, opts)) => {
@@ -129,7 +129,7 @@ pub fn run_scenario_recorded(
     let summary = sim_thread
         .join()
         .map_err(|_| anyhow::anyhow!("the sim thread panicked"))?;
-    // --- Rerun (issue 6): the last messages in, then the sink flushed.
+    // --- Rerun: the last messages in, then the sink flushed.
     #[cfg(feature = "rerun")]
     let recorded = match recording {
         Some(r) => {
@@ -166,7 +166,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
         "pfc demo: {} ({} s at {} Hz): service and sim as two Zenoh sessions on loopback, {}",
         scenario.name, scenario.duration, scenario.control_hz, pacing
     );
-    // --- Rerun (issue 6): --rrd FILE, --viewer.
+    // --- Rerun: --rrd FILE, --viewer.
     #[cfg(feature = "rerun")]
     let record = {
         use crate::record::{RecordOptions, Sink};
@@ -198,7 +198,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
     if show {
         eprintln!();
     }
-    // --- Rerun (issue 6).
+    // --- Rerun.
     #[cfg(feature = "rerun")]
     if let Some(r) = &recorded {
         eprintln!(
@@ -224,7 +224,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
     Ok(summary.passed)
 }
 
-fn draw_progress(p: &Progress, scenario: &Scenario, started: Instant) {
+fn draw_progress(p: &RunProgress, scenario: &Scenario, started: Instant) {
     let (done, total) = (p.done(), p.total().max(1));
     let frac = done as f64 / total as f64;
     let width = 30;

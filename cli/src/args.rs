@@ -6,7 +6,7 @@ use pfc_proto::keys::Keys;
 
 use pfc_net::{DefaultEndpoint, ZenohCli, DEFAULT_ENDPOINT};
 
-use super::ClientConfig;
+use pfc_client::ClientConfig;
 
 /// Where the service is and how to reach it.
 #[derive(clap::Args, Clone, Debug)]
