@@ -34,7 +34,7 @@ pub struct ContactCertificate {
 
 /// The certificate of one control step (buffers reused from step to step).
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Certificate {
+pub struct TorqueCertificate {
     /// Predicted `‖f_f − f_f*‖`, N (0 when both residuals are at round-off; `None` when the
     /// rigid-contact solve could not be done).
     pub force_error: Option<f64>,
@@ -50,7 +50,7 @@ pub struct Certificate {
     pub contacts: Vec<ContactCertificate>,
 }
 
-impl Certificate {
+impl TorqueCertificate {
     /// An empty certificate with room for `max_contacts`.
     pub fn with_capacity(max_contacts: usize) -> Self {
         Self {
@@ -139,7 +139,7 @@ impl ForcePredictor {
 }
 
 /// The wire form of a certificate, naming the contacts of `contacts`.
-pub fn view(cert: &Certificate, contacts: &[Contact]) -> CertificateView {
+pub fn view(cert: &TorqueCertificate, contacts: &[Contact]) -> CertificateView {
     CertificateView {
         force_error: cert.force_error,
         dynamics_residual: cert.dynamics_residual,

@@ -7,7 +7,7 @@ use pfc_proto::config::{ContactConfig, ContactKind, ForceGains};
 use crate::error::ControlError;
 use crate::force_feedback::RowFeedback;
 use crate::frame_point::FramePoint;
-use crate::limits::Limits;
+use crate::limits::WrenchLimits;
 use crate::trajectory::MinJerk;
 
 /// The mode of one contact row.
@@ -82,7 +82,7 @@ pub struct Contact {
     /// The force feedback of each row (used while it is force-controlled).
     pub feedback: [RowFeedback; 6],
     /// What the contact can transmit (friction, minimum normal force, sole).
-    pub limits: Limits,
+    pub limits: WrenchLimits,
 }
 
 impl Contact {
@@ -97,7 +97,7 @@ impl Contact {
         }
         let point = crate::frame_point::resolve(model, &c.frame)?;
         let directions = directions(c)?;
-        let limits = Limits::from_config(&c.name, c.kind, &c.limits, c.normal)?;
+        let limits = WrenchLimits::from_config(&c.name, c.kind, &c.limits, c.normal)?;
         let mut rows = [RowMode::Supporting; 6];
         let mut feedback = [RowFeedback::default(); 6];
         for fr in &c.force_control {

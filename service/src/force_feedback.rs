@@ -18,8 +18,17 @@
 //! - A row without a finite measurement keeps its integral as it was and drops the
 //!   proportional term (feed-forward plus the bias learnt so far); the step reports it.
 //! - With zero gains `f_f* = f_ref`: the paper's law, bit for bit.
+//!
+//! [`update_rows`] is the feedback pass of a step: it runs before the row layout puts
+//! `f_f* = f_ref + correction` into eq. (2).
 
-use pfc_proto::config::ForceGains;
+use pfc_proto::config::{ControllerSettings, ForceGains};
+
+use crate::contact::{Contact, Phase, RowMode};
+
+/// Longest time step the integral takes (s): after a gap in the states (a lost link), the
+/// integral does not jump by what a long `dt` would give.
+const MAX_FEEDBACK_DT: f64 = 0.02;
 
 /// The feedback state of one force-controlled row.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -32,7 +41,7 @@ pub struct RowFeedback {
 
 /// What one update of a row's feedback did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Update {
+pub(crate) enum Update {
     /// No gains: `f_f* = f_ref`.
     FeedForward,
     /// The measurement was used.
@@ -44,7 +53,7 @@ pub enum Update {
 
 /// The bounds of a feedback update.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Bounds {
+pub(crate) struct Bounds {
     /// Largest `|f_f* − f_ref|`, N.
     pub correction: f64,
     /// Largest `|f_f*|`, N (the force limit of the safety settings).
@@ -62,7 +71,7 @@ impl RowFeedback {
     ///
     /// `e = f_ref − f_meas`; the integral grows by `K_i·e·dt` unless the correction is at its
     /// bound and the error pushes it further (conditional integration).
-    pub fn update(
+    pub(crate) fn update(
         &mut self,
         gains: ForceGains,
         f_ref: f64,
@@ -94,6 +103,51 @@ impl RowFeedback {
         self.correction = f - f_ref;
         (f, how)
     }
+}
+
+/// Updates the feedback of every force-controlled row of `contacts` at `t`, `dt` after the
+/// last step, from the wrench measured on each contact (`measured`, in contact order); the
+/// default gains and the bounds are those of `settings`. Returns the rows whose gains are on
+/// but whose measurement is missing or not finite.
+pub(crate) fn update_rows(
+    contacts: &mut [Contact],
+    measured: &[Option<[f64; 6]>],
+    settings: &ControllerSettings,
+    t: f64,
+    dt: f64,
+) -> usize {
+    let dt = dt.clamp(0.0, MAX_FEEDBACK_DT);
+    let defaults = ForceGains {
+        kp: settings.force_kp,
+        ki: settings.force_ki,
+    };
+    let bounds = Bounds {
+        correction: settings.max_force_correction,
+        force: settings.max_force,
+    };
+    let mut missing = 0;
+    for (c, measured) in contacts.iter_mut().zip(measured) {
+        // While a contact is made, the rows that will support run their ramp to zero
+        // feed-forward: the handover that follows is smooth whatever force they exert.
+        let ramping_to_support = match c.phase {
+            Phase::Making { support, .. } => support,
+            _ => [false; 6],
+        };
+        let gains = c.gains.unwrap_or(defaults);
+        for k in 0..c.kind.rows() {
+            if ramping_to_support[k] {
+                continue;
+            }
+            if let RowMode::Force(r) = c.rows[k] {
+                let m = measured.map(|w| c.row_of_wrench(k, &w));
+                let (_, how) = c.feedback[k].update(gains, r.sample(t).x, m, dt, bounds);
+                if how == Update::Missing {
+                    missing += 1;
+                }
+            }
+        }
+    }
+    missing
 }
 
 #[cfg(test)]

@@ -29,7 +29,7 @@ pub const MAX_CONTACT_ROWS: usize = MAX_FACES + 1 + MAX_SOLE_EDGES;
 
 /// A contact's limits, checked and compiled (no allocation, `Copy`).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Limits {
+pub struct WrenchLimits {
     /// Friction coefficient.
     pub mu: f64,
     /// Faces of the pyramid.
@@ -67,7 +67,7 @@ pub struct Margins {
     pub cop: Option<f64>,
 }
 
-impl Limits {
+impl WrenchLimits {
     /// Checks and compiles a contact's limits. `normal` is the contact's configured normal.
     pub fn from_config(
         name: &str,
@@ -170,7 +170,7 @@ impl Limits {
         self.faces + 1 + self.n_edges
     }
 
-    /// The inequality rows into `out` (at least [`Limits::nrows`] long), each scaled to a unit
+    /// The inequality rows into `out` (at least [`WrenchLimits::nrows`] long), each scaled to a unit
     /// coefficient vector; `frame` is the contact frame's rotation (world ← frame). Returns
     /// the number of rows.
     pub fn rows(&self, frame: &Matrix3<f64>, out: &mut [WrenchRow]) -> usize {
@@ -253,7 +253,7 @@ mod tests {
     use super::*;
     use pfc_proto::config::{Sole, SolePolygon, SoleRectangle};
 
-    fn foot() -> Limits {
+    fn foot() -> WrenchLimits {
         let cfg = ContactLimits {
             friction: 0.8,
             friction_faces: 4,
@@ -263,7 +263,7 @@ mod tests {
                 y: [-0.05, 0.05],
             })),
         };
-        Limits::from_config("l_foot", ContactKind::Surface, &cfg, None).unwrap()
+        WrenchLimits::from_config("l_foot", ContactKind::Surface, &cfg, None).unwrap()
     }
 
     /// The wrench of four corner forces (fz each, plus a tangential force on each) about the
@@ -356,7 +356,7 @@ mod tests {
         let ok = ContactLimits::default();
         let point = ContactKind::Point;
         let surface = ContactKind::Surface;
-        let bad = |c: ContactLimits, kind| Limits::from_config("c", kind, &c, None).is_err();
+        let bad = |c: ContactLimits, kind| WrenchLimits::from_config("c", kind, &c, None).is_err();
         assert!(!bad(ok.clone(), point));
         assert!(bad(
             ContactLimits {
@@ -422,7 +422,7 @@ mod tests {
             surface
         ));
         let clockwise = poly(vec![[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]]);
-        let l = Limits::from_config(
+        let l = WrenchLimits::from_config(
             "c",
             surface,
             &ContactLimits {

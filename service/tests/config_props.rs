@@ -328,9 +328,9 @@ fn snapshot(
     c: &Controller,
 ) -> (
     ControllerSettings,
-    Vec<pfc_service::contact::Contact>,
+    Vec<pfc_service::Contact>,
     Vec<String>,
-    Vec<pfc_service::task::Task>,
+    Vec<pfc_service::Task>,
 ) {
     (
         c.settings().clone(),

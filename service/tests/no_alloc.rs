@@ -18,9 +18,9 @@ use nalgebra::DVector;
 use pfc_dynamics::models;
 use pfc_proto::config::*;
 use pfc_proto::ContactWrench;
-use pfc_service::contact::RowMode;
-use pfc_service::law::{QpInfo, QpOutcome};
 use pfc_service::Controller;
+use pfc_service::RowMode;
+use pfc_service::{QpInfo, QpOutcome};
 use pfc_tests::alloc::{allocations_during, CountingAllocator};
 use pfc_tests::fixtures::surface;
 

@@ -1,4 +1,4 @@
-//! The Goldfarb–Idnani solver (`pfc_service::qp`) against independent references:
+//! The Goldfarb–Idnani solver (`pfc_service::ActiveSetQp`) against independent references:
 //! - PyPI's `quadprog` (Turlach's Fortran Goldfarb–Idnani) on 160 committed problems
 //!   (`scripts/qp/make_fixtures.py` → `tests/fixtures/qp_quadprog.json`): random, ill-conditioned,
 //!   degenerate (many constraints through one point, repeated and parallel rows), box and
@@ -10,7 +10,7 @@
 //! - warm starts from the optimal set, from random sets and from stale sets give the same optimum.
 
 use nalgebra::{DMatrix, DVector};
-use pfc_service::qp::{ActiveSetQp, QpProblem, QpStatus};
+use pfc_service::{ActiveSetQp, QpProblem, QpStatus};
 use pfc_tests::rng::SplitMix64 as Rng;
 use serde::Deserialize;
 
@@ -471,7 +471,7 @@ fn bad_input_is_an_error() {
     };
     assert!(matches!(
         qp.solve(&p, &[]),
-        Err(pfc_service::qp::QpError::NotPositiveDefinite { .. })
+        Err(pfc_service::QpError::NotPositiveDefinite { .. })
     ));
     let p = QpProblem {
         n: 2,
@@ -482,6 +482,6 @@ fn bad_input_is_an_error() {
     };
     assert!(matches!(
         qp.solve(&p, &[]),
-        Err(pfc_service::qp::QpError::NonFinite)
+        Err(pfc_service::QpError::NonFinite)
     ));
 }

@@ -7,9 +7,9 @@ use nalgebra::DVector;
 use pfc_dynamics::models;
 use pfc_proto::config::*;
 use pfc_proto::ContactWrench;
-use pfc_service::contact::{Phase, RowMode};
-use pfc_service::task::TaskSpec;
 use pfc_service::Controller;
+use pfc_service::TaskSpec;
+use pfc_service::{Phase, RowMode};
 use pfc_tests::fixtures::{com_and_posture, standing, surface, wall_hand};
 
 /// coman23 standing on both feet (each measuring half the weight), a COM task and a posture
@@ -37,7 +37,7 @@ fn add_hand(force_rows: &[(usize, f64)], duration: f64) -> ConfigChange {
     }
 }
 
-fn contact<'a>(ctrl: &'a Controller, name: &str) -> Option<&'a pfc_service::contact::Contact> {
+fn contact<'a>(ctrl: &'a Controller, name: &str) -> Option<&'a pfc_service::Contact> {
     ctrl.contacts().iter().find(|c| c.name == name)
 }
 

@@ -1,15 +1,26 @@
-//! The certificate of the torque a step returns (see `certificate.rs`): the residuals of
+//! The certificate of the torque a step returns (see `certificate.rs`), filled by the [`Workspace`]: the residuals of
 //! eq. (2), the predicted force error when they are above round-off, and each supporting
 //! contact's friction and CoP margins.
 
-use nalgebra::Vector3;
+use nalgebra::{DVector, Vector3};
+use pfc_dynamics::{Data, Model};
 
-use super::Controller;
+use super::workspace::Workspace;
+use crate::certificate::ContactCertificate;
+use crate::contact::Contact;
 
-impl Controller {
-    /// Fills `out.certificate` for the torque in `out` (`kc` rows in `J_c`).
-    pub(super) fn certify(&mut self, kc: usize) {
-        let n = self.model.nv - 6;
+impl Workspace {
+    /// Fills `out.certificate` for the torque in `out` (`kc` rows in `J_c`, of `contacts`),
+    /// at the state `q` whose kinematics are in `data`.
+    pub(super) fn certify(
+        &mut self,
+        kc: usize,
+        model: &Model,
+        data: &Data,
+        q: &DVector<f64>,
+        contacts: &[Contact],
+    ) {
+        let n = model.nv - 6;
         // r_d = M q̈₁ + h − J_cᵀ f̂ − Sᵀτ, f̂ the forces each row is taken to carry
         // (f_f* = f_ref + correction on a force-controlled row, f_s on a supporting one).
         for (r, info) in self.out.rows.iter().enumerate() {
@@ -39,9 +50,9 @@ impl Controller {
             let (r_c_buf, df) = self.df.split_at_mut(kc);
             r_c_buf.copy_from_slice(&self.row_buf.as_slice()[..kc]);
             let j = self.j_c.rows(0, kc);
-            let ok =
-                self.predictor
-                    .force_change(&self.model, &self.q, &j, &self.residual, r_c_buf, df);
+            let ok = self
+                .predictor
+                .force_change(model, q, &j, &self.residual, r_c_buf, df);
             // The force-controlled rows' share of δf (df[kc..] holds δf for every row).
             ok.map(|()| {
                 self.out
@@ -57,7 +68,7 @@ impl Controller {
         // Margins of every contact with a supporting row, from the forces of its rows.
         let cert = &mut self.out.certificate;
         cert.contacts.clear();
-        for (ci, contact) in self.contacts.iter().enumerate() {
+        for (ci, contact) in contacts.iter().enumerate() {
             let mut any = false;
             let (mut f, mut m) = (Vector3::zeros(), Vector3::zeros());
             for info in self.out.rows.iter().filter(|i| i.contact == ci) {
@@ -71,8 +82,8 @@ impl Controller {
                 }
             }
             if any {
-                let frame = contact.point.placement(&self.model, &self.data).rotation;
-                cert.contacts.push(crate::certificate::ContactCertificate {
+                let frame = contact.point.placement(model, data).rotation;
+                cert.contacts.push(ContactCertificate {
                     contact: ci,
                     margins: contact.limits.margins(&frame, &f, &m),
                 });

@@ -1,21 +1,35 @@
-//! The row layout of a step: `J_c` with its drift, the split into supporting rows `J_s` and
+//! The row layout of a step: the split of `J_c` into supporting rows `J_s` and
 //! force-controlled rows `J_f` with their `f_f*` (reference plus force feedback), and the
 //! torque solve
 //! `τ* = (N_sᵀSᵀ)⁺ N_sᵀ (M q̈₁ + h − J_fᵀ f_f*)`.
 
+use pfc_dynamics::{Data, Model};
 use pfc_proto::config::ControlMode;
 
-use super::{Controller, RowInfo, MAX_SUPPORT_ROWS};
+use super::contact_set::ContactSet;
+use super::output::RowInfo;
+use super::settings::Settings;
+use super::workspace::Workspace;
+use super::MAX_SUPPORT_ROWS;
 use crate::contact::{Phase, RowMode};
 use crate::error::ControlError;
-use crate::support::RowForce;
+use crate::support::SupportForce;
 
-impl Controller {
-    /// Gathers `J_s`, `J_f` and `f_f*` for one row layout and solves the torques: the current
-    /// layout into `out` (rows reported), or with the rows being handed over still
-    /// force-controlled (`old`) into the `_old` buffers. Returns the number of supporting rows.
-    pub(super) fn solve_layout(&mut self, t: f64, old: bool) -> Result<usize, ControlError> {
-        let righetti = self.settings.mode == ControlMode::Righetti;
+impl Workspace {
+    /// Gathers `J_s`, `J_f` and `f_f*` for one row layout of `contacts` and solves the
+    /// torques: the current layout into `out` (rows reported), or with the rows being handed
+    /// over still force-controlled (`old`) into the `_old` buffers. Needs `j_c` and `b_rnea`
+    /// of this step. Returns the number of supporting rows.
+    pub(super) fn solve_layout(
+        &mut self,
+        t: f64,
+        old: bool,
+        contacts: &ContactSet,
+        settings: &Settings,
+        model: &Model,
+        data: &Data,
+    ) -> Result<usize, ControlError> {
+        let righetti = settings.current.mode == ControlMode::Righetti;
         self.b.copy_from(&self.b_rnea);
         if !old {
             self.out.rows.clear();
@@ -23,10 +37,9 @@ impl Controller {
         }
         let mut ks = 0;
         let mut row = 0;
-        let constrained = self.settings.internal_forces.constrained;
+        let constrained = settings.current.internal_forces.constrained;
         self.support_rows.clear();
-        for ci in 0..self.contacts.len() {
-            let contact = &self.contacts[ci];
+        for (ci, contact) in contacts.as_slice().iter().enumerate() {
             for k in 0..contact.nrows() {
                 let mode = contact.rows[k];
                 // The reference and the force feedback's correction: f_f* = f_ref + correction.
@@ -41,16 +54,16 @@ impl Controller {
                 match force {
                     Some((f_ref, correction)) => {
                         let f = f_ref + correction;
-                        for c in 0..self.model.nv {
+                        for c in 0..model.nv {
                             self.b[c] -= f * self.j_c[(row, c)];
                         }
-                        self.row_forces[ci][k] = RowForce::Fixed(f);
+                        self.row_forces[ci][k] = SupportForce::Fixed(f);
                     }
                     None => {
-                        for c in 0..self.model.nv {
+                        for c in 0..model.nv {
                             self.j_s[(ks, c)] = self.j_c[(row, c)];
                         }
-                        self.row_forces[ci][k] = RowForce::Support(ks);
+                        self.row_forces[ci][k] = SupportForce::Support(ks);
                         ks += 1;
                     }
                 }
@@ -69,14 +82,14 @@ impl Controller {
                         direction: contact.direction(k).into(),
                         force: force.map_or(0.0, |(f_ref, _)| f_ref),
                         correction: force.map_or(0.0, |(_, c)| c),
-                        measured: self.measured[ci].map(|w| contact.row_of_wrench(k, &w)),
+                        measured: contacts.measured[ci].map(|w| contact.row_of_wrench(k, &w)),
                         held: held && !righetti,
                     });
                 }
                 row += 1;
             }
             if constrained {
-                let frame = contact.point.placement(&self.model, &self.data).rotation;
+                let frame = contact.point.placement(model, data).rotation;
                 crate::support::push_rows(
                     contact,
                     &frame,
@@ -86,8 +99,22 @@ impl Controller {
                 );
             }
         }
-        let tau_max: &[f64] = if self.settings.internal_forces.torque_limits {
-            &self.tau_limit
+        self.solve_torque(old, ks, settings)?;
+        Ok(ks)
+    }
+
+    /// The torque solve of one layout with `ks` supporting rows in `j_s` and `b` (the limits
+    /// of the supporting forces in `support_rows` when the choice of the internal forces is
+    /// constrained).
+    fn solve_torque(
+        &mut self,
+        old: bool,
+        ks: usize,
+        settings: &Settings,
+    ) -> Result<(), ControlError> {
+        let constrained = settings.current.internal_forces.constrained;
+        let tau_max: &[f64] = if settings.current.internal_forces.torque_limits {
+            &settings.torque_bounds
         } else {
             &[]
         };
@@ -122,27 +149,39 @@ impl Controller {
                 info.force = *f;
             }
         }
-        Ok(ks)
+        Ok(())
     }
 
-    /// Fills `j_c` and `c_rhs` (`−J̇_c q̇ − K_d J_c q̇`) for every contact row; returns the
-    /// number of rows.
-    pub(super) fn fill_constraints(&mut self) -> usize {
-        let mut r0 = 0;
-        let kd = self.settings.constraint_damping;
-        for ci in 0..self.contacts.len() {
-            let contact = &self.contacts[ci];
-            contact
-                .point
-                .jacobian(&self.model, &self.data, &mut self.jac);
-            contact.fill_jacobian(&self.jac, &mut self.j_c, r0);
-            contact.fill_drift(&self.model, &self.data, &mut self.c_rhs, r0);
-            for k in 0..contact.nrows() {
-                let jv = self.j_c.row(r0 + k).tr_dot(&self.v);
-                self.c_rhs[r0 + k] = -self.c_rhs[r0 + k] - kd * jv;
+    /// Blends the torque of the current layout (`ks` supporting rows) with weight `blend`
+    /// into the one of the layout before the handovers (`ks_old` supporting rows), and the
+    /// predicted forces of the handed-over rows likewise.
+    pub(super) fn blend_layouts(
+        &mut self,
+        blend: f64,
+        contacts: &ContactSet,
+        ks: usize,
+        ks_old: usize,
+    ) {
+        self.out.tau.scale_mut(blend);
+        self.out.tau.axpy(1.0 - blend, &self.tau_old, 1.0);
+        // Predicted forces of the handed-over rows: the same blend.
+        let (mut a, mut b) = (0, 0);
+        for info in self.out.rows.iter_mut() {
+            let c = &contacts.as_slice()[info.contact];
+            let handover = matches!(c.rows[info.row], RowMode::Handover { .. });
+            if info.supporting {
+                let old = if handover {
+                    c.rows[info.row].held_force()
+                } else {
+                    self.f_s_old[b]
+                };
+                info.force = blend * self.out.f_s[a] + (1.0 - blend) * old;
+                a += 1;
+                if !handover {
+                    b += 1;
+                }
             }
-            r0 += contact.nrows();
         }
-        r0
+        debug_assert_eq!((a, b), (ks, ks_old));
     }
 }

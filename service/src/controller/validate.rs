@@ -3,15 +3,20 @@
 //! (the sequence, the time, the sizes of its buffers, with [`check_sizes`]) and reports the
 //! [`ControlError`] of the rest.
 
-use nalgebra::DVector;
+use nalgebra::{DVector, Vector3};
 use pfc_dynamics::{non_unit_base_quaternion, Model};
 use pfc_proto::config::{
     Axes, ContactConfig, ControllerSettings, ForceGains, StackConfig, TaskConfig, TaskKind,
     TorqueLimit,
 };
 
-use super::Controller;
+use super::contact_set::ContactSet;
+use super::settings::Settings;
+use super::task_stack::TaskStack;
+use super::{Controller, MAX_CONTACTS, MAX_TASKS};
+use crate::contact::Phase;
 use crate::error::ControlError;
+use crate::task::TaskSpec;
 
 /// Checks the sizes of a state for `model`: `nq` values of `q`, `nv` of `v`.
 pub fn check_sizes(model: &Model, q: usize, v: usize) -> Result<(), ControlError> {
@@ -72,87 +77,24 @@ pub fn check_stack(model: &Model, stack: &StackConfig) -> Result<(), ControlErro
     }
 }
 
-impl Controller {
+impl Settings {
+    /// Checks a force `x` (named `what`): finite, within `max_force` of the settings in force.
     pub(super) fn check_force(&self, what: &str, x: f64) -> Result<(), ControlError> {
         if !x.is_finite() {
             return Err(ControlError::NonFinite(what.to_string()));
         }
-        if x.abs() > self.settings.max_force {
+        if x.abs() > self.current.max_force {
             return Err(ControlError::AboveLimit {
                 what: format!("{what} (N)"),
                 value: x,
-                limit: self.settings.max_force,
+                limit: self.current.max_force,
                 setting: "max_force",
             });
         }
         Ok(())
     }
 
-    /// Checks a COM target on `axes` against `settings`: within `max_com_step` of the COM now
-    /// and inside `com_bounds`.
-    pub(super) fn check_com_target(
-        &self,
-        settings: &ControllerSettings,
-        axes: Axes,
-        target: &[f64; 3],
-    ) -> Result<(), ControlError> {
-        finite(target, "the COM target")?;
-        let axes = axes.mask();
-        let com = self.data.com;
-        let step = (0..3)
-            .filter(|&k| axes[k])
-            .map(|k| (target[k] - com[k]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        if step > settings.max_com_step {
-            return Err(ControlError::AboveLimit {
-                what: "COM target distance from the COM (m)".into(),
-                value: step,
-                limit: settings.max_com_step,
-                setting: "max_com_step",
-            });
-        }
-        if let Some(b) = &settings.com_bounds {
-            for k in (0..3).filter(|&k| axes[k]) {
-                let axis = ["x", "y", "z"][k];
-                if target[k] < b.min[k] {
-                    return Err(ControlError::AboveLimit {
-                        what: format!("COM target {axis} (m), below the box's min"),
-                        value: target[k],
-                        limit: b.min[k],
-                        setting: "com_bounds",
-                    });
-                }
-                if target[k] > b.max[k] {
-                    return Err(ControlError::AboveLimit {
-                        what: format!("COM target {axis} (m), above the box's max"),
-                        value: target[k],
-                        limit: b.max[k],
-                        setting: "com_bounds",
-                    });
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Checks the explicit target of a COM task (none: the COM where it is).
-    pub(super) fn check_com_task(
-        &self,
-        settings: &ControllerSettings,
-        t: &TaskConfig,
-    ) -> Result<(), ControlError> {
-        if let TaskKind::Com {
-            axes,
-            target: Some(target),
-        } = &t.kind
-        {
-            self.check_com_target(settings, *axes, target)?;
-        }
-        Ok(())
-    }
-
-    /// Checks a contact's force targets against the current settings, and its force gains
+    /// Checks a contact's force targets against the settings in force, and its force gains
     /// against `settings` (those of the stack it comes with).
     pub(super) fn check_force_targets(
         &self,
@@ -170,13 +112,88 @@ impl Controller {
         }
         Ok(())
     }
+}
 
+/// Checks a COM target on `axes` against `settings`: within `max_com_step` of the COM now
+/// (`com`) and inside `com_bounds`.
+pub(super) fn check_com_target(
+    com: &Vector3<f64>,
+    settings: &ControllerSettings,
+    axes: Axes,
+    target: &[f64; 3],
+) -> Result<(), ControlError> {
+    finite(target, "the COM target")?;
+    let axes = axes.mask();
+    let step = (0..3)
+        .filter(|&k| axes[k])
+        .map(|k| (target[k] - com[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    if step > settings.max_com_step {
+        return Err(ControlError::AboveLimit {
+            what: "COM target distance from the COM (m)".into(),
+            value: step,
+            limit: settings.max_com_step,
+            setting: "max_com_step",
+        });
+    }
+    if let Some(b) = &settings.com_bounds {
+        for k in (0..3).filter(|&k| axes[k]) {
+            let axis = ["x", "y", "z"][k];
+            if target[k] < b.min[k] {
+                return Err(ControlError::AboveLimit {
+                    what: format!("COM target {axis} (m), below the box's min"),
+                    value: target[k],
+                    limit: b.min[k],
+                    setting: "com_bounds",
+                });
+            }
+            if target[k] > b.max[k] {
+                return Err(ControlError::AboveLimit {
+                    what: format!("COM target {axis} (m), above the box's max"),
+                    value: target[k],
+                    limit: b.max[k],
+                    setting: "com_bounds",
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks the explicit target of a COM task (none: the COM where it is) against `settings`,
+/// the COM now being `com`.
+pub(super) fn check_com_task(
+    com: &Vector3<f64>,
+    settings: &ControllerSettings,
+    t: &TaskConfig,
+) -> Result<(), ControlError> {
+    if let TaskKind::Com {
+        axes,
+        target: Some(target),
+    } = &t.kind
+    {
+        check_com_target(com, settings, *axes, target)?;
+    }
+    Ok(())
+}
+
+impl ContactSet {
+    /// The index of the contact `name`.
+    pub(super) fn index(&self, name: &str) -> Result<usize, ControlError> {
+        self.contacts
+            .iter()
+            .position(|c| c.name == name)
+            .ok_or_else(|| ControlError::UnknownContact(name.to_string()))
+    }
+
+    /// The contact `contact` and its row `row`, as indices.
     pub(super) fn find_row(
         &self,
         contact: &str,
         row: usize,
     ) -> Result<(usize, usize), ControlError> {
-        let ci = self.contact_index(contact)?;
+        let ci = self.index(contact)?;
         let n = self.contacts[ci].nrows();
         if row >= n {
             return Err(ControlError::WrongDimension {
@@ -188,19 +205,131 @@ impl Controller {
         Ok((ci, row))
     }
 
-    pub(super) fn contact_index(&self, name: &str) -> Result<usize, ControlError> {
-        self.contacts
-            .iter()
-            .position(|c| c.name == name)
-            .ok_or_else(|| ControlError::UnknownContact(name.to_string()))
+    /// Refuses a change of a row of contact `ci` while it breaks: its rows ramp to zero and it
+    /// is removed at the end of the ramp, so a new force target or a handover would end in a
+    /// jump to no contact at all.
+    pub(super) fn check_not_breaking(&self, ci: usize, change: &str) -> Result<(), ControlError> {
+        match self.contacts[ci].phase {
+            Phase::Breaking { end } => Err(ControlError::Invalid {
+                what: format!("{change} on contact '{}'", self.contacts[ci].name),
+                why: format!(
+                    "the contact is breaking (removed at t = {end:.3} s): a change of its rows \
+                     would end in a jump when it is removed; add the contact again to control it"
+                ),
+            }),
+            _ => Ok(()),
+        }
     }
 
-    pub(super) fn task_index(&self, name: &str) -> Result<usize, ControlError> {
+    /// Checks that a contact `name` can be added: room for it (made and pending contacts
+    /// together), and no contact of that name.
+    pub(super) fn check_new(&self, name: &str) -> Result<(), ControlError> {
+        if self.contacts.len() + self.pending.len() >= MAX_CONTACTS {
+            return Err(ControlError::Capacity {
+                what: "contacts".into(),
+                capacity: MAX_CONTACTS,
+            });
+        }
+        if self.contacts.iter().any(|c| c.name == name)
+            || self.pending.iter().any(|p| p.contact.name == name)
+        {
+            return Err(ControlError::DuplicateName(name.to_string()));
+        }
+        Ok(())
+    }
+}
+
+impl TaskStack {
+    /// The index of the task `name`.
+    pub(super) fn index(&self, name: &str) -> Result<usize, ControlError> {
         self.tasks
             .iter()
             .position(|c| c.name == name)
             .ok_or_else(|| ControlError::UnknownTask(name.to_string()))
     }
+
+    /// The index of the task `name`, or of the first COM task when no name is given.
+    pub(super) fn com_index(&self, name: Option<&str>) -> Result<usize, ControlError> {
+        match name {
+            Some(name) => self.index(name),
+            None => self
+                .tasks
+                .iter()
+                .position(|x| matches!(x.spec, TaskSpec::Com { .. }))
+                .ok_or_else(|| ControlError::UnknownTask("(a COM task)".into())),
+        }
+    }
+
+    /// Checks that `task` can be added at `priority` (none: the lowest): room for it, no task
+    /// of its name, a priority within the stack. Returns the index it goes to.
+    pub(super) fn check_new(
+        &self,
+        task: &TaskConfig,
+        priority: Option<usize>,
+    ) -> Result<usize, ControlError> {
+        if self.tasks.len() >= MAX_TASKS {
+            return Err(ControlError::Capacity {
+                what: "tasks".into(),
+                capacity: MAX_TASKS,
+            });
+        }
+        if self.tasks.iter().any(|x| x.name == task.name) {
+            return Err(ControlError::DuplicateName(task.name.clone()));
+        }
+        let at = priority.unwrap_or(self.tasks.len());
+        if at > self.tasks.len() {
+            return Err(ControlError::WrongDimension {
+                what: "task priority".into(),
+                expected: self.tasks.len(),
+                got: at,
+            });
+        }
+        Ok(at)
+    }
+}
+
+/// Checks a posture target of task `task` for `n` joints: one finite value per joint.
+pub(super) fn check_posture_target(
+    task: &str,
+    target: &[f64],
+    n: usize,
+) -> Result<(), ControlError> {
+    if target.len() != n {
+        return Err(ControlError::WrongDimension {
+            what: format!("posture target of '{task}'"),
+            expected: n,
+            got: target.len(),
+        });
+    }
+    finite(target, "the posture target")
+}
+
+/// Checks the sizes of a stack: at most [`MAX_CONTACTS`] contacts and [`MAX_TASKS`] tasks.
+pub(super) fn check_stack_sizes(stack: &StackConfig) -> Result<(), ControlError> {
+    if stack.contacts.len() > MAX_CONTACTS {
+        return Err(ControlError::Capacity {
+            what: "contacts".into(),
+            capacity: MAX_CONTACTS,
+        });
+    }
+    if stack.tasks.len() > MAX_TASKS {
+        return Err(ControlError::Capacity {
+            what: "tasks".into(),
+            capacity: MAX_TASKS,
+        });
+    }
+    Ok(())
+}
+
+/// Refuses a second contact or task of the same name in a stack (`names` those before it).
+pub(super) fn check_unique<'a>(
+    mut names: impl Iterator<Item = &'a str>,
+    name: &str,
+) -> Result<(), ControlError> {
+    if names.any(|x| x == name) {
+        return Err(ControlError::DuplicateName(name.to_string()));
+    }
+    Ok(())
 }
 
 /// Checks force-feedback gains: finite, not negative, `kp` within `max_force_kp` and `ki`

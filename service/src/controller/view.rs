@@ -75,12 +75,4 @@ impl Controller {
             settings: c.settings().clone(),
         }
     }
-
-    /// The reference of the first COM task at `t` (m), if there is one.
-    pub fn com_reference(&self, t: f64) -> Option<[f64; 3]> {
-        self.tasks().iter().find_map(|task| match &task.spec {
-            TaskSpec::Com { reference, .. } => Some(reference.sample(t).map(|s| s.x)),
-            _ => None,
-        })
-    }
 }

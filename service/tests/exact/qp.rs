@@ -21,7 +21,7 @@ use std::collections::BTreeMap;
 use nalgebra::{DVector, Matrix3, Vector3};
 use pfc_dynamics::*;
 use pfc_proto::config::*;
-use pfc_service::law::QpOutcome;
+use pfc_service::QpOutcome;
 use pfc_service::{ControlOutput, Controller};
 use pfc_tests::fixtures::{com_and_posture, surface, wall_hand};
 use pfc_tests::rng::SplitMix64 as Rng;

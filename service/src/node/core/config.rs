@@ -153,20 +153,14 @@ impl Core {
         };
         reply.t = Some(t);
         let controller = self.controller.as_mut().expect("checked above");
-        let backup = (req.changes.len() > 1).then(|| controller.clone());
-        for (i, change) in req.changes.iter().enumerate() {
-            if let Err(e) = controller.apply(change, t) {
-                if let Some(b) = backup {
-                    *controller = b;
-                }
-                self.rejected.config_refused += 1;
-                reply.failed_change = Some(i);
-                return self.refuse(
-                    reply,
-                    RejectKind::Refused,
-                    format!("change {i} ({}) refused: {e}", op_name(change)),
-                );
-            }
+        if let Err((i, e)) = controller.apply_all(&req.changes, t) {
+            self.rejected.config_refused += 1;
+            reply.failed_change = Some(i);
+            return self.refuse(
+                reply,
+                RejectKind::Refused,
+                format!("change {i} ({}) refused: {e}", op_name(&req.changes[i])),
+            );
         }
         self.generation += 1;
         self.counters.config_accepted += 1;
