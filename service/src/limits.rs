@@ -386,6 +386,14 @@ mod tests {
             },
             point
         ));
+    }
+
+    #[test]
+    fn bad_soles_are_refused() {
+        let ok = ContactLimits::default();
+        let point = ContactKind::Point;
+        let surface = ContactKind::Surface;
+        let bad = |c: ContactLimits, kind| WrenchLimits::from_config("c", kind, &c, None).is_err();
         let rect = Some(Sole::Rectangle(SoleRectangle {
             x: [0.0, 0.1],
             y: [0.0, 0.1],

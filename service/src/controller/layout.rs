@@ -11,7 +11,7 @@ use super::output::RowInfo;
 use super::settings::Settings;
 use super::workspace::Workspace;
 use super::MAX_SUPPORT_ROWS;
-use crate::contact::{Phase, RowMode};
+use crate::contact::{Contact, Phase, RowMode};
 use crate::error::ControlError;
 use crate::support::SupportForce;
 
@@ -42,15 +42,7 @@ impl Workspace {
         for (ci, contact) in contacts.as_slice().iter().enumerate() {
             for k in 0..contact.nrows() {
                 let mode = contact.rows[k];
-                // The reference and the force feedback's correction: f_f* = f_ref + correction.
-                let force = match (mode, righetti, old) {
-                    (_, true, _) => None,
-                    (RowMode::Force(target), _, _) => {
-                        Some((target.sample(t).x, contact.feedback[k].correction))
-                    }
-                    (RowMode::Handover { .. }, _, true) => Some((mode.held_force(), 0.0)),
-                    _ => None,
-                };
+                let force = fixed_force(contact, k, t, righetti, old);
                 match force {
                     Some((f_ref, correction)) => {
                         let f = f_ref + correction;
@@ -183,5 +175,27 @@ impl Workspace {
             }
         }
         debug_assert_eq!((a, b), (ks, ks_old));
+    }
+}
+
+/// The force of row `k` of `contact` when it is not supporting in this layout: the reference
+/// and the force feedback's correction, `f_f* = f_ref + correction`, of a force-controlled row
+/// (and of a handed-over row in the layout before the handovers, `old`: its held force). None
+/// for a supporting row (every row under Righetti's law).
+fn fixed_force(
+    contact: &Contact,
+    k: usize,
+    t: f64,
+    righetti: bool,
+    old: bool,
+) -> Option<(f64, f64)> {
+    let mode = contact.rows[k];
+    match (mode, righetti, old) {
+        (_, true, _) => None,
+        (RowMode::Force(target), _, _) => {
+            Some((target.sample(t).x, contact.feedback[k].correction))
+        }
+        (RowMode::Handover { .. }, _, true) => Some((mode.held_force(), 0.0)),
+        _ => None,
     }
 }

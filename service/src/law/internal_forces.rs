@@ -8,7 +8,7 @@
 //! fallback when no `y` meets every row.
 
 use super::TorqueSolver;
-use crate::qp::{QpProblem, QpStatus};
+use crate::qp::{QpProblem, QpReport, QpStatus};
 
 /// One inequality on the supporting forces: `Σₖ coef[k]·f_s[col[k]] ≥ e` (at most 6 terms:
 /// the rows of one contact).
@@ -61,7 +61,28 @@ impl TorqueSolver {
             self.info.outcome = QpOutcome::Failed;
             return false;
         }
-        // H = AᵀA + ρI (column-major nw × nw), g = −Aᵀc.
+        let trace = self.fill_objective(nw);
+        let m = self.fill_rows(nw, rows, tau_max);
+        self.info.constraints = m;
+        if m == 0 {
+            return false;
+        }
+        if !self.solve_qp(nw, m, slot, trace) {
+            return false;
+        }
+        // The largest violation at the chosen y.
+        let y = &self.y.as_slice()[..nw];
+        self.info.violation = (0..m)
+            .map(|i| {
+                let row = &self.qp_c[i * nw..(i + 1) * nw];
+                self.qp_d[i] - row.iter().zip(y).map(|(a, b)| a * b).sum::<f64>()
+            })
+            .fold(0.0, f64::max);
+        true
+    }
+
+    /// `H = AᵀA + ρI` (column-major nw × nw) and `g = −Aᵀc`; returns the trace of `AᵀA`.
+    fn fill_objective(&mut self, nw: usize) -> f64 {
         let a = self.jw.columns(0, nw);
         let mut trace = 0.0;
         for j in 0..nw {
@@ -77,7 +98,12 @@ impl TorqueSolver {
         for j in 0..nw {
             self.qp_h[j + j * nw] += rho;
         }
-        // Rows: G (f0 + W y) ≥ e → (G W) y ≥ e − G f0; torque bounds on c − A y.
+        trace
+    }
+
+    /// The rows: `G (f0 + W y) ≥ e → (G W) y ≥ e − G f0`, and the torque bounds on `c − A y`;
+    /// returns their number.
+    fn fill_rows(&mut self, nw: usize, rows: &[SupportRow], tau_max: &[f64]) -> usize {
         let mut m = 0;
         for r in rows {
             let crow = &mut self.qp_c[m * nw..(m + 1) * nw];
@@ -93,7 +119,7 @@ impl TorqueSolver {
             self.qp_d[m] = d;
             m += 1;
         }
-        for (k, &limit) in tau_max.iter().enumerate().take(n) {
+        for (k, &limit) in tau_max.iter().enumerate().take(self.n) {
             if !limit.is_finite() {
                 continue;
             }
@@ -105,39 +131,13 @@ impl TorqueSolver {
             }
             m += 2;
         }
-        self.info.constraints = m;
-        if m == 0 {
-            return false;
-        }
-        let problem = QpProblem {
-            n: nw,
-            h: &self.qp_h[..nw * nw],
-            g: &self.qp_g[..nw],
-            c: &self.qp_c[..m * nw],
-            d: &self.qp_d[..m],
-        };
-        // The answer is a function of the problem alone, not of the path (the warm start of
-        // a previous step): a warm solve that only re-added the sorted warm set is the solve
-        // from that set; any other solve is redone cold, and an optimum found by a search is
-        // solved once more from its active set, sorted.
-        let warm_solve = self.qp.solve(&problem, &self.warm[slot]);
-        let steady = match &warm_solve {
-            Ok(r) => {
-                self.active.clear();
-                self.active.extend_from_slice(self.qp.active_set());
-                self.active.sort_unstable();
-                r.status == QpStatus::Optimal
-                    && r.iterations == r.warm
-                    && self.active == self.warm[slot]
-            }
-            Err(_) => false,
-        };
-        let report = if steady || self.warm[slot].is_empty() {
-            warm_solve
-        } else {
-            self.qp.solve(&problem, &[])
-        };
-        let Ok(report) = report else {
+        m
+    }
+
+    /// Solves the QP of `nw` variables and `m` rows into `self.y` (the least-violating `y`
+    /// when it is infeasible); false if it gave no usable `y`.
+    fn solve_qp(&mut self, nw: usize, m: usize, slot: usize, trace: f64) -> bool {
+        let Some((report, steady)) = self.solve_path_free(nw, m, slot) else {
             self.info.outcome = QpOutcome::Failed;
             self.warm[slot].clear();
             return false;
@@ -147,21 +147,10 @@ impl TorqueSolver {
         match report.status {
             QpStatus::Optimal => {
                 self.info.outcome = QpOutcome::Optimal;
-                if !steady {
+                if !steady && !self.resolve_sorted(nw, m, slot) {
+                    self.info.outcome = QpOutcome::Failed;
                     self.warm[slot].clear();
-                    self.warm[slot].extend_from_slice(self.qp.active_set());
-                    self.warm[slot].sort_unstable();
-                    match self.qp.solve(&problem, &self.warm[slot]) {
-                        Ok(r) if r.status == QpStatus::Optimal => {
-                            self.info.iterations += r.iterations;
-                            self.info.active = r.active;
-                        }
-                        _ => {
-                            self.info.outcome = QpOutcome::Failed;
-                            self.warm[slot].clear();
-                            return false;
-                        }
-                    }
+                    return false;
                 }
                 self.y.rows_mut(0, nw).copy_from_slice(self.qp.x());
             }
@@ -179,15 +168,49 @@ impl TorqueSolver {
                 }
             }
         }
-        // The largest violation at the chosen y.
-        let y = &self.y.as_slice()[..nw];
-        self.info.violation = (0..m)
-            .map(|i| {
-                let row = &self.qp_c[i * nw..(i + 1) * nw];
-                self.qp_d[i] - row.iter().zip(y).map(|(a, b)| a * b).sum::<f64>()
-            })
-            .fold(0.0, f64::max);
         true
+    }
+
+    /// The answer is a function of the problem alone, not of the path (the warm start of a
+    /// previous step): a warm solve that only re-added the sorted warm set is the solve from
+    /// that set (`steady`); any other solve is redone cold. None if the solve failed.
+    fn solve_path_free(&mut self, nw: usize, m: usize, slot: usize) -> Option<(QpReport, bool)> {
+        let problem = problem(&self.qp_h, &self.qp_g, &self.qp_c, &self.qp_d, nw, m);
+        let warm_solve = self.qp.solve(&problem, &self.warm[slot]);
+        let steady = match &warm_solve {
+            Ok(r) => {
+                self.active.clear();
+                self.active.extend_from_slice(self.qp.active_set());
+                self.active.sort_unstable();
+                r.status == QpStatus::Optimal
+                    && r.iterations == r.warm
+                    && self.active == self.warm[slot]
+            }
+            Err(_) => false,
+        };
+        let report = if steady || self.warm[slot].is_empty() {
+            warm_solve
+        } else {
+            self.qp.solve(&problem, &[])
+        };
+        report.ok().map(|r| (r, steady))
+    }
+
+    /// An optimum found by a search is solved once more from its active set, sorted (the next
+    /// warm start); false if that solve is not optimal.
+    fn resolve_sorted(&mut self, nw: usize, m: usize, slot: usize) -> bool {
+        self.warm[slot].clear();
+        self.warm[slot].extend_from_slice(self.qp.active_set());
+        self.warm[slot].sort_unstable();
+        let problem = problem(&self.qp_h, &self.qp_g, &self.qp_c, &self.qp_d, nw, m);
+        match self.qp.solve(&problem, &self.warm[slot]) {
+            Ok(r) if r.status == QpStatus::Optimal => {
+                self.info.iterations += r.iterations;
+                self.info.active = r.active;
+                true
+            }
+            _ => false,
+        }
     }
 
     /// The least-violating `y`: the QP of `m` rows with one slack `t ≥ 0` on every row,
@@ -238,5 +261,23 @@ impl TorqueSolver {
             }
             _ => false,
         }
+    }
+}
+
+/// The QP of `n` variables and `m` rows held in the solver's buffers.
+fn problem<'a>(
+    h: &'a [f64],
+    g: &'a [f64],
+    c: &'a [f64],
+    d: &'a [f64],
+    n: usize,
+    m: usize,
+) -> QpProblem<'a> {
+    QpProblem {
+        n,
+        h: &h[..n * n],
+        g: &g[..n],
+        c: &c[..m * n],
+        d: &d[..m],
     }
 }

@@ -148,6 +148,9 @@ async fn serve(
         .map_err(|e| NodeError::Zenoh(format!("declaring the queryable for {what}: {e}")))
 }
 
+/// A publisher of the node, shared with the callbacks.
+type SharedPublisher = Arc<zenoh::pubsub::Publisher<'static>>;
+
 /// Opens the Zenoh session and serves the keys until [`Node::close`].
 pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
     self::core::check_stack(&config.model, &config.stack)?;
@@ -164,7 +167,6 @@ pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
         config.settings.clone(),
         Instant::now(),
     )));
-
     let torque_pub = Arc::new(
         session
             .declare_publisher(keys.torque())
@@ -182,59 +184,94 @@ pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
             .await
             .map_err(zerr("declaring the diagnostics publisher"))?,
     );
-    let (diag_tx, mut diag_rx) = tokio::sync::mpsc::channel::<Box<Diagnostics>>(64);
-    let mut tasks = Vec::new();
-    {
-        let core = core.clone();
-        let diag_pub = diag_pub.clone();
-        tasks.push(tokio::spawn(async move {
-            while let Some(d) = diag_rx.recv().await {
-                let ok = diag_pub.put(encode(&*d)).await.is_ok();
-                lock(&core).count_diagnostics(ok);
-            }
-        }));
-    }
+    let (diag_tx, diag_rx) = tokio::sync::mpsc::channel::<Box<Diagnostics>>(64);
+    let mut tasks = vec![spawn_diagnostics(core.clone(), diag_pub.clone(), diag_rx)];
+    subscribe_state(&session, &keys, core.clone(), torque_pub.clone(), diag_tx).await?;
+    serve_requests(&session, &keys, &core, torque_pub, diag_pub).await?;
+    let token = session
+        .liveliness()
+        .declare_token(keys.alive_service())
+        .await
+        .map_err(zerr("declaring the liveliness token"))?;
+    let stale_after = config.settings.stale_after;
+    tasks.push(spawn_stale_watch(
+        core.clone(),
+        stale_after,
+        keys.prefix().to_string(),
+    ));
+    Ok(Node {
+        core,
+        keys,
+        session,
+        _token: token,
+        tasks,
+    })
+}
 
-    {
-        let core = core.clone();
-        let torque_pub = torque_pub.clone();
-        let buf = Mutex::new(Vec::<u8>::with_capacity(1024));
-        session
-            .declare_subscriber(keys.state())
-            .callback(move |sample| {
-                let payload = sample.payload().to_bytes();
-                let outcome = lock(&core).on_state(&payload, Instant::now());
-                if let StateOutcome::Answer {
-                    torque,
-                    diagnostics,
-                } = outcome
-                {
-                    let mut buf = buf.lock().unwrap_or_else(|p| p.into_inner());
-                    encode_into(&torque, &mut buf);
-                    // A failed put (the session closing) has nobody to tell but the log.
-                    if let Err(e) = torque_pub.put(buf.as_slice()).wait() {
-                        eprintln!("pfc-service: publishing torque seq {}: {e}", torque.seq);
-                    }
-                    if let Some(d) = diagnostics {
-                        if diag_tx.try_send(d).is_err() {
-                            lock(&core).count_diagnostics(false);
-                        }
+/// Publishes the diagnostics the control path queues, off the control path.
+fn spawn_diagnostics(
+    core: Arc<Mutex<Core>>,
+    diag_pub: SharedPublisher,
+    mut diag_rx: tokio::sync::mpsc::Receiver<Box<Diagnostics>>,
+) -> tokio::task::JoinHandle<()> {
+    tokio::spawn(async move {
+        while let Some(d) = diag_rx.recv().await {
+            let ok = diag_pub.put(encode(&*d)).await.is_ok();
+            lock(&core).count_diagnostics(ok);
+        }
+    })
+}
+
+/// Steps each state in the subscriber's callback and publishes the torque from there.
+async fn subscribe_state(
+    session: &zenoh::Session,
+    keys: &Keys,
+    core: Arc<Mutex<Core>>,
+    torque_pub: SharedPublisher,
+    diag_tx: tokio::sync::mpsc::Sender<Box<Diagnostics>>,
+) -> Result<(), NodeError> {
+    let buf = Mutex::new(Vec::<u8>::with_capacity(1024));
+    session
+        .declare_subscriber(keys.state())
+        .callback(move |sample| {
+            let payload = sample.payload().to_bytes();
+            let outcome = lock(&core).on_state(&payload, Instant::now());
+            if let StateOutcome::Answer {
+                torque,
+                diagnostics,
+            } = outcome
+            {
+                let mut buf = buf.lock().unwrap_or_else(|p| p.into_inner());
+                encode_into(&torque, &mut buf);
+                // A failed put (the session closing) has nobody to tell but the log.
+                if let Err(e) = torque_pub.put(buf.as_slice()).wait() {
+                    eprintln!("pfc-service: publishing torque seq {}: {e}", torque.seq);
+                }
+                if let Some(d) = diagnostics {
+                    if diag_tx.try_send(d).is_err() {
+                        lock(&core).count_diagnostics(false);
                     }
                 }
-            })
-            .background()
-            .await
-            .map_err(zerr("subscribing to the state"))?;
-    }
+            }
+        })
+        .background()
+        .await
+        .map_err(zerr("subscribing to the state"))
+}
 
+/// The queryables: config, run (which asks whether the publishers are matched) and status.
+async fn serve_requests(
+    session: &zenoh::Session,
+    keys: &Keys,
+    core: &Arc<Mutex<Core>>,
+    torque_pub: SharedPublisher,
+    diag_pub: SharedPublisher,
+) -> Result<(), NodeError> {
     {
         let core = core.clone();
-        serve(
-            &session,
-            keys.config(),
-            "a config request",
-            move |payload| encode(&lock(&core).on_config(payload, Instant::now())),
-        )
+        serve(session, keys.config(), "a config request", move |payload| {
+            encode(&lock(&core).on_config(payload, Instant::now()))
+        })
         .await?;
     }
     {
@@ -242,7 +279,7 @@ pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
         let matched = |p: &zenoh::pubsub::Publisher<'_>| {
             p.matching_status().wait().is_ok_and(|m| m.matching())
         };
-        serve(&session, keys.run(), "a run request", move |payload| {
+        serve(session, keys.run(), "a run request", move |payload| {
             let reply = lock(&core).on_run(payload, |every_step| {
                 matched(&torque_pub) && (!every_step || matched(&diag_pub))
             });
@@ -250,55 +287,38 @@ pub async fn start(config: NodeConfig) -> Result<Node, NodeError> {
         })
         .await?;
     }
-    {
-        let core = core.clone();
-        serve(
-            &session,
-            keys.status(),
-            "a status request",
-            move |payload| encode(&lock(&core).on_status(payload, Instant::now())),
-        )
-        .await?;
-    }
+    let core = core.clone();
+    serve(session, keys.status(), "a status request", move |payload| {
+        encode(&lock(&core).on_status(payload, Instant::now()))
+    })
+    .await
+}
 
-    let token = session
-        .liveliness()
-        .declare_token(keys.alive_service())
-        .await
-        .map_err(zerr("declaring the liveliness token"))?;
-
-    // Say once when the state stops coming, and when it is back.
-    {
-        let core = core.clone();
-        let period = (config.settings.stale_after / 2).max(Duration::from_millis(5));
-        let prefix = keys.prefix().to_string();
-        tasks.push(tokio::spawn(async move {
-            let mut stale = false;
-            let mut tick = tokio::time::interval(period);
-            loop {
-                tick.tick().await;
-                let now_stale = lock(&core).is_stale(Instant::now());
-                if now_stale != stale {
-                    stale = now_stale;
-                    if stale {
-                        eprintln!(
-                            "pfc-service: {prefix}: no state for more than {} ms: stale",
-                            config.settings.stale_after.as_millis()
-                        );
-                    } else {
-                        eprintln!("pfc-service: {prefix}: states are coming again");
-                    }
+/// Says once when the state stops coming (for more than `stale_after`), and when it is back.
+fn spawn_stale_watch(
+    core: Arc<Mutex<Core>>,
+    stale_after: Duration,
+    prefix: String,
+) -> tokio::task::JoinHandle<()> {
+    let period = (stale_after / 2).max(Duration::from_millis(5));
+    tokio::spawn(async move {
+        let mut stale = false;
+        let mut tick = tokio::time::interval(period);
+        loop {
+            tick.tick().await;
+            let now_stale = lock(&core).is_stale(Instant::now());
+            if now_stale != stale {
+                stale = now_stale;
+                if stale {
+                    eprintln!(
+                        "pfc-service: {prefix}: no state for more than {} ms: stale",
+                        stale_after.as_millis()
+                    );
+                } else {
+                    eprintln!("pfc-service: {prefix}: states are coming again");
                 }
             }
-        }));
-    }
-
-    Ok(Node {
-        core,
-        keys,
-        session,
-        _token: token,
-        tasks,
+        }
     })
 }
 

@@ -37,51 +37,73 @@ impl Core {
         };
         // Answered in the version the sim wrote (RunReply has the same fields in both).
         reply.version = req.version;
+        let controller = match self.check_run(&req) {
+            Ok(c) => c,
+            Err(why) => return refuse(self, reply, why),
+        };
+        self.begin_run(req, controller);
+        reply.token = self.run_token;
+        reply.accepted = true;
+        reply.run = self.counters.runs;
+        reply.subscribed = subscribed(self.diagnostics_every == 1);
+        reply
+    }
+
+    /// Checks a run request against this service (the robot, the stack, the initial state);
+    /// returns the controller at the initial state when the request gives one.
+    fn check_run(&self, req: &RunRequest) -> Result<Option<Controller>, String> {
         let m = &self.model;
         if req.robot != self.robot || req.nq != m.nq || req.nv != m.nv {
             let why = format!(
                 "robot '{}' (nq {}, nv {}) is not this service's '{}' (nq {}, nv {})",
                 req.robot, req.nq, req.nv, self.robot, m.nq, m.nv
             );
-            return refuse(self, reply, why);
+            return Err(why);
         }
         if req.sim.is_empty() || req.sim.len() > 128 {
-            return refuse(self, reply, "'sim' must be 1 to 128 characters".into());
+            return Err("'sim' must be 1 to 128 characters".into());
         }
         let stack = req.stack.as_ref().unwrap_or(&self.initial_stack);
         if let Err(e) = check_stack(&self.model, stack) {
-            return refuse(self, reply, format!("the stack is refused: {e}"));
+            return Err(format!("the stack is refused: {e}"));
         }
         let joints = self.model.nv.saturating_sub(6);
         if let Err(e) =
             crate::controller::check_limits_within(&stack.settings, &self.ceiling, joints)
         {
-            return refuse(self, reply, format!("the stack is refused: {e}"));
+            return Err(format!("the stack is refused: {e}"));
         }
         let t0 = req.t.unwrap_or(0.0);
         let controller = match (&req.q, &req.v) {
             (Some(q), Some(v)) => {
                 if !t0.is_finite() {
-                    return refuse(self, reply, "initial state: t is not finite".into());
+                    return Err("initial state: t is not finite".into());
                 }
                 if let Err(e) = check_sizes(&self.model, q.len(), v.len()) {
-                    return refuse(self, reply, initial_state(e));
+                    return Err(initial_state(e));
                 }
                 let (q, v) = (DVector::from_column_slice(q), DVector::from_column_slice(v));
                 match Controller::new(self.model.clone(), stack, &q, &v, t0) {
                     Ok(c) => Some(c),
                     Err(e @ ControlError::InvalidState(_)) => {
-                        return refuse(self, reply, initial_state(e));
+                        return Err(initial_state(e));
                     }
                     Err(e) => {
                         let why = format!("the stack is refused at the initial state: {e}");
-                        return refuse(self, reply, why);
+                        return Err(why);
                     }
                 }
             }
             (None, None) => None,
-            _ => return refuse(self, reply, "give both 'q' and 'v', or neither".into()),
+            _ => return Err("give both 'q' and 'v', or neither".into()),
         };
+        Ok(controller)
+    }
+
+    /// Starts the run of `req` with `controller` (None: built at the next state): the books
+    /// reset, a new token.
+    fn begin_run(&mut self, req: RunRequest, controller: Option<Controller>) {
+        let t0 = req.t.unwrap_or(0.0);
         if let Some(stack) = req.stack {
             self.initial_stack = stack;
         }
@@ -101,11 +123,6 @@ impl Core {
         self.run_token_seen = false;
         self.run_last_id = None;
         self.limits.new_run(std::time::Instant::now());
-        reply.token = self.run_token;
-        reply.accepted = true;
-        reply.run = self.counters.runs;
-        reply.subscribed = subscribed(self.diagnostics_every == 1);
-        reply
     }
 }
 

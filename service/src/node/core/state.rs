@@ -18,46 +18,10 @@ impl Core {
     pub fn on_state(&mut self, payload: &[u8], now: Instant) -> StateOutcome {
         self.counters.states += 1;
         self.received_us = wall_clock_us();
-        let state = match decode::<State>(payload) {
-            Ok(s) => s,
-            Err(e @ DecodeError::Version { got, .. }) => {
-                self.rejected.state_version += 1;
-                let seq = versions::header(payload).and_then(|h| h.seq).unwrap_or(0);
-                let reason = format!("state not stepped: {e}; {}", versions::what_to_change(got));
-                self.last_error = Some(format!("state seq {seq}: {reason}"));
-                return self.refusal(seq, f64::NAN, None, PROTOCOL_VERSION, reason, now);
-            }
-            Err(e) => {
-                self.rejected.state_malformed += 1;
-                self.last_error = Some(format!("state ignored: {e}"));
-                return StateOutcome::Ignored;
-            }
+        let state = match self.admit_state(payload, now) {
+            Ok(state) => state,
+            Err(outcome) => return outcome,
         };
-        if let Some(token) = self.run_token {
-            if state.token == Some(token) {
-                self.run_token_seen = true;
-            } else if !self.takes_without_token(&state) {
-                self.rejected.state_foreign += 1;
-                let reason = "state not stepped: it does not carry the current run's token, so it comes from another session than the run's sim; to control with this service, send a run request on <prefix>/run and put its reply's token into each state".to_string();
-                self.last_error = Some(format!("state seq {}: {reason}", state.seq));
-                return self.refusal(state.seq, state.t, state.token, state.version, reason, now);
-            }
-        } else {
-            self.run_version = state.version;
-        }
-        if let Some(last) = self.last_seq {
-            if state.seq <= last {
-                self.rejected.state_stale_seq += 1;
-                self.last_error = Some(format!(
-                    "state ignored: seq {} is not above the last accepted seq {last} (stale or repeated)",
-                    state.seq
-                ));
-                return StateOutcome::Ignored;
-            }
-        }
-        self.last_seq = Some(state.seq);
-        self.last_state_at = Some(now);
-
         if let Err(e) = self.check_own(&state) {
             self.rejected.state_invalid += 1;
             return self.hold(&state, e.to_string());
@@ -84,10 +48,68 @@ impl Core {
         let start = Instant::now();
         let result = controller.step(state.t, &self.q, &self.v, &state.wrenches);
         let us = start.elapsed().as_secs_f64() * 1e6;
-        let out = match result {
-            Ok(out) => out,
-            Err(e) => return self.refused_state(&state, e, last_t, fresh),
+        if let Err(e) = result {
+            return self.refused_state(&state, e, last_t, fresh);
+        }
+        self.answer_step(&state, us)
+    }
+
+    /// Decodes a state and checks that it is the run's and newer than the last one; else
+    /// what to answer (a refusal with the reason, or nothing).
+    fn admit_state(&mut self, payload: &[u8], now: Instant) -> Result<State, StateOutcome> {
+        let state = match decode::<State>(payload) {
+            Ok(s) => s,
+            Err(e @ DecodeError::Version { got, .. }) => {
+                self.rejected.state_version += 1;
+                let seq = versions::header(payload).and_then(|h| h.seq).unwrap_or(0);
+                let reason = format!("state not stepped: {e}; {}", versions::what_to_change(got));
+                self.last_error = Some(format!("state seq {seq}: {reason}"));
+                return Err(self.refusal(seq, f64::NAN, None, PROTOCOL_VERSION, reason, now));
+            }
+            Err(e) => {
+                self.rejected.state_malformed += 1;
+                self.last_error = Some(format!("state ignored: {e}"));
+                return Err(StateOutcome::Ignored);
+            }
         };
+        if let Some(token) = self.run_token {
+            if state.token == Some(token) {
+                self.run_token_seen = true;
+            } else if !self.takes_without_token(&state) {
+                self.rejected.state_foreign += 1;
+                let reason = "state not stepped: it does not carry the current run's token, so it comes from another session than the run's sim; to control with this service, send a run request on <prefix>/run and put its reply's token into each state".to_string();
+                self.last_error = Some(format!("state seq {}: {reason}", state.seq));
+                return Err(self.refusal(
+                    state.seq,
+                    state.t,
+                    state.token,
+                    state.version,
+                    reason,
+                    now,
+                ));
+            }
+        } else {
+            self.run_version = state.version;
+        }
+        if let Some(last) = self.last_seq {
+            if state.seq <= last {
+                self.rejected.state_stale_seq += 1;
+                self.last_error = Some(format!(
+                    "state ignored: seq {} is not above the last accepted seq {last} (stale or repeated)",
+                    state.seq
+                ));
+                return Err(StateOutcome::Ignored);
+            }
+        }
+        self.last_seq = Some(state.seq);
+        self.last_state_at = Some(now);
+        Ok(state)
+    }
+
+    /// The torque of a successful step of `state` (that took `us` µs), with the diagnostics
+    /// when they are due.
+    fn answer_step(&mut self, state: &State, us: f64) -> StateOutcome {
+        let out = self.controller.as_ref().expect("stepped").output();
         self.timing.push(us);
         self.last_tau.clear();
         self.last_tau.extend(out.tau.iter());
@@ -102,7 +124,7 @@ impl Core {
             c.contacts(),
         ));
         let diagnostics = (every > 0 && (self.steps_ok - 1).is_multiple_of(every))
-            .then(|| Box::new(self.diagnostics(&state, us, certificate.clone())));
+            .then(|| Box::new(self.diagnostics(state, us, certificate.clone())));
         let mut torque = Torque {
             version: PROTOCOL_VERSION,
             seq: state.seq,

@@ -27,7 +27,11 @@
 //!
 //! Every buffer is allocated in [`ActiveSetQp::new`]: a solve allocates nothing.
 
+mod factor;
+
 use thiserror::Error;
+
+use factor::dot;
 
 /// Why a QP could not be solved.
 #[derive(Clone, Debug, Error, PartialEq)]
@@ -186,6 +190,23 @@ impl ActiveSetQp {
     /// Solves `p`, starting from the active set `warm` (constraint indices; out-of-range,
     /// repeated or dependent ones are skipped; `&[]` for a cold start).
     pub fn solve(&mut self, p: &QpProblem, warm: &[usize]) -> Result<QpReport, QpError> {
+        self.check(p)?;
+        let (n, m) = (p.n, p.m());
+        let warm_kept = self.start(p, warm)?;
+        let max_iterations = 10 * (n + m) + 20;
+        loop {
+            let ip = self.most_violated(p);
+            if ip == usize::MAX {
+                return Ok(self.report(QpStatus::Optimal, warm_kept));
+            }
+            if let Some(status) = self.add_violated(p, ip, max_iterations) {
+                return Ok(self.report(status, warm_kept));
+            }
+        }
+    }
+
+    /// Refuses a problem over the capacity or with a number that is not finite.
+    fn check(&self, p: &QpProblem) -> Result<(), QpError> {
         let (n, m) = (p.n, p.m());
         if n > self.nmax || m > self.mmax {
             return Err(QpError::Capacity {
@@ -207,6 +228,13 @@ impl ActiveSetQp {
         if !(finite(&p.h[..n * n]) && finite(&p.g[..n]) && finite(&p.c[..m * n]) && finite(p.d)) {
             return Err(QpError::NonFinite);
         }
+        Ok(())
+    }
+
+    /// Factors `H`, takes the unconstrained minimum and the warm start; returns the number
+    /// of warm constraints kept.
+    fn start(&mut self, p: &QpProblem, warm: &[usize]) -> Result<usize, QpError> {
+        let (n, m) = (p.n, p.m());
         self.n = n;
         self.iterations = 0;
         self.active.clear();
@@ -218,108 +246,118 @@ impl ActiveSetQp {
         }
         // Unconstrained minimum: x = −J Jᵀ g.
         self.unconstrained(p);
-        let warm_kept = if warm.is_empty() {
+        Ok(if warm.is_empty() {
             0
         } else {
             self.warm_start(p, warm)
-        };
-        let max_iterations = 10 * (n + m) + 20;
+        })
+    }
+
+    /// Step 1: the most violated inactive constraint (scaled by its tolerance), or
+    /// `usize::MAX` when none is violated (the slacks `s` of the inactive ones updated).
+    fn most_violated(&mut self, p: &QpProblem) -> usize {
+        let (n, m) = (p.n, p.m());
+        let xmax = self.x[..n].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let mut worst = 0.0;
+        let mut ip = usize::MAX;
+        for i in 0..m {
+            if self.is_active[i] {
+                continue;
+            }
+            let s = dot(p.row(i), &self.x[..n]) - p.d[i];
+            self.s[i] = s;
+            let tol = self.feasibility * 1f64.max(p.d[i].abs()).max(self.tol[i] * xmax);
+            if s < -tol {
+                let scaled = s / self.tol[i].max(f64::MIN_POSITIVE);
+                if scaled < worst {
+                    worst = scaled;
+                    ip = i;
+                }
+            }
+        }
+        ip
+    }
+
+    /// Step 2: adds the violated constraint `ip`, dropping blocking constraints on the way;
+    /// None once it is active, else how the solve ends.
+    fn add_violated(
+        &mut self,
+        p: &QpProblem,
+        ip: usize,
+        max_iterations: usize,
+    ) -> Option<QpStatus> {
+        let n = p.n;
+        let q = self.active.len();
+        self.u[q] = 0.0;
         loop {
-            // Step 1: the most violated constraint (scaled by its tolerance).
-            let xmax = self.x[..n].iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            let mut worst = 0.0;
-            let mut ip = usize::MAX;
-            for i in 0..m {
-                if self.is_active[i] {
-                    continue;
-                }
-                let s = dot(p.row(i), &self.x[..n]) - p.d[i];
-                self.s[i] = s;
-                let tol = self.feasibility * 1f64.max(p.d[i].abs()).max(self.tol[i] * xmax);
-                if s < -tol {
-                    let scaled = s / self.tol[i].max(f64::MIN_POSITIVE);
-                    if scaled < worst {
-                        worst = scaled;
-                        ip = i;
-                    }
-                }
+            if self.iterations >= max_iterations {
+                return Some(QpStatus::MaxIterations);
             }
-            if ip == usize::MAX {
-                return Ok(self.report(QpStatus::Optimal, warm_kept));
-            }
-            // Step 2: add constraint ip, dropping blocking constraints on the way.
+            self.iterations += 1;
             let q = self.active.len();
-            self.u[q] = 0.0;
-            loop {
-                if self.iterations >= max_iterations {
-                    return Ok(self.report(QpStatus::MaxIterations, warm_kept));
-                }
-                self.iterations += 1;
-                let q = self.active.len();
-                let np = p.row(ip);
-                self.compute_d(np);
-                let z_norm2 = self.update_z(q);
-                self.update_r(q);
-                // Partial step: the first active multiplier to reach zero.
-                let mut t1 = f64::INFINITY;
-                let mut l = usize::MAX;
-                for k in 0..q {
-                    if self.rv[k] > 0.0 {
-                        let t = self.u[k] / self.rv[k];
-                        if t < t1 {
-                            t1 = t;
-                            l = k;
-                        }
+            let np = p.row(ip);
+            self.compute_d(np);
+            let z_norm2 = self.update_z(q);
+            self.update_r(q);
+            // Partial step: the first active multiplier to reach zero.
+            let mut t1 = f64::INFINITY;
+            let mut l = usize::MAX;
+            for k in 0..q {
+                if self.rv[k] > 0.0 {
+                    let t = self.u[k] / self.rv[k];
+                    if t < t1 {
+                        t1 = t;
+                        l = k;
                     }
                 }
-                let d_norm2: f64 = self.dv[..n].iter().map(|x| x * x).sum();
-                let primal = z_norm2 > 1e-24 * d_norm2.max(f64::MIN_POSITIVE) && q < n;
-                let t2 = if primal {
-                    let znp = dot(&self.z[..n], np);
-                    -self.s[ip] / znp
-                } else {
-                    f64::INFINITY
-                };
-                let t = t1.min(t2);
-                if t == f64::INFINITY {
-                    return Ok(self.report(QpStatus::Infeasible, warm_kept));
-                }
-                if !primal {
-                    // A step in the dual only.
-                    for k in 0..q {
-                        self.u[k] -= t * self.rv[k];
-                    }
-                    self.u[q] += t;
-                    self.drop_constraint(l);
-                    continue;
-                }
-                for k in 0..n {
-                    self.x[k] += t * self.z[k];
-                }
+            }
+            let d_norm2: f64 = self.dv[..n].iter().map(|x| x * x).sum();
+            let primal = z_norm2 > 1e-24 * d_norm2.max(f64::MIN_POSITIVE) && q < n;
+            let t2 = if primal {
+                let znp = dot(&self.z[..n], np);
+                -self.s[ip] / znp
+            } else {
+                f64::INFINITY
+            };
+            let t = t1.min(t2);
+            if t == f64::INFINITY {
+                return Some(QpStatus::Infeasible);
+            }
+            if !primal {
+                // A step in the dual only.
                 for k in 0..q {
                     self.u[k] -= t * self.rv[k];
                 }
                 self.u[q] += t;
-                if t == t2 {
-                    // Full step: ip becomes active.
-                    let up = self.u[q];
-                    if self.add_constraint(q) {
-                        self.active.push(ip);
-                        self.is_active[ip] = true;
-                        self.u[q] = up;
-                    } else {
-                        // Numerically dependent: it cannot be made active.
-                        return Ok(self.report(QpStatus::Infeasible, warm_kept));
-                    }
-                    break;
-                }
-                // Partial step: drop the blocking constraint, retry ip from the new point.
-                let up = self.u[q];
                 self.drop_constraint(l);
-                let q = self.active.len();
-                self.u[q] = up;
-                self.s[ip] = dot(np, &self.x[..n]) - p.d[ip];
+                continue;
             }
+            for k in 0..n {
+                self.x[k] += t * self.z[k];
+            }
+            for k in 0..q {
+                self.u[k] -= t * self.rv[k];
+            }
+            self.u[q] += t;
+            if t == t2 {
+                // Full step: ip becomes active.
+                let up = self.u[q];
+                if self.add_constraint(q) {
+                    self.active.push(ip);
+                    self.is_active[ip] = true;
+                    self.u[q] = up;
+                } else {
+                    // Numerically dependent: it cannot be made active.
+                    return Some(QpStatus::Infeasible);
+                }
+                return None;
+            }
+            // Partial step: drop the blocking constraint, retry ip from the new point.
+            let up = self.u[q];
+            self.drop_constraint(l);
+            let q = self.active.len();
+            self.u[q] = up;
+            self.s[ip] = dot(np, &self.x[..n]) - p.d[ip];
         }
     }
 
@@ -329,182 +367,6 @@ impl ActiveSetQp {
             iterations: self.iterations,
             active: self.active.len(),
             warm,
-        }
-    }
-
-    /// Cholesky `H = LLᵀ` and `J = L⁻ᵀ` (upper triangular), in `self.j`.
-    fn factor(&mut self, p: &QpProblem) -> Result<(), QpError> {
-        let (n, nm) = (p.n, self.nmax);
-        // L in self.r (lower, column-major, stride nm) as scratch.
-        let l = &mut self.r;
-        let h = p.h;
-        let mut trace = 0.0;
-        for k in 0..n {
-            trace += h[k + k * n].abs();
-        }
-        for jc in 0..n {
-            let mut diag = h[jc + jc * n];
-            for k in 0..jc {
-                diag -= l[jc + k * nm] * l[jc + k * nm];
-            }
-            // Not `diag <= …`: a NaN pivot must fail too.
-            if diag.is_nan() || diag <= 1e-14 * trace {
-                return Err(QpError::NotPositiveDefinite {
-                    pivot: jc,
-                    value: diag,
-                });
-            }
-            let ljj = diag.sqrt();
-            l[jc + jc * nm] = ljj;
-            for i in jc + 1..n {
-                let mut v = h[i + jc * n];
-                for k in 0..jc {
-                    v -= l[i + k * nm] * l[jc + k * nm];
-                }
-                l[i + jc * nm] = v / ljj;
-            }
-        }
-        // J = L⁻ᵀ: solve L Y = I (Y = L⁻¹ lower), J = Yᵀ.
-        let j = &mut self.j;
-        for c in 0..n {
-            // Column c of Y: Y[i][c] for i ≥ c.
-            for i in 0..n {
-                let mut v = if i == c { 1.0 } else { 0.0 };
-                if i < c {
-                    j[c + i * nm] = 0.0; // J[c][i] = Y[i][c] = 0
-                    continue;
-                }
-                for k in c..i {
-                    v -= l[i + k * nm] * j[c + k * nm];
-                }
-                j[c + i * nm] = v / l[i + i * nm];
-            }
-        }
-        // j[c + i·nm] = Y[i][c]: row c, column i of J is (L⁻¹)ᵀ[c][i].
-        self.r_norm = 0.0;
-        Ok(())
-    }
-
-    fn jm(&self, row: usize, col: usize) -> f64 {
-        self.j[row + col * self.nmax]
-    }
-
-    /// `x = −J Jᵀ g`.
-    fn unconstrained(&mut self, p: &QpProblem) {
-        let n = p.n;
-        for c in 0..n {
-            let mut v = 0.0;
-            for k in 0..n {
-                v += self.jm(k, c) * p.g[k];
-            }
-            self.tmp[c] = v;
-        }
-        for i in 0..n {
-            let mut v = 0.0;
-            for c in 0..n {
-                v += self.jm(i, c) * self.tmp[c];
-            }
-            self.x[i] = -v;
-        }
-    }
-
-    /// `d = Jᵀ np`.
-    fn compute_d(&mut self, np: &[f64]) {
-        let (n, nm) = (self.n, self.nmax);
-        for c in 0..n {
-            let col = &self.j[c * nm..c * nm + n];
-            self.dv[c] = dot(col, np);
-        }
-    }
-
-    /// `z = J₂ d₂` (columns q..n); returns `‖d₂‖²`.
-    fn update_z(&mut self, q: usize) -> f64 {
-        let (n, nm) = (self.n, self.nmax);
-        self.z[..n].fill(0.0);
-        let mut norm2 = 0.0;
-        for c in q..n {
-            let dc = self.dv[c];
-            norm2 += dc * dc;
-            let col = &self.j[c * nm..c * nm + n];
-            for (zi, jc) in self.z[..n].iter_mut().zip(col) {
-                *zi += jc * dc;
-            }
-        }
-        norm2
-    }
-
-    /// `r = R⁻¹ d₁` (back substitution on the q × q upper triangle).
-    fn update_r(&mut self, q: usize) {
-        let nm = self.nmax;
-        for i in (0..q).rev() {
-            let mut v = self.dv[i];
-            for k in i + 1..q {
-                v -= self.r[i + k * nm] * self.rv[k];
-            }
-            self.rv[i] = v / self.r[i + i * nm];
-        }
-    }
-
-    /// Adds the constraint whose `d = Jᵀn` is in `dv` as column `q` of R, rotating `J`'s
-    /// columns `q..n` so that `d[q+1..] = 0`. False if it is numerically dependent.
-    fn add_constraint(&mut self, q: usize) -> bool {
-        let (n, nm) = (self.n, self.nmax);
-        if q >= n {
-            return false;
-        }
-        for jc in (q + 1..n).rev() {
-            let (a, b) = (self.dv[jc - 1], self.dv[jc]);
-            if b == 0.0 {
-                continue;
-            }
-            let h = a.hypot(b);
-            let (cc, ss) = (a / h, b / h);
-            self.dv[jc - 1] = h;
-            self.dv[jc] = 0.0;
-            rotate_columns(&mut self.j, nm, n, jc - 1, jc, cc, ss);
-        }
-        let diag = self.dv[q].abs();
-        self.r_norm = self.r_norm.max(diag);
-        if diag == 0.0 || diag <= 1e-13 * self.r_norm {
-            return false;
-        }
-        for i in 0..=q {
-            self.r[i + q * nm] = self.dv[i];
-        }
-        true
-    }
-
-    /// Drops the active constraint at position `k`: R loses column k and is made upper
-    /// triangular again by Givens rotations on its rows (and on `J`'s columns).
-    fn drop_constraint(&mut self, k: usize) {
-        let (n, nm) = (self.n, self.nmax);
-        let q = self.active.len();
-        let removed = self.active.remove(k);
-        self.is_active[removed] = false;
-        for i in k..q - 1 {
-            self.u[i] = self.u[i + 1];
-        }
-        // The multiplier of the constraint being added (at position q) moves down too.
-        self.u[q - 1] = self.u[q];
-        for c in k..q - 1 {
-            for i in 0..=c + 1 {
-                self.r[i + c * nm] = self.r[i + (c + 1) * nm];
-            }
-        }
-        for jr in k..q - 1 {
-            let (a, b) = (self.r[jr + jr * nm], self.r[jr + 1 + jr * nm]);
-            if b == 0.0 {
-                continue;
-            }
-            let h = a.hypot(b);
-            let (cc, ss) = (a / h, b / h);
-            for c in jr..q - 1 {
-                let (x, y) = (self.r[jr + c * nm], self.r[jr + 1 + c * nm]);
-                self.r[jr + c * nm] = cc * x + ss * y;
-                self.r[jr + 1 + c * nm] = -ss * x + cc * y;
-            }
-            self.r[jr + 1 + jr * nm] = 0.0;
-            rotate_columns(&mut self.j, nm, n, jr, jr + 1, cc, ss);
         }
     }
 
@@ -579,18 +441,4 @@ impl ActiveSetQp {
             self.drop_constraint(drop);
         }
     }
-}
-
-/// Rotates columns `a` and `b` of the column-major `j` (stride `nm`, `n` rows):
-/// `(j_a, j_b) ← (c·j_a + s·j_b, −s·j_a + c·j_b)`.
-fn rotate_columns(j: &mut [f64], nm: usize, n: usize, a: usize, b: usize, c: f64, s: f64) {
-    for i in 0..n {
-        let (x, y) = (j[i + a * nm], j[i + b * nm]);
-        j[i + a * nm] = c * x + s * y;
-        j[i + b * nm] = -s * x + c * y;
-    }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
