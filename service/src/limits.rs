@@ -355,7 +355,6 @@ mod tests {
     fn bad_limits_are_refused() {
         let ok = ContactLimits::default();
         let point = ContactKind::Point;
-        let surface = ContactKind::Surface;
         let bad = |c: ContactLimits, kind| WrenchLimits::from_config("c", kind, &c, None).is_err();
         assert!(!bad(ok.clone(), point));
         assert!(bad(

@@ -56,6 +56,8 @@ impl Core {
 
     /// Decodes a state and checks that it is the run's and newer than the last one; else
     /// what to answer (a refusal with the reason, or nothing).
+    // The refusal is answered at once, as on_state's own outcome: not boxed.
+    #[allow(clippy::result_large_err)]
     fn admit_state(&mut self, payload: &[u8], now: Instant) -> Result<State, StateOutcome> {
         let state = match decode::<State>(payload) {
             Ok(s) => s,
