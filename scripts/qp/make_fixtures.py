@@ -1,4 +1,4 @@
-"""Reference solutions for pfc's QP solver (service/src/qp.rs), from PyPI's `quadprog`.
+"""Reference solutions for pfc's QP solver (service/src/qp/), from PyPI's `quadprog`.
 
 `quadprog` (Turlach's Fortran implementation of Goldfarb–Idnani) solves
     min ½ xᵀGx − aᵀx   s.t.  Cᵀx ≥ b.

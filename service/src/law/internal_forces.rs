@@ -4,7 +4,7 @@
 //! min ‖c − A y‖² + ρ‖y‖²   s.t.   G (f0 + W y) ≥ e,   −τ_max ≤ c − A y ≤ τ_max,   A = J_jᵀ W
 //! ```
 //!
-//! built in the torque solver's buffers and solved by `qp.rs`, and its least-violating
+//! built in the torque solver's buffers and solved by `qp/`, and its least-violating
 //! fallback when no `y` meets every row.
 
 use super::TorqueSolver;

@@ -29,7 +29,7 @@
 //! ```
 //!
 //! (`ρ = 1e-12·tr(AᵀA)/(k_s−6)` keeps the Hessian definite when `A` loses rank) by the dual
-//! active-set solver of `qp.rs`, warm-started from the previous step's active set. Its
+//! active-set solver of `qp/`, warm-started from the previous step's active set. Its
 //! unconstrained minimum is the least-norm `y` above. If no `y` satisfies every row, the
 //! least-violating one is taken: a slack `t ≥ 0` added to every row, `min ‖τ‖² + w t²` with
 //! `w` large, which minimises the largest violation (in newtons: the rows are unit-scaled).
