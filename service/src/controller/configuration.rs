@@ -13,7 +13,8 @@ use super::task_stack::TaskStack;
 use super::Controller;
 use crate::error::ControlError;
 
-/// What a change may alter; cloned as the snapshot of a transaction.
+/// What a change may alter; cloned as the snapshot of a transaction. (The settings' ceiling
+/// rides along: no change alters it.)
 #[derive(Clone, Debug)]
 pub struct Configuration {
     /// The settings in force, their ceiling and the torque bounds.
