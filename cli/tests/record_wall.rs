@@ -14,9 +14,13 @@ use pfc_sim::scenario::Scenario;
 use pfc_tests::rrd::read_rrd;
 
 const DURATION: f64 = 4.6;
-/// Traces (one per control step) and diagnostics (one in 10) of the run.
+/// Traces and diagnostics of the run (one of each per control step, as the demo's service
+/// publishes them), and the robot's poses drawn (100 a second of sim time).
 const TRACES: u64 = 4600;
-const DIAGNOSTICS: u64 = 460;
+const DIAGNOSTICS: u64 = 4600;
+const POSES: u64 = 460;
+/// Diagnostics a second of sim time.
+const DIAGNOSTICS_HZ: f64 = 1000.0;
 
 #[test]
 fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
@@ -51,7 +55,7 @@ fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
     assert_eq!(rec.traces, TRACES, "{rec:?}");
     assert_eq!(rec.diagnostics, DIAGNOSTICS, "{rec:?}");
     // 100 poses per second of sim time.
-    assert!(rec.poses.abs_diff(DIAGNOSTICS) <= 1, "{} poses", rec.poses);
+    assert!(rec.poses.abs_diff(POSES) <= 1, "{} poses", rec.poses);
 
     let file = read_rrd(&rrd);
     assert_eq!(file.recordings.len(), 1);
@@ -75,7 +79,7 @@ fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
     for link in ["pelvis", "torso", "r_forearm", "l_foot", "r_shank"] {
         let pose = e(&format!("world/robot/{link}"));
         assert!(
-            (pose.temporal as u64).abs_diff(DIAGNOSTICS) <= 1,
+            (pose.temporal as u64).abs_diff(POSES) <= 1,
             "{link}: {} poses",
             pose.temporal
         );
@@ -103,7 +107,7 @@ fn a_wall_run_over_zenoh_is_saved_and_reads_back() {
         v0[0] < 20.0,
         "the target ramps up from the measured force: {v0:?}"
     );
-    let samples = ((DURATION - t0) * 100.0).round() as usize;
+    let samples = ((DURATION - t0) * DIAGNOSTICS_HZ).round() as usize;
     assert!(
         target.scalars.len().abs_diff(samples) <= 1,
         "{} samples, expected {samples}",

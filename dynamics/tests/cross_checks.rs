@@ -1,15 +1,13 @@
 //! Cross-checks between algorithms that need no outside reference: columns of `M` against
 //! RNEA, ABA against RNEA, Jacobians and drifts against finite differences.
 
-mod common;
-
-use common::{all_joints, random_q, random_vector, rel_err, Rng};
 use nalgebra::{DMatrix, DVector};
 use pfc_dynamics::*;
+use pfc_tests::random_states::{all_joints, random_q, random_vector, rel_err, Rng};
 
 fn models() -> Vec<Model> {
     let mut m = vec![models::coman23(), all_joints()];
-    m.push(common::coman_iit());
+    m.push(pfc_tests::random_states::coman_iit());
     m
 }
 

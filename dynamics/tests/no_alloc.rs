@@ -1,18 +1,16 @@
 //! No algorithm allocates after `Data::new`: a counting global allocator proves it.
 
-mod common;
-
-use common::{random_q, random_vector, Rng};
 use nalgebra::{DMatrix, DVector};
 use pfc_dynamics::*;
 use pfc_tests::alloc::{allocations_during, CountingAllocator};
+use pfc_tests::random_states::{random_q, random_vector, Rng};
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn algorithms_do_not_allocate() {
-    for model in [models::coman23(), common::all_joints()] {
+    for model in [models::coman23(), pfc_tests::random_states::all_joints()] {
         let mut data = Data::new(&model);
         let mut rng = Rng::new(7);
         let q = random_q(&model, &mut rng);

@@ -2,13 +2,11 @@
 //! `scripts/pinocchio_reference.py` (PyPI `pin`) into `tests/fixtures/*.json`, compared to 1e-9
 //! (relative to the size of the reference, absolute below 1).
 
-mod common;
-
 use std::path::Path;
 
-use common::rel_err;
 use nalgebra::{DMatrix, DVector};
 use pfc_dynamics::*;
+use pfc_tests::random_states::rel_err;
 use serde_json::Value;
 
 const TOL: f64 = 1e-9;
@@ -238,10 +236,16 @@ fn coman23_matches_pinocchio() {
 
 #[test]
 fn all_joint_types_match_pinocchio() {
-    compare_model(&common::all_joints(), &fixture("all_joints.json"));
+    compare_model(
+        &pfc_tests::random_states::all_joints(),
+        &fixture("all_joints.json"),
+    );
 }
 
 #[test]
 fn iit_coman_matches_pinocchio() {
-    compare_model(&common::coman_iit(), &fixture("coman_iit.json"));
+    compare_model(
+        &pfc_tests::random_states::coman_iit(),
+        &fixture("coman_iit.json"),
+    );
 }

@@ -9,18 +9,14 @@ use pfc_dynamics::models;
 use pfc_proto::config::*;
 use pfc_proto::ContactWrench;
 use pfc_service::{ControlError, Controller};
-use pfc_tests::fixtures::{com_and_posture, standing, surface, wall_hand};
+use pfc_tests::fixtures::{com_and_posture, standing, two_feet_stack, wall_hand};
 
 /// coman23 standing on both feet with a COM and a posture task, stepped once; with its state.
 fn stepped() -> (Controller, DVector<f64>, DVector<f64>, Vec<ContactWrench>) {
     let model = models::coman23();
     let (q, v, w) = standing(&model);
     let (q, v) = (DVector::from_vec(q), DVector::from_vec(v));
-    let stack = StackConfig {
-        contacts: vec![surface("l_foot", "l_sole"), surface("r_foot", "r_sole")],
-        tasks: com_and_posture(None),
-        settings: ControllerSettings::default(),
-    };
+    let stack = two_feet_stack();
     let mut ctrl = Controller::new(model, &stack, &q, &v, 0.0).unwrap();
     ctrl.step(0.0, &q, &v, &w).unwrap();
     (ctrl, q, v, w)

@@ -10,7 +10,7 @@ use pfc_proto::ContactWrench;
 use pfc_service::Controller;
 use pfc_service::TaskSpec;
 use pfc_service::{Phase, RowMode};
-use pfc_tests::fixtures::{com_and_posture, standing, surface, wall_hand};
+use pfc_tests::fixtures::{standing, two_feet_stack, wall_hand};
 
 /// coman23 standing on both feet (each measuring half the weight), a COM task and a posture
 /// task, the default settings; with its state.
@@ -18,11 +18,7 @@ fn standing_controller() -> (Controller, DVector<f64>, DVector<f64>, Vec<Contact
     let model = models::coman23();
     let (q, v, w) = standing(&model);
     let (q, v) = (DVector::from_vec(q), DVector::from_vec(v));
-    let stack = StackConfig {
-        contacts: vec![surface("l_foot", "l_sole"), surface("r_foot", "r_sole")],
-        tasks: com_and_posture(None),
-        settings: ControllerSettings::default(),
-    };
+    let stack = two_feet_stack();
     let ctrl = Controller::new(model, &stack, &q, &v, 0.0).unwrap();
     (ctrl, q, v, w)
 }

@@ -2,7 +2,8 @@
 //! the same way. [`standing`] (feature `robot`) needs a model.
 
 use pfc_proto::config::{
-    Axes, ContactConfig, ContactKind, ControllerSettings, ForceRow, FrameRef, TaskConfig, TaskKind,
+    Axes, ContactConfig, ContactKind, ControllerSettings, ForceRow, FrameRef, StackConfig,
+    TaskConfig, TaskKind,
 };
 use pfc_proto::messages::*;
 use pfc_proto::ContactWrench;
@@ -81,6 +82,16 @@ pub fn com_and_posture(com_target: Option<[f64; 3]>) -> Vec<TaskConfig> {
             kd: None,
         },
     ]
+}
+
+/// Both soles of `coman23` as supporting surfaces under [`com_and_posture`]`(None)`, with the
+/// default settings: the stack of the controller tests that start standing.
+pub fn two_feet_stack() -> StackConfig {
+    StackConfig {
+        contacts: vec![surface("l_foot", "l_sole"), surface("r_foot", "r_sole")],
+        tasks: com_and_posture(None),
+        settings: ControllerSettings::default(),
+    }
 }
 
 /// A status reply with every part filled: a healthy service, a left foot with a supporting

@@ -14,7 +14,7 @@
 //! - [`wait_until`]; [`one_at_a_time`], for the tests of a binary that must not overlap.
 //!
 //! Behind features (see `Cargo.toml`): `props`, the seeded proptest runner ([`props`]);
-//! `robot`, fixtures on a model; `zenoh`, loopback session configurations and raw queries
+//! `robot`, fixtures on a model and random states of one ([`random_states`]); `zenoh`, loopback session configurations and raw queries
 //! ([`loopback`], with waits for remote subscribers) and a sim played by the test ([`fake_sim`],
 //! [`fake_sim::Standing`]); `sim`, a scenario run over a
 //! link with a tap on every step ([`link`]) and the bit-for-bit comparison of a networked
@@ -36,6 +36,8 @@ pub mod loopback;
 pub mod outside;
 #[cfg(feature = "props")]
 pub mod props;
+#[cfg(feature = "robot")]
+pub mod random_states;
 pub mod relay;
 #[cfg(feature = "rerun")]
 pub mod rrd;

@@ -1,11 +1,10 @@
-//! Shared helpers of the dynamics tests: random states (from the shared generator), the test
-//! models.
-#![allow(dead_code)]
+//! Random states of a model (from the shared generator [`crate::rng`]), the dynamics tests'
+//! models, and the relative error they are compared by (feature `robot`).
 
 use nalgebra::DVector;
 use pfc_dynamics::{JointModel, Model};
 
-pub use pfc_tests::rng::SplitMix64 as Rng;
+pub use crate::rng::SplitMix64 as Rng;
 
 /// `n` values uniform in `[−scale, scale)`.
 pub fn random_vector(rng: &mut Rng, n: usize, scale: f64) -> DVector<f64> {
@@ -43,15 +42,14 @@ pub fn random_q(model: &Model, rng: &mut Rng) -> DVector<f64> {
 pub fn all_joints() -> Model {
     pfc_dynamics::urdf::load_urdf_file(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/tests/models/all_joints.urdf"
+        "/../dynamics/tests/models/all_joints.urdf"
     ))
     .expect("all_joints.urdf loads")
 }
 
 /// IIT's CoMan from `../shared/robots/coman/` (a test that needs it fails when it is absent).
 pub fn coman_iit() -> Model {
-    pfc_dynamics::urdf::load_urdf_file(pfc_tests::outside::coman_urdf())
-        .expect("CoMan's URDF loads")
+    pfc_dynamics::urdf::load_urdf_file(crate::outside::coman_urdf()).expect("CoMan's URDF loads")
 }
 
 /// Max-norm distance relative to the size of `expected` (absolute below 1).
