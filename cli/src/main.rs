@@ -69,7 +69,7 @@ fn main() -> ExitCode {
     }
 }
 
-/// Runs a command; `pfc demo` exits 1 when its scenario fails.
+/// Runs a command; `pfc demo` exits 1 when its scenario fails, 3 when the robot falls.
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     let done = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
     match cli.command {
@@ -91,10 +91,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             println!("{}", serde_json::to_string(&out)?);
             Ok(ExitCode::SUCCESS)
         }
-        Command::Demo(args) => Ok(match commands::demo::run(args)? {
-            true => ExitCode::SUCCESS,
-            false => ExitCode::from(1),
-        }),
+        Command::Demo(args) => Ok(ExitCode::from(commands::demo::run(args)?)),
         Command::Control(args) => done(commands::control::run(args)),
         Command::Force(args) => done(commands::force::run(args)),
         Command::Com(args) => done(commands::com::run(args)),

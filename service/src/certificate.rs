@@ -17,8 +17,10 @@
 use nalgebra::{DMatrix, DMatrixView, DVector};
 use pfc_dynamics::linalg::Cod;
 use pfc_dynamics::{crba, tree_cholesky, Data, Model};
+#[cfg(feature = "node")]
 use pfc_proto::messages::{Certificate as CertificateView, ContactMargin};
 
+#[cfg(feature = "node")]
 use crate::contact::Contact;
 use crate::law::QpInfo;
 use crate::limits::Margins;
@@ -138,7 +140,8 @@ impl ForcePredictor {
     }
 }
 
-/// The wire form of a certificate, naming the contacts of `contacts`.
+/// The wire form of a certificate, naming the contacts of `contacts` (what the node sends).
+#[cfg(feature = "node")]
 pub fn view(cert: &TorqueCertificate, contacts: &[Contact]) -> CertificateView {
     CertificateView {
         force_error: cert.force_error,

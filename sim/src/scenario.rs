@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::contact::{ContactParams, ContactPoint, Plane, SensorGroup};
 use crate::error::SimError;
 use crate::plant::PlantConfig;
-use crate::runner::metric_table;
+use crate::runner::{metric_table, FallConfig};
 use crate::simulator::{Simulator, DEFAULT_DT};
 
 /// The shipped scenarios, by name.
@@ -221,6 +221,10 @@ pub struct MetricsConfig {
     /// Measure how far the COM leans before a sole corner unloads (the summary's `lean`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lean: Option<LeanConfig>,
+    /// When the run counts as a fall and ends (base height, tilt, every support lost; a
+    /// numerical failure always does).
+    #[serde(default, skip_serializing_if = "FallConfig::is_default")]
+    pub fall: FallConfig,
 }
 
 /// What `metrics.lean` measures: the COM's horizontal distance from where it is at `from`,
@@ -250,6 +254,7 @@ impl Default for MetricsConfig {
             regression: None,
             real_time_regression: None,
             lean: None,
+            fall: FallConfig::default(),
         }
     }
 }

@@ -146,7 +146,7 @@ pub fn run_scenario_recorded(
 }
 
 /// Runs `pfc demo`; the exit status says whether the scenario passed.
-pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
+pub fn run(args: DemoArgs) -> anyhow::Result<u8> {
     let scenario = Scenario::load(&args.scenario)?;
     let pacing = if args.real_time {
         Pacing::RealTime(RealTime {
@@ -221,7 +221,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<bool> {
         let text = serde_json::to_string_pretty(&summary)?;
         std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
     }
-    Ok(summary.passed)
+    Ok(pfc_sim::runner::exit_code(&summary))
 }
 
 fn draw_progress(p: &RunProgress, scenario: &Scenario, started: Instant) {

@@ -31,8 +31,7 @@ struct Args {
 
 fn main() -> ExitCode {
     match real_main() {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::from(1),
+        Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("pfc-scenario: error: {e:#}");
             ExitCode::from(2)
@@ -40,7 +39,9 @@ fn main() -> ExitCode {
     }
 }
 
-fn real_main() -> anyhow::Result<bool> {
+/// Runs the scenario; its exit status ([`pfc_sim::runner::exit_code`]: 0 passed, 1 failed, 3
+/// fell).
+fn real_main() -> anyhow::Result<u8> {
     let args = Args::parse();
     let mut scenario = Scenario::load(&args.scenario)?;
     if args.least_norm {
@@ -61,5 +62,5 @@ fn real_main() -> anyhow::Result<bool> {
     if let Some(p) = &args.json {
         std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?;
     }
-    Ok(summary.passed)
+    Ok(pfc_sim::runner::exit_code(&summary))
 }

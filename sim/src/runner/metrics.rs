@@ -127,6 +127,16 @@ impl<'a> Metrics<'a> {
         self.lean.as_ref().is_some_and(LeanTracker::reached)
     }
 
+    /// Whether some sensor measured a normal force in the last period.
+    pub fn supported(&self) -> bool {
+        self.normal.iter().any(|&n| n > 0.0)
+    }
+
+    /// The run fell ([`super::Fall`]): it ends here, and its verdict says so.
+    pub fn fell(&mut self, fall: super::Fall) {
+        self.s.fall = Some(fall);
+    }
+
     /// The sensor groups as the metrics read them.
     pub fn sensors(&self) -> &Sensors {
         &self.sensors

@@ -8,6 +8,7 @@
 //! - [`rows`](ForceRowSummary): each force-controlled row's figures, whole and held;
 //! - [`series`](Series): the per-step time series.
 
+mod fall;
 mod lean;
 mod link;
 pub mod metric_table;
@@ -20,6 +21,7 @@ use std::time::Instant;
 
 use pfc_proto::ContactWrench;
 
+pub use fall::{Fall, FallConfig, FallKind};
 pub use lean::Lean;
 pub use link::{Awaited, ControlLink, InProcess, LinkError, LinkFault, RowReport, StepReport};
 pub use metric_table::{Metric, ThresholdSet, METRICS};
@@ -27,7 +29,7 @@ use metrics::Metrics;
 pub use rows::ForceRowSummary;
 pub use series::Series;
 use series::SeriesWriter;
-pub use summary::{percentiles, LinkSummary, StepTimes, Summary};
+pub use summary::{exit_code, percentiles, LinkSummary, StepTimes, Summary};
 
 use crate::error::SimError;
 use crate::plant::Sensing;
@@ -70,6 +72,7 @@ pub fn run_with(
     let mut metrics = Metrics::new(scenario, &sim, n_steps);
     let mut series = SeriesWriter::new(series);
     let mut sensing = Sensing::new(&scenario.plant, sim.q(), sim.v(), &wrenches, tau.len());
+    let mut fall = fall::FallDetector::new(&scenario.metrics.fall, sim.q().as_slice());
     let wall = Instant::now();
     for k in 0..n_steps {
         let t = k as f64 * period;
@@ -93,9 +96,21 @@ pub fn run_with(
         sim.set_torque(sensing.applied(&tau))?;
         link.observe(&sim, k, n_steps, t, &tau);
         let started = Instant::now();
-        sim.advance(sub)?;
+        match sim.advance(sub) {
+            Ok(()) => {}
+            // A diverged state is a fall: the run ends with its summary.
+            Err(e @ SimError::Numerical { .. }) => {
+                metrics.fell(fall::FallDetector::numerical(t, &e));
+                break;
+            }
+            Err(e) => return Err(e),
+        }
         metrics.after_step(&sim, started.elapsed().as_secs_f64() * 1e6);
         series.write(t, &sim, metrics.sensors(), &tau, step_us)?;
+        if let Some(f) = fall.check(t, sim.q().as_slice(), metrics.supported()) {
+            metrics.fell(f);
+            break;
+        }
         if metrics.lean_reached() {
             // The lean has found its limit: what follows is the robot tipping over.
             break;

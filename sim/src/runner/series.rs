@@ -16,6 +16,10 @@ pub struct Series<'a>(pub Option<&'a mut dyn Write>);
 #[derive(Serialize)]
 struct Record<'a> {
     t: f64,
+    /// The plant's configuration after the period (nq).
+    q: &'a [f64],
+    /// The plant's velocity after the period (nv).
+    v: &'a [f64],
     com: [f64; 3],
     com_error: f64,
     tau: &'a [f64],
@@ -73,6 +77,8 @@ impl<'a> SeriesWriter<'a> {
         let groups = sim.groups();
         let rec = Record {
             t,
+            q: sim.q().as_slice(),
+            v: sim.v().as_slice(),
             com: last.com,
             com_error: last.com_error.unwrap_or(0.0),
             tau,

@@ -19,6 +19,16 @@ pub struct StepTimes {
     pub max: f64,
 }
 
+/// The exit status of a program that ran a scenario: 0 passed, 1 failed its thresholds, 3
+/// fell (2 is an error: no run).
+pub fn exit_code(s: &Summary) -> u8 {
+    match (s.passed, &s.fall) {
+        (_, Some(_)) => 3,
+        (true, None) => 0,
+        (false, None) => 1,
+    }
+}
+
 /// The summary of a run (the JSON `--json` writes).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Summary {
@@ -98,6 +108,9 @@ pub struct Summary {
     pub passed: bool,
     /// The thresholds that failed.
     pub failures: Vec<String>,
+    /// The run fell, when it did: it ended there ([`super::Fall`]), and failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fall: Option<super::Fall>,
     /// How the loop was closed over the network, when it was (see [`LinkSummary`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link: Option<LinkSummary>,
@@ -221,5 +234,9 @@ pub(super) fn judge(scenario: &Scenario, s: &mut Summary) {
     let ld = s.link_disconnects;
     fail(ld == 0, format!("{ld} control steps lost to a broken link"));
     fail(refused == 0, format!("{refused} events refused"));
+    if let Some(f) = &s.fall {
+        let line = format!("fell at t = {:.3} s: {}", f.t, f.why);
+        s.failures.insert(0, line);
+    }
     s.passed = s.failures.is_empty();
 }
