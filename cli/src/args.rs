@@ -2,6 +2,8 @@
 
 use std::time::Duration;
 
+use anyhow::Context;
+
 use pfc_proto::keys::Keys;
 
 use pfc_net::{DefaultEndpoint, ZenohCli, DEFAULT_ENDPOINT};
@@ -11,7 +13,8 @@ use pfc_client::ClientConfig;
 /// Where the service is and how to reach it.
 #[derive(clap::Args, Clone, Debug)]
 pub struct NetArgs {
-    /// The robot: the default prefix is `pfc/<robot>`.
+    /// The robot (`coman23`, a name, or a URDF file: its robot's name): the default prefix is
+    /// `pfc/<robot>`, as `pfc-service --robot` makes it.
     #[arg(long, default_value = "coman23")]
     pub robot: String,
     /// Key prefix of the service (default `pfc/<robot>`).
@@ -30,7 +33,7 @@ impl NetArgs {
     pub fn client_config(&self) -> anyhow::Result<ClientConfig> {
         let keys = match &self.prefix {
             Some(p) => Keys::new(p)?,
-            None => Keys::for_robot(&self.robot)?,
+            None => Keys::for_robot(&robot_name(&self.robot)?)?,
         };
         let timeout = Duration::from_millis(self.timeout_ms);
         Ok(ClientConfig {
@@ -44,6 +47,17 @@ impl NetArgs {
             name: None,
         })
     }
+}
+
+/// The name a robot's default prefix is made from: a URDF file's robot name (what
+/// `pfc-service --robot FILE` serves under), else the name given.
+pub fn robot_name(robot: &str) -> anyhow::Result<String> {
+    if robot == "coman23" || !std::path::Path::new(robot).is_file() {
+        return Ok(robot.to_string());
+    }
+    let model = pfc_dynamics::models::load(robot)
+        .with_context(|| format!("reading the robot's name from {robot}"))?;
+    Ok(model.name)
 }
 
 /// Runs a future on a small multi-threaded tokio runtime (the CLI's commands are one-shot).

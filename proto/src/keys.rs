@@ -94,9 +94,10 @@ impl Keys {
         })
     }
 
-    /// The default keys of a robot: prefix `pfc/<robot>`.
+    /// The default keys of a robot: prefix `pfc/<robot>`, the name made one key chunk by
+    /// [`robot_chunk`].
     pub fn for_robot(robot: &str) -> Result<Self, KeyError> {
-        Self::new(&default_prefix(robot))
+        Self::new(&default_prefix(&robot_chunk(robot)))
     }
 
     /// The prefix.
@@ -174,9 +175,35 @@ pub fn default_prefix(robot: &str) -> String {
     format!("{DEFAULT_ROOT}/{robot}")
 }
 
+/// A robot's name as one key chunk: ASCII letters, digits, `_`, `-` and `.` are kept, any
+/// other character (a `/` of a path, a wildcard, a space) becomes `_`; an empty name is
+/// `robot`. Every program makes a robot's default prefix with it, so that `pfc-service
+/// --robot talos.urdf` and `pfc status --robot talos.urdf` meet under the URDF's name.
+pub fn robot_chunk(name: &str) -> String {
+    if name.is_empty() {
+        return "robot".into();
+    }
+    name.chars()
+        .map(|c| match c {
+            'a'..='z' | 'A'..='Z' | '0'..='9' | '_' | '-' | '.' => c,
+            _ => '_',
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_robot_name_is_one_clean_chunk() {
+        assert_eq!(robot_chunk("coman23"), "coman23");
+        assert_eq!(robot_chunk("g1_29dof_rev_1_0"), "g1_29dof_rev_1_0");
+        assert_eq!(robot_chunk("my robot/v2*"), "my_robot_v2_");
+        assert_eq!(robot_chunk(""), "robot");
+        let k = Keys::for_robot("iCub 2.5").unwrap();
+        assert_eq!(k.prefix(), "pfc/iCub_2.5");
+    }
 
     #[test]
     fn layout() {
