@@ -15,15 +15,20 @@ fn standing(duration: f64) -> Scenario {
     s
 }
 
-#[test]
-fn a_robot_dropped_from_above_the_ground_falls() {
-    let mut s = standing(2.0);
-    // The soles start 0.3 m above the ground: 0.25 s of free fall.
+/// [`standing`], its soles 0.3 m above the ground: 0.25 s of free fall.
+fn dropped(duration: f64) -> Scenario {
+    let mut s = standing(duration);
     for p in &mut s.planes {
         if p.name == "ground" {
             p.point[2] = -0.3;
         }
     }
+    s
+}
+
+#[test]
+fn a_robot_dropped_from_above_the_ground_falls() {
+    let s = dropped(2.0);
     let summary = run(&s, Series(None)).unwrap();
     let fall = summary.fall.as_ref().expect("a fall");
     // The controller, which believes both feet are on the ground, spins the robot in the air:
@@ -51,12 +56,7 @@ fn a_robot_that_stands_has_no_fall() {
 
 #[test]
 fn pfc_scenario_writes_the_summary_of_a_fall_and_exits_3() {
-    let mut s = standing(1.0);
-    for p in &mut s.planes {
-        if p.name == "ground" {
-            p.point[2] = -0.3;
-        }
-    }
+    let s = dropped(1.0);
     let dir = std::env::temp_dir().join(format!("pfc-fall-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("dropped.json");
