@@ -98,6 +98,17 @@ fn start_up_errors_are_clear() {
     assert!(e.contains("reading /no/such/file.json"), "{e}");
     let e = fails(&["--robot", "/no/such.urdf"]);
     assert!(e.contains("loading robot"), "{e}");
+    // A robot without coman's soles, and no --stack: told what to pass.
+    let all_joints = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../dynamics/tests/models/all_joints.urdf"
+    );
+    let e = fails(&["--robot", all_joints]);
+    assert!(
+        e.contains("has no frame 'l_sole', which the default stack stands on")
+            && e.contains("pass --stack FILE"),
+        "{e}"
+    );
     let e = fails(&["--prefix", "pfc/*"]);
     assert!(e.contains("invalid key prefix"), "{e}");
     let e = fails(&["--cfg", "nonsense"]);

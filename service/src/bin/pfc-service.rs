@@ -49,6 +49,21 @@ struct Args {
     zenoh: ZenohCli,
 }
 
+/// The default stack (both of coman's soles, `l_sole` and `r_sole`, under a COM and a posture
+/// task), or, for a robot without those frames, a refusal saying what to pass.
+fn default_stack_for(model: &pfc_dynamics::Model) -> anyhow::Result<StackConfig> {
+    let stack = node::default_stack();
+    match pfc_service::check_stack(model, &stack) {
+        Err(pfc_service::ControlError::UnknownFrame(frame)) => anyhow::bail!(
+            "robot '{}' has no frame '{frame}', which the default stack stands on (coman's \
+             l_sole and r_sole): pass --stack FILE, a stack whose contacts name this robot's \
+             sole frames (docs/protocol.md)",
+            model.name
+        ),
+        _ => Ok(stack),
+    }
+}
+
 fn config(args: Args) -> anyhow::Result<NodeConfig> {
     let model = pfc_dynamics::models::load(&args.robot)
         .with_context(|| format!("loading robot '{}'", args.robot))?;
@@ -62,7 +77,7 @@ fn config(args: Args) -> anyhow::Result<NodeConfig> {
             serde_json::from_str::<StackConfig>(&text)
                 .with_context(|| format!("parsing the stack {}", path.display()))?
         }
-        None => node::default_stack(),
+        None => default_stack_for(&model)?,
     };
     let keys = match &args.prefix {
         Some(p) => Keys::new(p)?,
