@@ -25,11 +25,13 @@
 #![warn(missing_docs)]
 
 mod aba;
+pub mod collision;
 mod com;
 mod configuration;
 mod crba;
 mod data;
 mod error;
+pub mod feet;
 mod frame_point;
 mod frames;
 mod inertia_check;
@@ -40,6 +42,8 @@ mod model;
 pub mod models;
 mod rnea;
 pub mod spatial;
+pub mod srdf;
+pub mod stand;
 pub mod tree_cholesky;
 pub mod urdf;
 pub mod visual;

@@ -81,6 +81,15 @@ pub struct Visual {
 /// The visuals of a built-in robot (`coman23`) or a URDF file, matched to `model`'s frames
 /// (`model` must have been loaded from the same robot).
 pub fn load_visuals(name_or_path: &str, model: &Model) -> Result<Vec<Visual>, ModelError> {
+    let (robot, base) = read_urdf(name_or_path)?;
+    Ok(visuals_from_urdf(&robot, model, base.as_deref()))
+}
+
+/// The parsed URDF of a built-in robot (`coman23`) or a URDF file, and the file's folder
+/// (which resolves its mesh names).
+pub(crate) fn read_urdf(
+    name_or_path: &str,
+) -> Result<(urdf_rs::Robot, Option<PathBuf>), ModelError> {
     let (text, base) = match name_or_path {
         "coman23" => (crate::models::COMAN23_URDF.to_string(), None),
         path => {
@@ -93,7 +102,7 @@ pub fn load_visuals(name_or_path: &str, model: &Model) -> Result<Vec<Visual>, Mo
     };
     let text = text.replace("<texture />", "").replace("<texture/>", "");
     let robot = urdf_rs::read_from_string(&text).map_err(|e| ModelError::Parse(e.to_string()))?;
-    Ok(visuals_from_urdf(&robot, model, base.as_deref()))
+    Ok((robot, base))
 }
 
 /// The visuals of a parsed URDF `robot`, matched to `model`'s body frames by link name;
@@ -182,7 +191,7 @@ pub fn equivalent_box(inertial: &urdf_rs::Inertial) -> Option<(Se3, [f64; 3])> {
     Some((origin.compose(&Se3::new(axes, Vector3::zeros())), size))
 }
 
-fn pose(p: &urdf_rs::Pose) -> Option<Se3> {
+pub(crate) fn pose(p: &urdf_rs::Pose) -> Option<Se3> {
     let (xyz, rpy) = (p.xyz.0, p.rpy.0);
     xyz.iter()
         .chain(rpy.iter())
@@ -190,7 +199,7 @@ fn pose(p: &urdf_rs::Pose) -> Option<Se3> {
         .then(|| Se3::from_xyz_rpy(xyz, rpy))
 }
 
-fn shape(g: &urdf_rs::Geometry, base_dir: Option<&Path>) -> Option<Shape> {
+pub(crate) fn shape(g: &urdf_rs::Geometry, base_dir: Option<&Path>) -> Option<Shape> {
     let ok = |x: f64| x.is_finite() && x >= 0.0;
     let s = match g {
         urdf_rs::Geometry::Box { size } => Shape::Box { size: size.0 },
