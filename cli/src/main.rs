@@ -51,6 +51,10 @@ enum Command {
     Watch(commands::watch::WatchArgs),
     /// A scenario on plants with growing model errors, for four controllers (a table).
     Sweep(commands::sweep::SweepArgs),
+    /// A standing pose for a biped from its URDF: a scenario's initial block.
+    Stand(commands::stand::StandArgs),
+    /// The paper's tests for your robot (`new`), a scenario file checked (`check`).
+    Scenario(commands::scenario::ScenarioArgs),
     /// A Zenoh router, for service, sim and clients on different machines.
     Router(commands::router::RouterArgs),
     /// Record the run (scene, traces, diagnostics, events) into Rerun: a saved .rrd or live.
@@ -101,6 +105,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Watch(args) => done(commands::watch::run(args)),
         Command::Sweep(args) => done(commands::sweep::run(args)),
         Command::Router(args) => done(commands::router::run(args)),
+        Command::Stand(args) => done(commands::stand::run(args)),
+        Command::Scenario(args) => done(commands::scenario::run(args)),
         #[cfg(feature = "rerun")]
         Command::Record(args) => done(commands::record::run(args)),
     }

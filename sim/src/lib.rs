@@ -9,6 +9,7 @@
 //! - [`plant`]: how the simulated plant differs from the controller's model (other URDF,
 //!   inertial errors, sensor noise and bias, encoder noise, delay, torque errors).
 //! - [`sweep`]: a scenario on plants with growing model errors, for four controllers.
+//! - [`template`]: the paper's tests generated for any biped from its URDF.
 //! - [`fallback`]: the real-time safe fallback's joint damping, capped per joint.
 //! - [`pacing`]: lock-step or real time, and the real-time settings.
 #![warn(missing_docs)]
@@ -24,6 +25,7 @@ pub mod runner;
 pub mod scenario;
 mod simulator;
 pub mod sweep;
+pub mod template;
 pub mod trace;
 
 pub use contact::{ContactParams, ContactPoint, PairState, Plane, SensorGroup};

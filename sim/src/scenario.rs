@@ -424,29 +424,31 @@ impl Scenario {
         self.plant.check()?;
         let bad = |why: String| Err(SimError::Scenario(why));
         if !(self.duration.is_finite() && self.duration > 0.0) {
-            return bad(format!("duration {} must be positive", self.duration));
+            return bad(format!("duration: {} must be positive", self.duration));
         }
         if !(self.control_hz.is_finite() && self.control_hz > 0.0) {
-            return bad(format!("control_hz {} must be positive", self.control_hz));
+            return bad(format!("control_hz: {} must be positive", self.control_hz));
         }
         let ratio = 1.0 / (self.control_hz * self.sim_dt);
         if !(ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-6) {
             return bad(format!(
-                "the control period must be a whole number of sim steps (sim_dt {}, control_hz {})",
+                "sim_dt: the control period must be a whole number of sim steps (sim_dt {}, control_hz {})",
                 self.sim_dt, self.control_hz
             ));
         }
-        for p in &self.contact_points {
+        for (i, p) in self.contact_points.iter().enumerate() {
             if !self.sensors.iter().any(|s| s.name == p.sensor) {
                 return bad(format!(
-                    "contact point on '{}' names no sensor",
-                    p.frame.base_name()
+                    "contact_points[{i}].sensor: the contact point on '{}' names no sensor \
+                     ('{}')",
+                    p.frame.base_name(),
+                    p.sensor
                 ));
             }
         }
-        for e in &self.events {
+        for (i, e) in self.events.iter().enumerate() {
             if !e.t.is_finite() || e.t < 0.0 {
-                return bad(format!("event time {}", e.t));
+                return bad(format!("events[{i}].t: event time {} is not a time", e.t));
             }
         }
         // A metric naming nothing would measure nothing, and its threshold would pass.
@@ -459,17 +461,17 @@ impl Scenario {
             if !tasks.any(|t| t == name) {
                 let names: Vec<&str> = self.stack.tasks.iter().map(|t| t.name.as_str()).collect();
                 return bad(format!(
-                    "metrics.com_task '{name}' names no task of the stack or of an event \
+                    "metrics.com_task: '{name}' names no task of the stack or of an event \
                      (the stack's: {})",
                     names.join(", ")
                 ));
             }
         }
-        for name in &self.metrics.jump_sensors {
+        for (i, name) in self.metrics.jump_sensors.iter().enumerate() {
             if !self.sensors.iter().any(|s| &s.name == name) {
                 let names: Vec<&str> = self.sensors.iter().map(|s| s.name.as_str()).collect();
                 return bad(format!(
-                    "metrics.jump_sensors names '{name}', which is no sensor (sensors: {})",
+                    "metrics.jump_sensors[{i}]: '{name}' is no sensor (sensors: {})",
                     names.join(", ")
                 ));
             }

@@ -10,6 +10,8 @@ pub mod gains;
 #[cfg(feature = "rerun")]
 pub mod record;
 pub mod router;
+pub mod scenario;
+pub mod stand;
 pub mod status;
 pub mod sweep;
 pub mod watch;
