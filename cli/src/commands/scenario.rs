@@ -19,6 +19,7 @@ use super::stand::{describe, RobotArgs};
 /// Arguments of `pfc scenario`.
 #[derive(clap::Args, Debug)]
 pub struct ScenarioArgs {
+    /// `new` or `check`.
     #[command(subcommand)]
     pub command: ScenarioCommand,
 }
@@ -29,6 +30,7 @@ pub enum ScenarioCommand {
     /// Generate one of the paper's tests for a robot, scaled by its mass, legs, soles and
     /// arm (docs/your_robot.md).
     New {
+        /// The robot and how to find its parts.
         #[command(flatten)]
         robot: RobotArgs,
         /// Which test.
@@ -106,7 +108,7 @@ pub fn check(text: &str, dir: Option<&std::path::Path>) -> Result<Scenario, Stri
         };
         format!("{path}: {}", e.into_inner())
     })?;
-    let checked = Scenario::from_json(text).map_err(|e| e.to_string())?;
+    let checked = Scenario::from_json(text).map_err(reason)?;
     debug_assert_eq!(checked, scenario);
     let join = |robot: &mut String| {
         if robot != "coman23" && std::path::Path::new(robot.as_str()).is_relative() {
@@ -120,13 +122,21 @@ pub fn check(text: &str, dir: Option<&std::path::Path>) -> Result<Scenario, Stri
         join(r);
     }
     scenario.build().map_err(|e| {
-        let why = e.to_string();
+        let why = reason(e);
         match quoted(&why).and_then(|name| find_string(&doc, name, "")) {
             Some(path) => format!("{path}: {why}"),
             None => why,
         }
     })?;
     Ok(scenario)
+}
+
+/// What is wrong, without the error kind's prefix for a scenario's own errors.
+fn reason(e: pfc_sim::SimError) -> String {
+    match e {
+        pfc_sim::SimError::Scenario(why) => why,
+        other => other.to_string(),
+    }
 }
 
 /// The first name in single quotes in `text`.

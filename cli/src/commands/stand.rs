@@ -85,6 +85,7 @@ impl RobotArgs {
 /// Arguments of `pfc stand`.
 #[derive(clap::Args, Debug)]
 pub struct StandArgs {
+    /// The robot and how to find its feet.
     #[command(flatten)]
     pub robot: RobotArgs,
     /// Write the initial block to this file instead of standard output.

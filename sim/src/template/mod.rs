@@ -81,9 +81,19 @@ pub enum TemplateError {
     /// No feet.
     #[error(transparent)]
     Feet(#[from] FeetError),
-    /// No standing pose.
-    #[error(transparent)]
-    Stand(#[from] StandError),
+    /// No standing pose on the soles found.
+    #[error(
+        "{source} (standing on the soles found: left '{left}', right '{right}'; pass \
+         --left-sole and --right-sole FRAME if those are not the feet)"
+    )]
+    Stand {
+        /// Why.
+        source: StandError,
+        /// The left sole's frame.
+        left: String,
+        /// The right sole's frame.
+        right: String,
+    },
     /// No hand (the wall templates).
     #[error("{0}")]
     NoHand(String),

@@ -53,7 +53,12 @@ impl RobotSetup {
         let shapes = collision::load_collisions(robot, &model)
             .map_err(|e| TemplateError::Robot(format!("robot '{robot}': {e}")))?;
         let feet = find_feet(&model, &shapes, &opts.feet)?;
-        let standing = stand(&model, &feet, &opts.stand)?;
+        let standing =
+            stand(&model, &feet, &opts.stand).map_err(|source| TemplateError::Stand {
+                source,
+                left: feet.left.frame_name.clone(),
+                right: feet.right.frame_name.clone(),
+            })?;
         let mut data = Data::new(&model);
         forward_kinematics(&model, &mut data, &standing.q);
         let hand = match &opts.hand {
