@@ -83,6 +83,25 @@ fn fails(args: &[&str]) -> String {
     String::from_utf8(out.stderr).unwrap()
 }
 
+/// Without --stack, the default stack stands on the soles found in the URDF: on G1, which
+/// names no sole frame, points of its ankle-roll links (pfc_dynamics::feet).
+#[test]
+fn without_a_stack_the_service_stands_on_the_soles_found() {
+    let root = pfc_tests::outside::example_robot_data();
+    let g1 = root.join("g1_description/urdf/g1_29dof_rev_1_0.urdf");
+    let port = pfc_tests::procs::free_port();
+    let listen = pfc_tests::procs::endpoint(port);
+    let service = Service::spawn(&["--robot", g1.to_str().unwrap(), "--listen", &listen]);
+    pfc_tests::procs::wait_listening(port);
+    let err = service.terminate();
+    assert!(
+        err.contains(r#"contact 'l_foot' on the left sole {"link":"left_ankle_roll_link""#)
+            && err
+                .contains(r#"contact 'r_foot' on the right sole {"link":"right_ankle_roll_link""#),
+        "{err}"
+    );
+}
+
 #[test]
 fn start_up_errors_are_clear() {
     let bad_json = temp_file("bad.json", "{\"contacts\": [");
@@ -98,15 +117,14 @@ fn start_up_errors_are_clear() {
     assert!(e.contains("reading /no/such/file.json"), "{e}");
     let e = fails(&["--robot", "/no/such.urdf"]);
     assert!(e.contains("loading robot"), "{e}");
-    // A robot without coman's soles, and no --stack: told what to pass.
+    // A robot without feet to stand on, and no --stack: told what to pass.
     let all_joints = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../dynamics/tests/models/all_joints.urdf"
     );
     let e = fails(&["--robot", all_joints]);
     assert!(
-        e.contains("has no frame 'l_sole', which the default stack stands on")
-            && e.contains("pass --stack FILE"),
+        e.contains("without --stack: the soles found") && e.contains("pass --stack FILE"),
         "{e}"
     );
     let e = fails(&["--prefix", "pfc/*"]);

@@ -8,7 +8,7 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Parser;
 use pfc_net::{DefaultEndpoint, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
-use pfc_proto::config::StackConfig;
+use pfc_proto::config::{FrameRef, StackConfig};
 use pfc_proto::keys::Keys;
 use pfc_realtime::RealTimeCli;
 use pfc_service::node::{self, CoreSettings, NodeConfig};
@@ -49,19 +49,47 @@ struct Args {
     zenoh: ZenohCli,
 }
 
-/// The default stack (both of coman's soles, `l_sole` and `r_sole`, under a COM and a posture
-/// task), or, for a robot without those frames, a refusal saying what to pass.
-fn default_stack_for(model: &pfc_dynamics::Model) -> anyhow::Result<StackConfig> {
-    let stack = node::default_stack();
-    match pfc_service::check_stack(model, &stack) {
-        Err(pfc_service::ControlError::UnknownFrame(frame)) => anyhow::bail!(
-            "robot '{}' has no frame '{frame}', which the default stack stands on (coman's \
-             l_sole and r_sole): pass --stack FILE, a stack whose contacts name this robot's \
-             sole frames (docs/protocol.md)",
+/// The default stack ([`node::default_stack`]: both feet supporting under a COM and a posture
+/// task) on the soles found in `robot`'s URDF (`pfc_dynamics::feet`: `l_sole` and `r_sole`
+/// on coman23), checked by a standing pose on them; or a refusal saying what to pass.
+fn default_stack_for(model: &pfc_dynamics::Model, robot: &str) -> anyhow::Result<StackConfig> {
+    use pfc_dynamics::{collision, feet, stand};
+    let refuse = |why: String| {
+        anyhow::anyhow!(
+            "robot '{}' without --stack: {why}; pass --stack FILE, a stack whose contacts name \
+             this robot's sole frames (docs/protocol.md)",
             model.name
-        ),
-        _ => Ok(stack),
+        )
+    };
+    let shapes = collision::load_collisions(robot, model).map_err(|e| refuse(e.to_string()))?;
+    let found = feet::find_feet(model, &shapes, &Default::default())
+        .map_err(|e| refuse(format!("no default stack: {e}")))?;
+    stand::stand(model, &found, &Default::default()).map_err(|e| {
+        refuse(format!(
+            "the soles found ('{}', '{}') give no standing pose: {e}",
+            found.left.frame_name, found.right.frame_name
+        ))
+    })?;
+    let mut stack = node::default_stack();
+    for (contact, sole) in stack.contacts.iter_mut().zip(found.both()) {
+        contact.frame = if sole.offset == nalgebra::Vector3::zeros() {
+            FrameRef::Named(sole.frame_name.clone())
+        } else {
+            FrameRef::Offset {
+                link: sole.frame_name.clone(),
+                offset: sole.offset.into(),
+            }
+        };
+        eprintln!(
+            "pfc-service: no --stack: contact '{}' on the {} sole {} (pfc stand --robot \
+             shows how it was found)",
+            contact.name,
+            sole.side.name(),
+            serde_json::to_string(&contact.frame)?
+        );
     }
+    pfc_service::check_stack(model, &stack).map_err(|e| refuse(e.to_string()))?;
+    Ok(stack)
 }
 
 fn config(args: Args) -> anyhow::Result<NodeConfig> {
@@ -77,7 +105,7 @@ fn config(args: Args) -> anyhow::Result<NodeConfig> {
             serde_json::from_str::<StackConfig>(&text)
                 .with_context(|| format!("parsing the stack {}", path.display()))?
         }
-        None => default_stack_for(&model)?,
+        None => default_stack_for(&model, &args.robot)?,
     };
     let keys = match &args.prefix {
         Some(p) => Keys::new(p)?,
