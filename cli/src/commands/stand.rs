@@ -75,9 +75,18 @@ impl RobotArgs {
         })
     }
 
-    /// The robot, measured.
+    /// The robot, measured; a URDF by its absolute path (a scenario written anywhere finds
+    /// it).
     pub fn measure(&self) -> anyhow::Result<RobotSetup> {
-        RobotSetup::measure(&self.robot, &self.options()?)
+        let robot = if self.robot == "coman23" {
+            self.robot.clone()
+        } else {
+            std::fs::canonicalize(&self.robot)
+                .with_context(|| format!("robot '{}'", self.robot))?
+                .to_string_lossy()
+                .into_owned()
+        };
+        RobotSetup::measure(&robot, &self.options()?)
             .with_context(|| format!("robot '{}'", self.robot))
     }
 }
