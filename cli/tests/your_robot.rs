@@ -48,10 +48,8 @@ fn pfc_stand_refuses_a_robot_without_feet_naming_the_flag() {
     assert!(said.contains("pass --left-sole and --right-sole"), "{said}");
 }
 
-#[test]
-fn a_new_scenario_checks_valid() {
-    let file = temp("switch.json");
-    let f = file.to_str().unwrap();
+/// Writes coman23's switch template to `file`.
+fn new_switch(file: &std::path::Path) {
     let out = pfc(&[
         "scenario",
         "new",
@@ -60,13 +58,20 @@ fn a_new_scenario_checks_valid() {
         "--template",
         "switch",
         "-o",
-        f,
+        file.to_str().unwrap(),
     ]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+#[test]
+fn a_new_scenario_checks_valid() {
+    let file = temp("switch.json");
+    let f = file.to_str().unwrap();
+    new_switch(&file);
     let out = pfc(&["scenario", "check", f]);
     assert!(
         out.status.success(),
@@ -81,17 +86,7 @@ fn a_new_scenario_checks_valid() {
 fn check_broken(tag: &str, change: impl FnOnce(&mut serde_json::Value)) -> String {
     let file = temp(&format!("{tag}.json"));
     let f = file.to_str().unwrap();
-    let out = pfc(&[
-        "scenario",
-        "new",
-        "--robot",
-        "coman23",
-        "--template",
-        "switch",
-        "-o",
-        f,
-    ]);
-    assert!(out.status.success());
+    new_switch(&file);
     let mut doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     change(&mut doc);
@@ -124,6 +119,27 @@ fn check_names_the_first_error_by_its_json_path() {
     );
     let said = check_broken("bad_time", |d| d["events"][3]["t"] = (-1.0).into());
     assert!(said.contains(".json: events[3].t: event time -1"), "{said}");
+    let said = check_broken("no_task", |d| {
+        d["events"][4]["change"]["task"] = "foot".into()
+    });
+    assert!(
+        said.contains("events[4].change: task 'foot' does not exist at t = 5"),
+        "{said}"
+    );
+    let said = check_broken("no_contact_frame", |d| {
+        d["events"][3]["change"]["contact"]["frame"] = "r_sol".into()
+    });
+    assert!(
+        said.contains("events[3].change.contact.frame: unknown frame 'r_sol'"),
+        "{said}"
+    );
+    let said = check_broken("no_stack_frame", |d| {
+        d["stack"]["contacts"][0]["frame"] = "l_sol".into()
+    });
+    assert!(
+        said.contains("stack.contacts[0].frame: unknown frame 'l_sol'"),
+        "{said}"
+    );
     let said = check_broken("no_sensor", |d| {
         d["metrics"]["jump_sensors"][0] = "hand".into()
     });

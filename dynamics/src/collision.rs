@@ -17,9 +17,9 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use crate::error::ModelError;
-use crate::model::{FrameKind, Model};
+use crate::model::Model;
 use crate::spatial::Se3;
-use crate::visual::{pose, read_urdf, shape, Shape};
+use crate::visual::{body_frame, pose, read_urdf, shape, Shape};
 
 /// One collision element of a link.
 #[derive(Clone, Debug, PartialEq)]
@@ -41,11 +41,7 @@ pub fn load_collisions(name_or_path: &str, model: &Model) -> Result<Vec<Collisio
     let (robot, base) = read_urdf(name_or_path)?;
     let mut out = Vec::new();
     for link in &robot.links {
-        let Some(frame) = model
-            .frames
-            .iter()
-            .position(|f| f.kind == FrameKind::Body && f.name == link.name)
-        else {
+        let Some(frame) = body_frame(model, &link.name) else {
             continue;
         };
         for c in &link.collision {

@@ -117,11 +117,7 @@ pub fn visuals_from_urdf(
 ) -> Vec<Visual> {
     let mut out = Vec::new();
     for link in &robot.links {
-        let Some(frame) = model
-            .frames
-            .iter()
-            .position(|f| f.kind == FrameKind::Body && f.name == link.name)
-        else {
+        let Some(frame) = body_frame(model, &link.name) else {
             continue;
         };
         let before = out.len();
@@ -155,6 +151,14 @@ pub fn visuals_from_urdf(
         }
     }
     out
+}
+
+/// The body frame of link `name` in `model`, if it has one.
+pub(crate) fn body_frame(model: &Model, name: &str) -> Option<usize> {
+    model
+        .frames
+        .iter()
+        .position(|f| f.kind == FrameKind::Body && f.name == name)
 }
 
 /// The box of uniform density with the mass and inertia of `inertial`: its placement in the

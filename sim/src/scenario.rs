@@ -446,6 +446,11 @@ impl Scenario {
                 ));
             }
         }
+        for (i, name) in self.initial.stand.iter().enumerate() {
+            if !self.sensors.iter().any(|s| &s.name == name) {
+                return bad(format!("initial.stand[{i}]: '{name}' is no sensor"));
+            }
+        }
         for (i, e) in self.events.iter().enumerate() {
             if !e.t.is_finite() || e.t < 0.0 {
                 return bad(format!("events[{i}].t: event time {} is not a time", e.t));

@@ -40,8 +40,9 @@ pub enum ScenarioCommand {
         #[arg(long, short)]
         output: Option<PathBuf>,
     },
-    /// Check a scenario file: its JSON against the format (docs/scenarios.md), its names
-    /// against the robot; the first error is named by its JSON path.
+    /// Check a scenario file: its JSON against the format (docs/scenario-format.md), its
+    /// frames, joints, contacts and tasks against the robot and the events; the first error is
+    /// named by its JSON path.
     Check {
         /// The scenario file.
         file: PathBuf,
@@ -128,7 +129,128 @@ pub fn check(text: &str, dir: Option<&std::path::Path>) -> Result<Scenario, Stri
             None => why,
         }
     })?;
+    let model = scenario.controller_model().map_err(reason)?;
+    check_stack_and_events(&model, &scenario, &doc)?;
     Ok(scenario)
+}
+
+/// The initial stack built on the robot, and every event's names: the contacts and tasks it
+/// changes exist by then (in the stack, added by an earlier event, or `<contact>_hold` after
+/// the contact's removal; a task released or a hold ended at a touch stays nameable, the touch
+/// being later), the frames it adds are the robot's, a stack it sets builds.
+fn check_stack_and_events(
+    model: &pfc_dynamics::Model,
+    scenario: &Scenario,
+    doc: &Value,
+) -> Result<(), String> {
+    use pfc_proto::config::ConfigChange as C;
+    let at = |path: &str, e: pfc_service::ControlError| {
+        let why = e.to_string();
+        let sub = path
+            .split('.')
+            .try_fold(doc, |v, key| match key.split_once('[') {
+                Some((k, i)) => v
+                    .get(k)?
+                    .get(i.trim_end_matches(']').parse::<usize>().ok()?),
+                None => v.get(key),
+            });
+        match quoted(&why)
+            .zip(sub)
+            .and_then(|(name, v)| find_string(v, name, ""))
+        {
+            Some(rest) if rest != "." => format!("{path}.{rest}: {why}"),
+            _ => format!("{path}: {why}"),
+        }
+    };
+    pfc_service::check_stack(model, &scenario.stack).map_err(|e| at("stack", e))?;
+    let mut contacts: Vec<String> = scenario
+        .stack
+        .contacts
+        .iter()
+        .map(|c| c.name.clone())
+        .collect();
+    let mut tasks: Vec<String> = scenario
+        .stack
+        .tasks
+        .iter()
+        .map(|t| t.name.clone())
+        .collect();
+    let mut order: Vec<usize> = (0..scenario.events.len()).collect();
+    order.sort_by(|&a, &b| scenario.events[a].t.total_cmp(&scenario.events[b].t));
+    for i in order {
+        let path = format!("events[{i}].change");
+        let unknown = |what: &str, name: &str, known: &[String]| {
+            format!(
+                "{path}: {what} '{name}' does not exist at t = {} (then: {})",
+                scenario.events[i].t,
+                known.join(", ")
+            )
+        };
+        match &scenario.events[i].change {
+            C::SetForce { contact, .. }
+            | C::SetForceGains { contact, .. }
+            | C::SupportRow { contact, .. } => {
+                if !contacts.contains(contact) {
+                    return Err(unknown("contact", contact, &contacts));
+                }
+            }
+            C::RemoveContact { contact, .. } => {
+                if !contacts.contains(contact) {
+                    return Err(unknown("contact", contact, &contacts));
+                }
+                contacts.retain(|c| c != contact);
+                tasks.insert(0, format!("{contact}_hold"));
+            }
+            C::SetFrame { task, .. }
+            | C::SetPosture { task, .. }
+            | C::SetGains { task, .. }
+            | C::RemoveTask { task } => {
+                if !tasks.contains(task) {
+                    return Err(unknown("task", task, &tasks));
+                }
+                if matches!(&scenario.events[i].change, C::RemoveTask { .. }) {
+                    tasks.retain(|t| t != task);
+                }
+            }
+            C::SetCom {
+                task: Some(task), ..
+            } if !tasks.contains(task) => {
+                return Err(unknown("task", task, &tasks));
+            }
+            C::AddContact {
+                contact,
+                release_task,
+                ..
+            } => {
+                let mut stack = scenario.stack.clone();
+                stack.contacts = vec![contact.clone()];
+                stack.tasks.clear();
+                pfc_service::check_stack(model, &stack).map_err(|e| at(&path, e))?;
+                // The released task and the contact's `_hold` go at the touch, some time
+                // later: both stay nameable.
+                if let Some(task) = release_task {
+                    if !tasks.contains(task) {
+                        return Err(unknown("task", task, &tasks));
+                    }
+                }
+                contacts.push(contact.name.clone());
+            }
+            C::AddTask { task, .. } => {
+                let mut stack = scenario.stack.clone();
+                stack.tasks = vec![task.clone()];
+                pfc_service::check_stack(model, &stack).map_err(|e| at(&path, e))?;
+                tasks.push(task.name.clone());
+            }
+            C::SetStack { stack } => {
+                pfc_service::check_stack(model, stack)
+                    .map_err(|e| at(&format!("{path}.stack"), e))?;
+                contacts = stack.contacts.iter().map(|c| c.name.clone()).collect();
+                tasks = stack.tasks.iter().map(|t| t.name.clone()).collect();
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// What is wrong, without the error kind's prefix for a scenario's own errors.
