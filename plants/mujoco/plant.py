@@ -23,8 +23,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 COMAN23_URDF = os.path.join(REPO, "dynamics", "models", "coman23.urdf")
 
-# Radius of the sphere at each contact point, m. Its centre is raised by the radius along the
-# sensor's normal, so that the sphere's extreme point is the contact point.
+# Radius of the sphere at each contact point, m. The sphere is centred on the contact point and
+# each plane's box is set back by the radius (`build`), so that a sphere penetrates a box as deep
+# as its point penetrates the plane, whichever way its body has turned.
 SPHERE_RADIUS = 0.0005
 # The world body's sites and geoms are named with this prefix.
 PREFIX = "pfc_"
@@ -146,12 +147,42 @@ def urdf_joint_order(urdf_path):
     return root.get("name"), roots[0], order
 
 
+def resolve_mesh(filename, urdf_dir):
+    """The absolute path of a URDF mesh file name, or None when there is no such file.
+
+    - `package://PKG/REST`: REST in the nearest folder named PKG among the URDF's folder and its
+      ancestors, or beside one of them (example-robot-data's
+      `package://example-robot-data/robots/talos_data/meshes/...`, the URDF being under
+      `.../example-robot-data/robots/talos_data/robots/`); failing that, the file of that name in
+      `meshes/` beside the URDF (IIT's CoMan: `package://coman_urdf/meshes/collada/simple/NAME`
+      → `meshes/NAME`).
+    - `file://PATH` and a plain path: PATH, a relative one taken from the URDF's folder.
+    """
+    if filename.startswith("package://"):
+        package, _, rest = filename[len("package://") :].partition("/")
+        folder = urdf_dir
+        while True:
+            for root in (folder, os.path.join(folder, package)):
+                if os.path.basename(root) == package and os.path.isfile(os.path.join(root, rest)):
+                    return os.path.join(root, rest)
+            parent = os.path.dirname(folder)
+            if parent == folder:
+                break
+            folder = parent
+        fn = os.path.join(urdf_dir, "meshes", os.path.basename(rest))
+    else:
+        if filename.startswith("file://"):
+            filename = filename[len("file://") :]
+        fn = os.path.join(urdf_dir, filename)
+    return fn if os.path.isfile(fn) else None
+
+
 def prepared_urdf(path, tmpdir):
-    """A copy of the URDF that MuJoCo loads: mesh paths made absolute (IIT's
-    `package://coman_urdf/meshes/collada/simple/NAME` → `meshes/NAME` beside the URDF), visuals
-    and absent collision meshes dropped; static bodies kept apart until compile time."""
+    """A copy of the URDF that MuJoCo loads: collision mesh paths made absolute (`resolve_mesh`),
+    visuals and absent collision meshes dropped; static bodies kept apart until compile time;
+    inertias from the URDF's `<inertial>`s only (MuJoCo would otherwise give a link without one
+    the inertia of its collision geometry at 1000 kg/m³; pfc's model gives it none)."""
     base = os.path.dirname(os.path.abspath(path))
-    meshes = os.path.join(base, "meshes") + os.sep
     tree = ET.parse(path)
     root = tree.getroot()
     for link in root.findall("link"):
@@ -161,13 +192,15 @@ def prepared_urdf(path, tmpdir):
             mesh = el.find("geometry/mesh")
             if mesh is None:
                 continue
-            fn = mesh.get("filename").replace("package://coman_urdf/meshes/collada/simple/", meshes)
-            if fn.startswith("package://") or not os.path.exists(fn):
+            fn = resolve_mesh(mesh.get("filename"), base)
+            if fn is None:
                 link.remove(el)
                 continue
             mesh.set("filename", fn)
     mj = ET.SubElement(root, "mujoco")
-    ET.SubElement(mj, "compiler", strippath="false", fusestatic="false", discardvisual="false")
+    ET.SubElement(
+        mj, "compiler", strippath="false", fusestatic="false", discardvisual="false", inertiafromgeom="false"
+    )
     out = os.path.join(tmpdir, os.path.basename(path))
     tree.write(out)
     return out
@@ -287,94 +320,80 @@ def build(scenario, settings=None, integrator="implicitfast"):
     points = scenario["contact_points"]
     sensor_index = {s["name"]: k for k, s in enumerate(sensors)}
 
-    def make(spheres_local):
-        with tempfile.TemporaryDirectory() as tmp:
-            spec = mujoco.MjSpec.from_file(prepared_urdf(urdf, tmp))
-        for g in spec.geoms:
-            g.contype = 0
-            g.conaffinity = 0
-        for k, s in enumerate(sensors):
-            name, offset = frame_ref(s["frame"])
-            body = spec.body(name)
-            if body is None:
-                raise SystemExit(f"the robot has no frame '{name}' (sensor {s['name']})")
-            body.add_site(name=f"{PREFIX}sensor_{k}", pos=list(offset))
-        for k, p in enumerate(points):
-            name, offset = frame_ref(p["frame"])
-            body = spec.body(name)
-            if body is None:
-                raise SystemExit(f"the robot has no frame '{name}' (contact point)")
-            body.add_site(name=f"{PREFIX}point_{k}", pos=list(offset))
-            if spheres_local is not None:
-                body.add_geom(
-                    type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                    size=[SPHERE_RADIUS, 0, 0],
-                    pos=list(offset + SPHERE_RADIUS * spheres_local[k]),
-                    contype=0,
-                    conaffinity=0,
-                    mass=0.0,
-                    name=f"{PREFIX}sphere_{k}",
-                )
-        spec.body(root_link).add_freejoint(name="root")
-        for k, pl in enumerate(scenario["planes"]):
-            n = np.asarray(pl["normal"], dtype=float)
-            n /= np.linalg.norm(n)
-            # A box whose +z face is the plane: 10 m wide, 0.1 m thick.
-            quat = np.zeros(4)
-            mujoco.mju_quatZ2Vec(quat, n)
-            half = 0.05
-            spec.worldbody.add_geom(
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=[5.0, 5.0, half],
-                pos=list(np.asarray(pl["point"], dtype=float) - half * n),
-                quat=list(quat),
-                contype=0,
-                conaffinity=0,
-                name=f"{PREFIX}plane_{k}",
-            )
-        # Only the explicit pairs collide: every sphere with every plane, with the plane's
-        # friction and the contact settings (set_contact_parameters).
-        if spheres_local is not None:
-            for k in range(len(points)):
-                for j, pl in enumerate(scenario["planes"]):
-                    spec.add_pair(
-                        name=f"{PREFIX}pair_{k}_{j}",
-                        geomname1=f"{PREFIX}plane_{j}",
-                        geomname2=f"{PREFIX}sphere_{k}",
-                        condim=3,
-                        friction=[pl["friction"], pl["friction"], 0.0, 0.0, 0.0],
-                        solimp=list(settings.solimp),
-                    )
-        spec.compiler.fusestatic = True
-        spec.option.timestep = scenario["sim_dt"]
-        spec.option.gravity = [0, 0, -9.81]
-        spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
-        spec.option.cone = getattr(mujoco.mjtCone, f"mjCONE_{settings.cone.upper()}")
-        spec.option.impratio = settings.impratio
-        spec.option.noslip_iterations = settings.noslip_iterations
-        model = spec.compile()
-        # The controller's model has no joint damping, friction, armature or limits.
-        model.dof_damping[:] = 0.0
-        model.dof_frictionloss[:] = 0.0
-        model.dof_armature[:] = 0.0
-        model.jnt_limited[:] = 0
-        return model
-
-    # First pass: the sensor normals in each point's body frame at the initial posture.
-    model = make(None)
-    data = mujoco.MjData(model)
-    set_posture(scenario, model, data, joints)
-    mujoco.mj_forward(model, data)
-    local = []
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = mujoco.MjSpec.from_file(prepared_urdf(urdf, tmp))
+    for g in spec.geoms:
+        g.contype = 0
+        g.conaffinity = 0
+    for k, s in enumerate(sensors):
+        name, offset = frame_ref(s["frame"])
+        body = spec.body(name)
+        if body is None:
+            raise SystemExit(f"the robot has no frame '{name}' (sensor {s['name']})")
+        body.add_site(name=f"{PREFIX}sensor_{k}", pos=list(offset))
     for k, p in enumerate(points):
-        s = sensors[sensor_index[p["sensor"]]]
-        n = np.asarray(s.get("normal", [0.0, 0.0, 1.0]), dtype=float)
+        name, offset = frame_ref(p["frame"])
+        body = spec.body(name)
+        if body is None:
+            raise SystemExit(f"the robot has no frame '{name}' (contact point)")
+        body.add_site(name=f"{PREFIX}point_{k}", pos=list(offset))
+        # Centred on the point, the planes set back by the radius (below): the contact acts on
+        # the plane's normal through the point however the body turns. (A sphere whose extreme
+        # point is the contact point at the initial posture acts off the point by up to a
+        # radius once its body has turned: README.md, "Spheres centred on the points".)
+        body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[SPHERE_RADIUS, 0, 0],
+            pos=list(offset),
+            contype=0,
+            conaffinity=0,
+            mass=0.0,
+            name=f"{PREFIX}sphere_{k}",
+        )
+    spec.body(root_link).add_freejoint(name="root")
+    for k, pl in enumerate(scenario["planes"]):
+        n = np.asarray(pl["normal"], dtype=float)
         n /= np.linalg.norm(n)
-        site = model.site(f"{PREFIX}point_{k}").id
-        # The sphere is placed in the frame's own body (before fusion), like the site.
-        r = data.site_xmat[site].reshape(3, 3)
-        local.append(r.T @ n)
-    model = make(local)
+        # A box whose +z face is the plane set back by the sphere radius (so a sphere centred on
+        # a contact point penetrates it as deep as the point penetrates the plane): 10 m wide,
+        # 0.1 m thick.
+        quat = np.zeros(4)
+        mujoco.mju_quatZ2Vec(quat, n)
+        half = 0.05
+        spec.worldbody.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[5.0, 5.0, half],
+            pos=list(np.asarray(pl["point"], dtype=float) - (half + SPHERE_RADIUS) * n),
+            quat=list(quat),
+            contype=0,
+            conaffinity=0,
+            name=f"{PREFIX}plane_{k}",
+        )
+    # Only the explicit pairs collide: every sphere with every plane, with the plane's
+    # friction and the contact settings (set_contact_parameters).
+    for k in range(len(points)):
+        for j, pl in enumerate(scenario["planes"]):
+            spec.add_pair(
+                name=f"{PREFIX}pair_{k}_{j}",
+                geomname1=f"{PREFIX}plane_{j}",
+                geomname2=f"{PREFIX}sphere_{k}",
+                condim=3,
+                friction=[pl["friction"], pl["friction"], 0.0, 0.0, 0.0],
+                solimp=list(settings.solimp),
+            )
+    spec.compiler.fusestatic = True
+    spec.option.timestep = scenario["sim_dt"]
+    spec.option.gravity = [0, 0, -9.81]
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+    spec.option.cone = getattr(mujoco.mjtCone, f"mjCONE_{settings.cone.upper()}")
+    spec.option.impratio = settings.impratio
+    spec.option.noslip_iterations = settings.noslip_iterations
+    model = spec.compile()
+    # The controller's model has no joint damping, friction, armature or limits.
+    model.dof_damping[:] = 0.0
+    model.dof_frictionloss[:] = 0.0
+    model.dof_armature[:] = 0.0
+    model.jnt_limited[:] = 0
     data = mujoco.MjData(model)
     errors = (scenario.get("plant") or {}).get("link_errors")
     if errors:
@@ -417,8 +436,15 @@ def set_contact_parameters(plant, settings):
             raise SystemExit(f"unknown contact mode '{settings.mode}' (default, paper)")
 
 
+# Joints of pfc's model (Pinocchio's) without a degree of freedom of their own: `universe`, its
+# joint 0. `pfc scenario new` lists it in `initial.joints` (with the base's x); pfc-sim writes
+# it to q[0], which `base_xy` then overwrites, so it sets nothing there either.
+NO_DOF_JOINTS = ("universe",)
+
+
 def set_posture(scenario, model, data, joints):
-    """The initial joint angles (others 0), base at the origin (x, y from `base_xy`), upright."""
+    """The initial joint angles (others 0), base at the origin (x, y from `base_xy`), upright.
+    A joint without a degree of freedom (NO_DOF_JOINTS) sets nothing."""
     mujoco.mj_resetData(model, data)
     data.qpos[:] = 0.0
     init = scenario["initial"]
@@ -426,14 +452,16 @@ def set_posture(scenario, model, data, joints):
     data.qpos[0:3] = [xy[0], xy[1], 1.0]
     data.qpos[3:7] = [1.0, 0.0, 0.0, 0.0]
     for name, value in init.get("joints", {}).items():
+        if name in NO_DOF_JOINTS:
+            continue
         if name not in joints:
             raise SystemExit(f"the robot has no joint '{name}'")
         data.qpos[model.jnt_qposadr[model.joint(name).id]] = value
 
 
 def stand(plant):
-    """Lowers the base until the lowest point of the `stand` sensors' spheres is on the ground
-    (z = 0), as Scenario::build does (there at the static penetration of the paper's springs;
+    """Lowers the base until the lowest contact point of the `stand` sensors (a sphere's centre)
+    is on the ground (z = 0), as Scenario::build does (there at the static penetration of the paper's springs;
     here MuJoCo's contact settles within the first steps)."""
     m, d = plant.model, plant.data
     mujoco.mj_forward(m, d)
@@ -444,6 +472,6 @@ def stand(plant):
     geoms = [g for g, s in zip(plant.sphere_geom, plant.sphere_sensor) if plant.sensors[s]["name"] in names]
     if not geoms or any(n not in sidx for n in names):
         raise SystemExit("initial.stand names no sensor with contact points")
-    lowest = min(d.geom_xpos[g][2] - SPHERE_RADIUS for g in geoms)
+    lowest = min(d.geom_xpos[g][2] for g in geoms)
     d.qpos[2] -= lowest
     mujoco.mj_forward(m, d)

@@ -344,11 +344,15 @@ fn a_metric_naming_nothing_is_refused_when_the_scenario_loads() {
     let e = with("com_task", "comm".into()).expect_err("a misspelt COM task");
     assert!(
         e.to_string()
-            .contains("metrics.com_task 'comm' names no task"),
+            .contains("metrics.com_task: 'comm' names no task"),
         "{e}"
     );
     let e = with("jump_sensors", serde_json::json!(["r_hand", "r_hnd"])).expect_err("a sensor");
-    assert!(e.to_string().contains("'r_hnd', which is no sensor"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("metrics.jump_sensors[1]: 'r_hnd' is no sensor"),
+        "{e}"
+    );
     // The right names load.
     let task = Scenario::load("wall")
         .unwrap()
