@@ -189,10 +189,10 @@ fn check_stack_and_events(
         match &scenario.events[i].change {
             C::SetForce { contact, .. }
             | C::SetForceGains { contact, .. }
-            | C::SupportRow { contact, .. } => {
-                if !contacts.contains(contact) {
-                    return Err(unknown("contact", contact, &contacts));
-                }
+            | C::SupportRow { contact, .. }
+                if !contacts.contains(contact) =>
+            {
+                return Err(unknown("contact", contact, &contacts));
             }
             C::RemoveContact { contact, .. } => {
                 if !contacts.contains(contact) {
