@@ -65,7 +65,7 @@ impl Default for StandOptions {
 pub struct Standing {
     /// The configuration (base at its height with the soles at `z = 0`).
     pub q: DVector<f64>,
-    /// Joint angles by name (every 1-DoF joint).
+    /// Joint angles by name (every 1-DoF joint; not the universe, joint 0).
     pub joints: BTreeMap<String, f64>,
     /// The base's position in the plane, m.
     pub base_xy: [f64; 2],
@@ -141,7 +141,7 @@ pub fn stand(model: &Model, feet: &Feet, opts: &StandOptions) -> Result<Standing
         for (name, value) in reference {
             let j = model
                 .joint_id(name)
-                .filter(|&j| model.joints[j].model.nv() == 1)
+                .filter(|&j| j > 0 && model.joints[j].model.nv() == 1)
                 .ok_or_else(|| StandError::UnknownJoint(name.clone()))?;
             q_ref[model.joints[j].idx_q] = *value;
         }
@@ -188,9 +188,11 @@ pub fn stand(model: &Model, feet: &Feet, opts: &StandOptions) -> Result<Standing
     let residual = constraints(model, &data, &centres, &q, spacing, height)
         .0
         .amax();
+    // Every 1-DoF joint: not the universe (joint 0, no DoF of its own) nor the free-flyer.
     let joints = model
         .joints
         .iter()
+        .skip(1)
         .filter(|j| j.model.nv() == 1)
         .map(|j| (j.name.clone(), q[j.idx_q]))
         .collect();

@@ -25,8 +25,10 @@ COMAN23_URDF = os.path.join(REPO, "dynamics", "models", "coman23.urdf")
 
 # Radius of the sphere at each contact point, m. The sphere is centred on the contact point and
 # each plane's box is set back by the radius (`build`), so that a sphere penetrates a box as deep
-# as its point penetrates the plane, whichever way its body has turned.
-SPHERE_RADIUS = 0.0005
+# as its point penetrates the plane, whichever way its body has turned. Small, because MuJoCo's
+# contact acts midway between the surfaces, about a radius behind the point: a lever for the
+# tangential forces (README.md, "Spheres centred on the points").
+SPHERE_RADIUS = 0.00005
 # The world body's sites and geoms are named with this prefix.
 PREFIX = "pfc_"
 
@@ -436,15 +438,9 @@ def set_contact_parameters(plant, settings):
             raise SystemExit(f"unknown contact mode '{settings.mode}' (default, paper)")
 
 
-# Joints of pfc's model (Pinocchio's) without a degree of freedom of their own: `universe`, its
-# joint 0. `pfc scenario new` lists it in `initial.joints` (with the base's x); pfc-sim writes
-# it to q[0], which `base_xy` then overwrites, so it sets nothing there either.
-NO_DOF_JOINTS = ("universe",)
-
-
 def set_posture(scenario, model, data, joints):
     """The initial joint angles (others 0), base at the origin (x, y from `base_xy`), upright.
-    A joint without a degree of freedom (NO_DOF_JOINTS) sets nothing."""
+    As pfc-sim, a name that is no joint of one degree of freedom is refused."""
     mujoco.mj_resetData(model, data)
     data.qpos[:] = 0.0
     init = scenario["initial"]
@@ -452,8 +448,6 @@ def set_posture(scenario, model, data, joints):
     data.qpos[0:3] = [xy[0], xy[1], 1.0]
     data.qpos[3:7] = [1.0, 0.0, 0.0, 0.0]
     for name, value in init.get("joints", {}).items():
-        if name in NO_DOF_JOINTS:
-            continue
         if name not in joints:
             raise SystemExit(f"the robot has no joint '{name}'")
         data.qpos[model.jnt_qposadr[model.joint(name).id]] = value
@@ -461,8 +455,8 @@ def set_posture(scenario, model, data, joints):
 
 def stand(plant):
     """Lowers the base until the lowest contact point of the `stand` sensors (a sphere's centre)
-    is on the ground (z = 0), as Scenario::build does (there at the static penetration of the paper's springs;
-    here MuJoCo's contact settles within the first steps)."""
+    is on the ground (z = 0), as Scenario::build does (there at the static penetration of the
+    paper's springs; here MuJoCo's contact settles within the first steps)."""
     m, d = plant.model, plant.data
     mujoco.mj_forward(m, d)
     names = plant.scenario["initial"].get("stand", [])

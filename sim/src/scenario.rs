@@ -603,6 +603,12 @@ impl Scenario {
             let j = model
                 .joint_id(name)
                 .ok_or_else(|| SimError::Scenario(format!("the robot has no joint '{name}'")))?;
+            if j == 0 || model.joints[j].model.nv() != 1 {
+                return Err(SimError::Scenario(format!(
+                    "initial.joints: '{name}' is no joint of one degree of freedom (the base is \
+                     placed by initial.stand and initial.base_xy)"
+                )));
+            }
             q[model.joints[j].idx_q] = *value;
         }
         q[0] = self.initial.base_xy[0];
