@@ -1,7 +1,8 @@
 //! The paper's tests with MuJoCo as the plant (plants/mujoco/): `pfc-service` and the Python
 //! MuJoCo node as separate processes over Zenoh (loopback tcp, lock-step), on coman23 and on
 //! IIT's CoMan; the model-error scenarios on MuJoCo bodies with mass and inertia errors; and
-//! the paper's one-row wall with and without the QP over the internal forces.
+//! the paper's one-row wall with and without the QP over the internal forces; and the switch
+//! and the wall that `pfc scenario new` generates for TALOS and G1 (example-robot-data).
 //!
 //! Needs the venv of plants/mujoco/requirements.txt, at `$PFC_MUJOCO_VENV` (default
 //! `/var/tmp/venv-mujoco`), which `scripts/test` makes; each test fails, saying so, when it is
@@ -12,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use pfc_sim::template::{generate, RobotOptions, Template};
 use pfc_tests::procs::{endpoint, free_port, wait_listening, Proc};
 
 const REPO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
@@ -137,6 +139,53 @@ fn wall_coman_iit_in_mujoco() {
         &[],
     );
     assert_passed("coman/wall", &s);
+}
+
+/// The `template` scenario that `pfc scenario new` generates for example-robot-data's robot
+/// `urdf` (relative to its `robots` folder), with no edit, in a temporary file; and the URDF's
+/// absolute path.
+fn generated(urdf: &str, template: Template) -> (PathBuf, String) {
+    let urdf = pfc_tests::outside::example_robot_data().join(urdf);
+    let urdf = urdf.to_str().unwrap().to_string();
+    let scenario = generate(&urdf, template, &RobotOptions::default())
+        .unwrap_or_else(|e| panic!("{urdf}: {e}"));
+    let file = std::env::temp_dir().join(format!(
+        "pfc-mujoco-{}-{}-{}.json",
+        std::path::Path::new(&urdf).file_stem().unwrap().to_string_lossy(),
+        template.name(),
+        std::process::id()
+    ));
+    std::fs::write(&file, serde_json::to_string(&scenario).unwrap()).unwrap();
+    (file, urdf)
+}
+
+/// A generated template passes the paper's thresholds in MuJoCo too, the service started
+/// without `--stack` (it stands on the soles it finds).
+fn generated_passes_in_mujoco(urdf: &str, template: Template) {
+    let (file, robot) = generated(urdf, template);
+    let s = run_mujoco(file.to_str().unwrap(), &robot, &[]);
+    let _ = std::fs::remove_file(&file);
+    assert_passed(&format!("{urdf} {}", template.name()), &s);
+}
+
+#[test]
+fn talos_switch_in_mujoco() {
+    generated_passes_in_mujoco("talos_data/robots/talos_reduced.urdf", Template::Switch);
+}
+
+#[test]
+fn talos_wall_in_mujoco() {
+    generated_passes_in_mujoco("talos_data/robots/talos_reduced.urdf", Template::Wall);
+}
+
+#[test]
+fn g1_switch_in_mujoco() {
+    generated_passes_in_mujoco("g1_description/urdf/g1_29dof_rev_1_0.urdf", Template::Switch);
+}
+
+#[test]
+fn g1_wall_in_mujoco() {
+    generated_passes_in_mujoco("g1_description/urdf/g1_29dof_rev_1_0.urdf", Template::Wall);
 }
 
 /// `name` (a scenario under sim/scenarios) changed by `change`, written to a temporary file
