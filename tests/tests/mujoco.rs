@@ -212,7 +212,7 @@ fn feed_forward_copy(name: &str) -> PathBuf {
 
 /// The paper's Test 1 layout (one force-controlled row at the hand, its tangential rows
 /// supporting) on MuJoCo's contacts: with the QP over the internal forces every sole corner
-/// stays loaded, the hand's force is within the paper's 0.01 N (0.006 N on 2026-12-21; the
+/// stays loaded, the hand's force is within the paper's 0.01 N (0.0024 N on 2026-12-25; the
 /// scenario's 0.002 N is met by pfc's simulator, not by MuJoCo's softer contacts) and the COM
 /// within 0.01 mm; with the least-norm internal forces a corner unloads.
 #[test]
