@@ -36,6 +36,38 @@ fn pfc_stand_writes_an_initial_block() {
     );
 }
 
+/// The flags that override the search: a sole size, a sole frame.
+#[test]
+fn pfc_stand_takes_the_soles_given() {
+    let out = pfc(&[
+        "stand",
+        "--robot",
+        "coman23",
+        "--sole-size",
+        "0.16,0.08",
+        "--left-sole",
+        "l_sole",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        said.contains("left sole 'l_sole': 0.160 × 0.080 m"),
+        "{said}"
+    );
+    assert!(said.contains("(given)"), "{said}");
+    let out = pfc(&["stand", "--robot", "coman23", "--sole-size", "0.16"]);
+    assert_eq!(out.status.code(), Some(2));
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(said.contains("--sole-size takes LENGTH,WIDTH"), "{said}");
+    let out = pfc(&["stand", "--robot", "coman23", "--left-sole", "l_soul"]);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(said.contains("the robot has no frame 'l_soul'"), "{said}");
+}
+
 #[test]
 fn pfc_stand_refuses_a_robot_without_feet_naming_the_flag() {
     let urdf = concat!(

@@ -151,7 +151,10 @@ fn generated(urdf: &str, template: Template) -> (PathBuf, String) {
         .unwrap_or_else(|e| panic!("{urdf}: {e}"));
     let file = std::env::temp_dir().join(format!(
         "pfc-mujoco-{}-{}-{}.json",
-        std::path::Path::new(&urdf).file_stem().unwrap().to_string_lossy(),
+        std::path::Path::new(&urdf)
+            .file_stem()
+            .unwrap()
+            .to_string_lossy(),
         template.name(),
         std::process::id()
     ));
@@ -180,7 +183,10 @@ fn talos_wall_in_mujoco() {
 
 #[test]
 fn g1_switch_in_mujoco() {
-    generated_passes_in_mujoco("g1_description/urdf/g1_29dof_rev_1_0.urdf", Template::Switch);
+    generated_passes_in_mujoco(
+        "g1_description/urdf/g1_29dof_rev_1_0.urdf",
+        Template::Switch,
+    );
 }
 
 #[test]

@@ -30,7 +30,7 @@ pub struct RobotArgs {
     pub right_sole: Option<String>,
     /// Both soles' rectangle, LENGTH,WIDTH in m, centred on the sole frames (default: from
     /// the corner frames or the collision geometry).
-    #[arg(long, value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_delimiter = ',', value_name = "LENGTH,WIDTH")]
     pub sole_size: Option<Vec<f64>>,
     /// How far the base is lowered from straight legs, as a fraction of the leg's length.
     #[arg(long, default_value_t = 0.05)]
@@ -61,11 +61,19 @@ impl RobotArgs {
                 )
             }
         };
+        let sole_size = match self.sole_size.as_deref() {
+            None => None,
+            Some([l, w]) => Some([*l, *w]),
+            Some(other) => anyhow::bail!(
+                "--sole-size takes LENGTH,WIDTH (two numbers, m), not {} of them",
+                other.len()
+            ),
+        };
         Ok(RobotOptions {
             feet: FeetOptions {
                 left: self.left_sole.clone(),
                 right: self.right_sole.clone(),
-                sole_size: self.sole_size.as_ref().map(|s| [s[0], s[1]]),
+                sole_size,
             },
             stand: StandOptions {
                 crouch: self.crouch,
