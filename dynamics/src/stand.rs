@@ -5,8 +5,9 @@
 //! `c` pulled towards a reference `q_ref` (the steps `δq = −J⁺c + (I − J⁺J)·W·(q_ref ⊖ q)`,
 //! `W` zero on the base): at convergence `W·(q ⊖ q_ref)` lies in the row space of `J`, the
 //! stationarity condition of `min ½‖q ⊖ q_ref‖²_W` subject to `c(q) = 0`. The rows of `c`:
-//! - each sole frame's rotation `log R_sole = 0` (flat, facing +x) and its rectangle centre
-//!   at `z = 0`;
+//! - each sole frame flat, facing where it faces at the reference pose:
+//!   `log(R_sole·R_flatᵀ) = 0`, `R_flat` the rotation about z by the sole's yaw there (its z
+//!   axis must be within 45° of the vertical there), and its rectangle centre at `z = 0`;
 //! - the soles' relative position in the plane kept as in `q_ref`, and their midpoint at the
 //!   origin;
 //! - the base upright: `log R_base = 0`;
@@ -14,8 +15,8 @@
 //! - without a reference pose of the user's (an SRDF's), the base at `crouch · L` below its
 //!   height on straight legs (`L` the hip-to-sole height); `q_ref` then has each knee bent to
 //!   the angle that lowers a leg of two equal segments by that much, `2·acos(1 − crouch)`,
-//!   towards the side that moves the foot back. The knee is the middle one of a leg's joints
-//!   whose axis is the robot's y.
+//!   towards the side that moves the foot back (against the sole's x axis). The knee is the
+//!   middle one of a leg's joints whose axis is the sole's y.
 //!
 //! ```
 //! use pfc_dynamics::{collision, feet, models, stand};
@@ -117,6 +118,20 @@ pub enum StandError {
         /// Its upper limit.
         upper: f64,
     },
+    /// A sole frame whose z axis is not about vertical at the reference pose.
+    #[error(
+        "the {side} sole frame '{frame}' has its z axis {tilt:.2} rad from the vertical at \
+         the reference pose: a sole's normal is its frame's z; pass --{side}-sole with such \
+         a frame"
+    )]
+    SoleNotUp {
+        /// Which foot.
+        side: &'static str,
+        /// The frame.
+        frame: String,
+        /// The angle of its z axis from the vertical, rad.
+        tilt: f64,
+    },
     /// A fixed-base model.
     #[error("the robot has no floating base")]
     FixedBase,
@@ -177,17 +192,31 @@ pub fn stand(model: &Model, feet: &Feet, opts: &StandOptions) -> Result<Standing
             .z;
         leg_length = -sole_z;
     }
-    let spacing = {
-        let p = centres.map(|c| c.placement(model, &data).translation);
-        (p[1] - p[0]).xy()
+    let placements = centres.map(|c| c.placement(model, &data));
+    let mut flat = [Matrix3::identity(); 2];
+    for (k, m) in placements.iter().enumerate() {
+        let r = &m.rotation;
+        // The sole's normal is its frame's z: it must be about vertical already.
+        if r[(2, 2)] < 0.7 {
+            return Err(StandError::SoleNotUp {
+                side: feet.both()[k].side.name(),
+                frame: feet.both()[k].frame_name.clone(),
+                tilt: r[(2, 2)].clamp(-1.0, 1.0).acos(),
+            });
+        }
+        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+        flat[k] = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), yaw).matrix();
+    }
+    let targets = Targets {
+        spacing: (placements[1].translation - placements[0].translation).xy(),
+        height,
+        flat,
     };
-    let q = solve(model, &mut data, &centres, &q_ref, spacing, height)?;
+    let q = solve(model, &mut data, &centres, &q_ref, &targets)?;
     check_limits(model, &q)?;
     compute_joint_jacobians(model, &mut data, &q);
     update_com_jacobian(model, &mut data);
-    let residual = constraints(model, &data, &centres, &q, spacing, height)
-        .0
-        .amax();
+    let residual = constraints(model, &data, &centres, &q, &targets).0.amax();
     // Every 1-DoF joint: not the universe (joint 0, no DoF of its own) nor the free-flyer.
     let joints = model
         .joints
@@ -216,15 +245,19 @@ fn centre_point(sole: &Sole) -> FramePoint {
 }
 
 /// The knee of the leg ending at `sole`: the middle joint about y of its chain, the hip's
-/// height (the top joint about y), and the sign of the bend that moves the foot back.
+/// height (the top joint about y), and the sign of the bend that moves the foot back (against
+/// the sole's x axis).
 fn knee(model: &Model, data: &Data, sole: &Sole) -> Result<(usize, f64, f64), StandError> {
+    let centre = centre_point(sole);
+    let sole_axes = centre.placement(model, data).rotation;
+    let lateral = sole_axes.column(1).into_owned();
     let mut pitch = Vec::new();
     let mut j = model.frames[sole.frame].parent;
     while j > 1 {
         let joint = &model.joints[j];
         if let JointModel::Revolute { .. } = joint.model {
             let axis = data.j.column(joint.idx_v).fixed_rows::<3>(3).into_owned();
-            if axis.y.abs() > 0.9 * axis.norm() {
+            if axis.dot(&lateral).abs() > 0.9 * axis.norm() {
                 pitch.push(j);
             }
         }
@@ -237,8 +270,12 @@ fn knee(model: &Model, data: &Data, sole: &Sole) -> Result<(usize, f64, f64), St
     let hip_z = data.o_m_i[*pitch.last().expect("not empty")].translation.z;
     let knee = pitch[pitch.len() / 2];
     let mut jac = DMatrix::zeros(6, model.nv);
-    centre_point(sole).jacobian(model, data, &mut jac);
-    let dx = jac[(0, model.joints[knee].idx_v)];
+    centre.jacobian(model, data, &mut jac);
+    // "Back" is against the sole's x axis (its toes' direction), whatever the base's axes.
+    let forward = sole_axes.column(0).into_owned();
+    let dx = jac
+        .fixed_view::<3, 1>(0, model.joints[knee].idx_v)
+        .dot(&forward);
     let l = &model.joints[knee].limits;
     let sign = if dx.abs() > 1e-6 {
         -dx.signum()
@@ -250,17 +287,26 @@ fn knee(model: &Model, data: &Data, sole: &Sole) -> Result<(usize, f64, f64), St
     Ok((knee, hip_z, sign))
 }
 
+/// What the constraints hold the pose to.
+struct Targets {
+    /// The right sole's centre minus the left's, in the plane, m.
+    spacing: nalgebra::Vector2<f64>,
+    /// The base's height, when not taken from a reference pose, m.
+    height: Option<f64>,
+    /// Each sole frame's rotation standing: its yaw at the reference pose, flat.
+    flat: [Matrix3<f64>; 2],
+}
+
 /// Gauss–Newton with the nullspace pulled to `q_ref` (see the module).
 fn solve(
     model: &Model,
     data: &mut Data,
     centres: &[FramePoint; 2],
     q_ref: &DVector<f64>,
-    spacing: nalgebra::Vector2<f64>,
-    height: Option<f64>,
+    targets: &Targets,
 ) -> Result<DVector<f64>, StandError> {
     let mut q = q_ref.clone();
-    if let Some(h) = height {
+    if let Some(h) = targets.height {
         q[2] = h;
     }
     let mut dq = DVector::zeros(model.nv);
@@ -271,7 +317,7 @@ fn solve(
     for it in 0..iterations {
         compute_joint_jacobians(model, data, &q);
         update_com_jacobian(model, data);
-        let (c, jac) = constraints(model, data, centres, &q, spacing, height);
+        let (c, jac) = constraints(model, data, centres, &q, targets);
         residual = c.amax();
         if !residual.is_finite() {
             break;
@@ -313,9 +359,9 @@ fn constraints(
     data: &Data,
     centres: &[FramePoint; 2],
     q: &DVector<f64>,
-    spacing: nalgebra::Vector2<f64>,
-    height: Option<f64>,
+    targets: &Targets,
 ) -> (DVector<f64>, DMatrix<f64>) {
+    let height = targets.height;
     let rows = 17 + usize::from(height.is_some());
     let mut c = DVector::zeros(rows);
     let mut jac = DMatrix::zeros(rows, model.nv);
@@ -326,12 +372,13 @@ fn constraints(
         centres[k].jacobian(model, data, &mut j6[k]);
         p[k] = m.translation;
         let r = 4 * k;
-        c.fixed_rows_mut::<3>(r).copy_from(&log3(&m.rotation));
+        c.fixed_rows_mut::<3>(r)
+            .copy_from(&log3(&(m.rotation * targets.flat[k].transpose())));
         jac.rows_mut(r, 3).copy_from(&j6[k].rows(3, 3));
         c[r + 3] = m.translation.z;
         jac.row_mut(r + 3).copy_from(&j6[k].row(2));
     }
-    let d = (p[1] - p[0]).xy() - spacing;
+    let d = (p[1] - p[0]).xy() - targets.spacing;
     let mid = (p[0] + p[1]).xy() / 2.0;
     for a in 0..2 {
         c[8 + a] = d[a];

@@ -165,6 +165,51 @@ fn g1_stands_on_its_collision_spheres() {
     );
 }
 
+/// iCub names its soles (`l_sole`, `r_sole`) but draws its feet in Collada, which is not read:
+/// with the size given it stands. Its soles' x axes (its toes) point along the world's −x at
+/// the neutral pose (iCub's base frame faces backwards): they keep facing there, flat, the
+/// knees bent towards the toes.
+#[test]
+fn icub_stands_on_soles_of_the_size_given() {
+    let path = robot("icub_description/robots/icub_reduced.urdf");
+    let path = path.to_str().unwrap();
+    let model = models::load(path).unwrap();
+    let shapes = collision::load_collisions(path, &model).unwrap();
+    let opts = FeetOptions {
+        sole_size: Some([0.15, 0.06]),
+        ..Default::default()
+    };
+    let feet = find_feet(&model, &shapes, &opts).unwrap();
+    assert_eq!(feet.left.source, SoleSource::Given);
+    let pose = stand(&model, &feet, &StandOptions::default()).unwrap();
+    let mut data = Data::new(&model);
+    let neutral = model.neutral();
+    for (q, what) in [(&neutral, "neutral"), (&pose.q, "standing")] {
+        pfc_dynamics::forward_kinematics(&model, &mut data, q);
+        let m = feet.left.point().placement(&model, &data);
+        let x = m.rotation.column(0);
+        eprintln!(
+            "iCub's left sole x axis, {what}: [{:.3}, {:.3}, {:.3}]",
+            x[0], x[1], x[2]
+        );
+        if what == "standing" {
+            assert!(m.rotation[(0, 2)].hypot(m.rotation[(1, 2)]) < 1e-9);
+        }
+    }
+    pfc_dynamics::forward_kinematics(&model, &mut data, &neutral);
+    let yaw0 = {
+        let r = feet.left.point().placement(&model, &data).rotation;
+        r[(1, 0)].atan2(r[(0, 0)])
+    };
+    pfc_dynamics::forward_kinematics(&model, &mut data, &pose.q);
+    let r = feet.left.point().placement(&model, &data).rotation;
+    assert!((r[(1, 0)].atan2(r[(0, 0)]) - yaw0).abs() < 1e-9);
+    for j in model.joints.iter().skip(2) {
+        let x = pose.joints[&j.name];
+        assert!(x >= j.limits.lower && x <= j.limits.upper, "{}", j.name);
+    }
+}
+
 /// Every humanoid of example-robot-data: TALOS (5 URDFs) and G1 (2) stand as found; the
 /// others are refused naming what to pass (iCub and Romeo: Collada feet, which are not read;
 /// the rest: no sole frame and no foot collision geometry).

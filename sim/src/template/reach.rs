@@ -1,8 +1,8 @@
 //! Where the wall templates' hand goes, and how hard it may push there.
 //!
 //! The hand's target is beside and in front of its shoulder, at a fraction of the arm's length
-//! along `(0.35, −0.55, −0.55)` (0.85 of the length; less when the arm's joint limits do not
-//! reach it). The push is coman23's 20 N scaled by the mass, capped at what the arm's joints
+//! along `(0.35, −0.55, −0.55)` in the robot's forward, left and up axes (0.85 of the length;
+//! less when the arm's joints do not reach it or do not hold the push there). The push is coman23's 20 N scaled by the mass, capped at what the arm's joints
 //! hold there: at the reached pose (the arm's joints alone moved, by damped least squares),
 //! each joint `j` spends `|g_j|` on the arm's weight and `|J_y,j|·F` on a push `F` along the
 //! wall's normal, and may spend half its URDF effort limit.
@@ -27,7 +27,8 @@ pub struct Reach {
     pub capacity: f64,
 }
 
-/// The direction of the reach from the shoulder, per arm's length (norm 0.85).
+/// The direction of the reach from the shoulder, per arm's length (norm 0.85), along the
+/// robot's forward, left and up.
 const DIRECTION: [f64; 3] = [0.35 / 0.85, -0.55 / 0.85, -0.55 / 0.85];
 
 /// The hand's target and push for `setup` (see the module).
@@ -41,7 +42,9 @@ pub fn reach(setup: &RobotSetup) -> Result<Reach, TemplateError> {
     // the one that pushes most.
     for step in 0..8 {
         let fraction = 0.85 - 0.05 * step as f64;
-        let target = setup.shoulder + Vector3::from(DIRECTION) * (fraction * setup.arm_length);
+        let [f, l, u] = DIRECTION;
+        let direction = setup.forward * f + setup.left * l + Vector3::z() * u;
+        let target = setup.shoulder + direction * (fraction * setup.arm_length);
         let Some(q) = solve_arm(setup, &hand, &mut data, &target) else {
             continue;
         };
@@ -120,8 +123,8 @@ fn solve_arm(
     None
 }
 
-/// The range `[lo, hi]` of pushes `F` on the wall (along `−y`, the wall pushing the hand
-/// along `+y`) the arm's joints hold at `q` (see the module): `|g_j − J_y,j·F| ≤ 0.8·e_j`
+/// The range `[lo, hi]` of pushes `F` on the wall (to the robot's right, the wall pushing the
+/// hand to its left) the arm's joints hold at `q` (see the module): `|g_j − J_y,j·F| ≤ 0.8·e_j`
 /// for every arm joint `j` of effort limit `e_j` (the rest left for the motion).
 fn capacity(
     setup: &RobotSetup,
@@ -138,7 +141,8 @@ fn capacity(
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
     for &j in &setup.arm_joints {
         let joint = &model.joints[j];
-        let (lever, g) = (jac[(1, joint.idx_v)], g[joint.idx_v]);
+        let column = jac.fixed_view::<3, 1>(0, joint.idx_v);
+        let (lever, g) = (column.dot(&setup.left), g[joint.idx_v]);
         let e = 0.8 * joint.limits.effort;
         if lever.abs() < 1e-9 {
             if g.abs() > e {

@@ -43,6 +43,12 @@ pub struct RobotSetup {
     pub arm_joints: Vec<usize>,
     /// Each sole's rectangle centre standing (left, right), m.
     pub sole_centres: [Vector3<f64>; 2],
+    /// Each sole frame's origin standing (left, right), m.
+    pub sole_origins: [Vector3<f64>; 2],
+    /// Where the robot faces: the soles' mean x axis standing (horizontal, unit).
+    pub forward: Vector3<f64>,
+    /// Its left: `z × forward`.
+    pub left: Vector3<f64>,
 }
 
 impl RobotSetup {
@@ -89,6 +95,11 @@ impl RobotSetup {
             p.offset += s.centre();
             p.placement(&model, &data).translation
         });
+        let soles = feet.both().map(|s| s.point().placement(&model, &data));
+        let sole_origins = soles.map(|m| m.translation);
+        let x = soles[0].rotation.column(0) + soles[1].rotation.column(0);
+        let forward = Vector3::new(x.x, x.y, 0.0).normalize();
+        let left = Vector3::z().cross(&forward);
         Ok(Self {
             robot: robot.to_string(),
             mass: model.total_mass(),
@@ -101,6 +112,9 @@ impl RobotSetup {
             arm_length,
             arm_joints,
             sole_centres,
+            sole_origins,
+            forward,
+            left,
         })
     }
 

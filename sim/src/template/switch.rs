@@ -19,8 +19,8 @@ pub fn switch(setup: &RobotSetup) -> Value {
     let part_way = mid_y + 0.4 * (y_left - mid_y);
     let reload = setup.weight() / 3.0;
     let right = &setup.feet.right;
-    // The right sole frame's origin standing (flat: sole axes are world axes).
-    let origin = setup.sole_centres[1] - right.centre();
+    // The right sole frame's origin standing.
+    let origin = setup.sole_origins[1];
     let mut back = foot_contact(setup, "r_foot", right);
     back["force_control"] = json!([{"row": 2, "target": reload}]);
     doc["description"] = json!(format!(

@@ -28,7 +28,10 @@ pub fn wall(setup: &RobotSetup, one_row: bool) -> Result<Value, TemplateError> {
         force,
         ..
     } = reach(setup)?;
-    let wall_y = reach.y - GAP;
+    // The wall is to the robot's right, its normal the robot's left.
+    let left = setup.left;
+    let normal = [left.x, left.y, left.z];
+    let wall = reach - left * GAP;
     // The touch: the hand's target goes 2 gaps beyond its start (minimum-jerk), so it
     // crosses the gap at its peak speed 1.875·D/T, at most `approach_speed`.
     let threshold = 0.05;
@@ -45,7 +48,7 @@ pub fn wall(setup: &RobotSetup, one_row: bool) -> Result<Value, TemplateError> {
                {"row": 2, "target": 0.0}])
     };
     let mut hand_contact = json!({
-        "name": "r_hand", "frame": setup.hand, "kind": "point", "normal": [0, 1, 0],
+        "name": "r_hand", "frame": setup.hand, "kind": "point", "normal": normal,
         "force_control": rows,
     });
     if one_row {
@@ -73,13 +76,13 @@ pub fn wall(setup: &RobotSetup, one_row: bool) -> Result<Value, TemplateError> {
     ));
     doc["planes"].as_array_mut().expect("planes").push(plane(
         "wall",
-        [0.0, wall_y, 0.0],
-        [0.0, 1.0, 0.0],
+        [wall.x, wall.y, wall.z],
+        normal,
     ));
     doc["sensors"]
         .as_array_mut()
         .expect("sensors")
-        .push(json!({"name": "r_hand", "frame": setup.hand, "normal": [0, 1, 0]}));
+        .push(json!({"name": "r_hand", "frame": setup.hand, "normal": normal}));
     doc["contact_points"]
         .as_array_mut()
         .expect("points")
@@ -90,14 +93,18 @@ pub fn wall(setup: &RobotSetup, one_row: bool) -> Result<Value, TemplateError> {
         json!({"name": "hand", "type": "frame", "frame": setup.hand, "rows": "xyz", "kp": 100}),
     );
     doc["stack"]["settings"]["contact_threshold"] = json!(threshold);
-    let p = |y: f64| [reach.x, y, reach.z];
+    // The hand's target `s` beyond its reach, towards the wall.
+    let p = |s: f64| {
+        let x = reach - left * s;
+        [x.x, x.y, x.z]
+    };
     doc["events"] = json!([
-        {"t": 0.5, "change": {"op": "set_frame", "task": "hand", "position": p(reach.y),
+        {"t": 0.5, "change": {"op": "set_frame", "task": "hand", "position": p(0.0),
             "duration": 1.5}},
         {"t": 2.0, "change": {"op": "add_contact", "contact": hand_contact,
             "duration": 1.0, "release_task": "hand"}},
         {"t": 2.0, "change": {"op": "set_frame", "task": "hand",
-            "position": p(reach.y - depth), "duration": approach}},
+            "position": p(depth), "duration": approach}},
         {"t": lean_at, "change": {"op": "set_com", "target": com_target(setup, lean_y),
             "duration": 1.5}},
         {"t": lean_at + 2.5, "change": {"op": "set_com", "target": com_target(setup, mid_y),
