@@ -327,18 +327,19 @@ def build(scenario, settings=None, integrator="implicitfast"):
     for g in spec.geoms:
         g.contype = 0
         g.conaffinity = 0
+    def site(frame, site, what):
+        # A site at the scenario's frame (a link, or a link and an offset): its body, offset.
+        name, offset = frame_ref(frame)
+        body = spec.body(name)
+        if body is None:
+            raise SystemExit(f"the robot has no frame '{name}' ({what})")
+        body.add_site(name=site, pos=list(offset))
+        return body, offset
+
     for k, s in enumerate(sensors):
-        name, offset = frame_ref(s["frame"])
-        body = spec.body(name)
-        if body is None:
-            raise SystemExit(f"the robot has no frame '{name}' (sensor {s['name']})")
-        body.add_site(name=f"{PREFIX}sensor_{k}", pos=list(offset))
+        site(s["frame"], f"{PREFIX}sensor_{k}", f"sensor {s['name']}")
     for k, p in enumerate(points):
-        name, offset = frame_ref(p["frame"])
-        body = spec.body(name)
-        if body is None:
-            raise SystemExit(f"the robot has no frame '{name}' (contact point)")
-        body.add_site(name=f"{PREFIX}point_{k}", pos=list(offset))
+        body, offset = site(p["frame"], f"{PREFIX}point_{k}", "contact point")
         # Centred on the point, the planes set back by the radius (below): the contact acts on
         # the plane's normal through the point however the body turns. (A sphere whose extreme
         # point is the contact point at the initial posture acts off the point by up to a
