@@ -320,18 +320,26 @@ pub mod procs {
 
         /// Waits until it exits, at most `timeout`; panics with its log if it does not.
         pub fn wait(&mut self, timeout: Duration) -> std::process::ExitStatus {
+            self.exit_within(timeout).unwrap_or_else(|| {
+                panic!(
+                    "{} did not exit within {timeout:?}:\n{}",
+                    self.name,
+                    self.log()
+                )
+            })
+        }
+
+        /// Its exit status once it exits, polled every 20 ms; `None`, and it is killed, if it
+        /// has not within `timeout`.
+        fn exit_within(&mut self, timeout: Duration) -> Option<std::process::ExitStatus> {
             let start = Instant::now();
             loop {
                 if let Some(status) = self.child.try_wait().expect("try_wait") {
-                    return status;
+                    return Some(status);
                 }
                 if start.elapsed() > timeout {
                     let _ = self.child.kill();
-                    panic!(
-                        "{} did not exit within {timeout:?}:\n{}",
-                        self.name,
-                        self.log()
-                    );
+                    return None;
                 }
                 std::thread::sleep(Duration::from_millis(20));
             }
@@ -385,20 +393,15 @@ pub mod procs {
         /// Waits until process `i` exits, at most `timeout`, and returns its status; panics
         /// with every process's log if it does not exit in time.
         pub fn wait(&mut self, i: usize, timeout: Duration) -> std::process::ExitStatus {
-            let start = Instant::now();
-            loop {
-                if let Some(status) = self.0[i].child.try_wait().expect("try_wait") {
-                    return status;
-                }
-                if start.elapsed() > timeout {
+            match self.0[i].exit_within(timeout) {
+                Some(status) => status,
+                None => {
                     let logs = self.logs();
-                    let _ = self.0[i].child.kill();
                     panic!(
                         "{} did not exit within {timeout:?}:\n{logs}",
                         self.0[i].name
-                    );
+                    )
                 }
-                std::thread::sleep(Duration::from_millis(20));
             }
         }
 

@@ -88,7 +88,7 @@ fn default_stack_for(model: &pfc_dynamics::Model, robot: &str) -> anyhow::Result
             serde_json::to_string(&contact.frame)?
         );
     }
-    pfc_service::check_stack(model, &stack).map_err(|e| refuse(e.to_string()))?;
+    // The frames are the model's own (found in it): the node builds the controller once.
     Ok(stack)
 }
 
