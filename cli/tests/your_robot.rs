@@ -180,3 +180,43 @@ fn check_names_the_first_error_by_its_json_path() {
         "{said}"
     );
 }
+
+/// The README's "Your robot" commands on G1 (example-robot-data), which names no sole frame:
+/// `pfc stand`, `pfc scenario new --template switch`, `pfc demo FILE` over Zenoh, which passes.
+#[test]
+fn the_readmes_three_commands_pass_the_switch_on_g1() {
+    let urdf =
+        pfc_tests::outside::example_robot_data().join("g1_description/urdf/g1_29dof_rev_1_0.urdf");
+    let urdf = urdf.to_str().unwrap();
+    let out = pfc(&["stand", "--robot", urdf]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let file = temp("g1_switch.json");
+    let f = file.to_str().unwrap();
+    let out = pfc(&[
+        "scenario",
+        "new",
+        "--robot",
+        urdf,
+        "--template",
+        "switch",
+        "-o",
+        f,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = pfc(&["demo", f]);
+    let _ = std::fs::remove_file(&file);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && stdout.contains("switch: PASSED (lock-step"),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
