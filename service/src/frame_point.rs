@@ -1,6 +1,7 @@
 //! Resolving frame references of a configuration into points of the model.
 
 use nalgebra::Vector3;
+use pfc_dynamics::feet::Sole;
 pub use pfc_dynamics::FramePoint;
 use pfc_dynamics::Model;
 use pfc_proto::config::FrameRef;
@@ -25,4 +26,17 @@ pub fn resolve(model: &Model, r: &FrameRef) -> Result<FramePoint, ControlError> 
         }
     };
     Ok(FramePoint { frame, offset })
+}
+
+/// A sole's contact frame as a configuration names it: its frame, or its link and the
+/// offset of its origin there (a sole found from collision geometry).
+pub fn sole_frame(sole: &Sole) -> FrameRef {
+    if sole.offset == Vector3::zeros() {
+        FrameRef::Named(sole.frame_name.clone())
+    } else {
+        FrameRef::Offset {
+            link: sole.frame_name.clone(),
+            offset: sole.offset.into(),
+        }
+    }
 }

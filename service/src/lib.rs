@@ -46,6 +46,7 @@ pub use controller::{
 };
 pub use error::{ControlError, NumericalError};
 pub use force_feedback::RowFeedback;
+pub use frame_point::sole_frame;
 pub use hierarchy::{Hierarchy, LevelReport};
 pub use law::{QpInfo, QpOutcome, SupportRow, TorqueSolver};
 pub use limits::{Margins, WrenchLimits, WrenchRow, MAX_CONTACT_ROWS, MAX_FACES, MAX_SOLE_EDGES};

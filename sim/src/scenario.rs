@@ -420,7 +420,9 @@ impl Scenario {
         Ok(s)
     }
 
-    fn check(&self) -> Result<(), SimError> {
+    /// The checks [`Scenario::from_json`] makes of a parsed document (sizes, times, the names
+    /// its metrics and sensors use).
+    pub fn check(&self) -> Result<(), SimError> {
         self.plant.check()?;
         let bad = |why: String| Err(SimError::Scenario(why));
         if !(self.duration.is_finite() && self.duration > 0.0) {

@@ -109,8 +109,7 @@ pub fn check(text: &str, dir: Option<&std::path::Path>) -> Result<Scenario, Stri
         };
         format!("{path}: {}", e.into_inner())
     })?;
-    let checked = Scenario::from_json(text).map_err(reason)?;
-    debug_assert_eq!(checked, scenario);
+    scenario.check().map_err(reason)?;
     let join = |robot: &mut String| {
         if robot != "coman23" && std::path::Path::new(robot.as_str()).is_relative() {
             if let Some(dir) = dir {

@@ -8,7 +8,7 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Parser;
 use pfc_net::{DefaultEndpoint, ZenohArgs, ZenohCli, DEFAULT_ENDPOINT};
-use pfc_proto::config::{FrameRef, StackConfig};
+use pfc_proto::config::StackConfig;
 use pfc_proto::keys::Keys;
 use pfc_realtime::RealTimeCli;
 use pfc_service::node::{self, CoreSettings, NodeConfig};
@@ -72,14 +72,7 @@ fn default_stack_for(model: &pfc_dynamics::Model, robot: &str) -> anyhow::Result
     })?;
     let mut stack = node::default_stack();
     for (contact, sole) in stack.contacts.iter_mut().zip(found.both()) {
-        contact.frame = if sole.offset == nalgebra::Vector3::zeros() {
-            FrameRef::Named(sole.frame_name.clone())
-        } else {
-            FrameRef::Offset {
-                link: sole.frame_name.clone(),
-                offset: sole.offset.into(),
-            }
-        };
+        contact.frame = pfc_service::sole_frame(sole);
         eprintln!(
             "pfc-service: no --stack: contact '{}' on the {} sole {} (pfc stand --robot \
              shows how it was found)",

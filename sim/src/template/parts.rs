@@ -21,11 +21,7 @@ pub fn contact(setup: &RobotSetup) -> (f64, f64) {
 
 /// The foot's contact frame as the scenario names it: the sole frame, or its link and offset.
 pub fn sole_frame(sole: &Sole) -> Value {
-    if sole.offset == nalgebra::Vector3::zeros() {
-        json!(sole.frame_name)
-    } else {
-        json!({"link": sole.frame_name, "offset": sole.offset.as_slice()})
-    }
+    json!(pfc_service::sole_frame(sole))
 }
 
 /// A point of the sole frame at `p` (sole coordinates) as the scenario names it.

@@ -8,9 +8,7 @@
 //! wall's normal, and may spend half its URDF effort limit.
 
 use nalgebra::{DMatrix, DVector, Vector3};
-use pfc_dynamics::{
-    compute_joint_jacobians, forward_kinematics, generalized_gravity, Data, FramePoint,
-};
+use pfc_dynamics::{compute_joint_jacobians, generalized_gravity, Data, FramePoint};
 
 use super::{RobotSetup, TemplateError};
 
@@ -95,6 +93,11 @@ fn solve_arm(
         }
     }
     let mut jac = DMatrix::zeros(6, model.nv);
+    let cols: Vec<usize> = setup
+        .arm_joints
+        .iter()
+        .map(|&j| model.joints[j].idx_v)
+        .collect();
     for _ in 0..500 {
         compute_joint_jacobians(model, data, &q);
         let e = target - hand.placement(model, data).translation;
@@ -102,11 +105,6 @@ fn solve_arm(
             return Some(q);
         }
         hand.jacobian(model, data, &mut jac);
-        let cols: Vec<usize> = setup
-            .arm_joints
-            .iter()
-            .map(|&j| model.joints[j].idx_v)
-            .collect();
         let j_arm = DMatrix::from_fn(3, cols.len(), |r, c| jac[(r, cols[c])]);
         let damped = &j_arm * j_arm.transpose() + DMatrix::identity(3, 3) * 1e-4;
         let step = j_arm.transpose()
@@ -134,7 +132,6 @@ fn capacity(
 ) -> (f64, f64) {
     let model = &setup.model;
     let g = generalized_gravity(model, data, q).clone();
-    forward_kinematics(model, data, q);
     compute_joint_jacobians(model, data, q);
     let mut jac = DMatrix::zeros(6, model.nv);
     hand.jacobian(model, data, &mut jac);

@@ -3,7 +3,9 @@
 use nalgebra::Vector3;
 use pfc_dynamics::feet::{find_feet, Feet, FeetOptions, Side};
 use pfc_dynamics::stand::{stand, StandOptions, Standing};
-use pfc_dynamics::{collision, forward_kinematics, Data, FrameKind, Model, STANDARD_GRAVITY};
+use pfc_dynamics::{
+    collision, forward_kinematics, Data, FrameKind, FramePoint, Model, STANDARD_GRAVITY,
+};
 
 use super::TemplateError;
 
@@ -85,11 +87,9 @@ impl RobotSetup {
         let hand_id = model.frame_id(&hand).expect("checked");
         let other = find_hand(&model, Side::Left).and_then(|h| model.frame_id(&h));
         let (shoulder, arm_length, arm_joints) = arm(&model, &data, hand_id, other);
-        let place = |f: usize| {
-            let fr = &model.frames[f];
-            data.o_m_i[fr.parent].compose(&fr.placement)
-        };
-        let hand_position = place(hand_id).translation;
+        let hand_position = FramePoint::origin(hand_id)
+            .placement(&model, &data)
+            .translation;
         let sole_centres = feet.both().map(|s| {
             let mut p = s.point();
             p.offset += s.centre();
@@ -169,8 +169,7 @@ fn arm(
         out
     };
     let shared = other.map(chain).unwrap_or_default();
-    let fr = &model.frames[hand];
-    let mut points = vec![data.o_m_i[fr.parent].compose(&fr.placement).translation];
+    let mut points = vec![FramePoint::origin(hand).placement(model, data).translation];
     let mut joints = Vec::new();
     for j in chain(hand) {
         if shared.contains(&j) {
